@@ -1,0 +1,14 @@
+// Subcommand registration. Each Register* adds one CLI11 subcommand whose callback does the
+// work; errors propagate as exceptions to main(), which alone chooses exit codes.
+#pragma once
+
+namespace CLI {
+class App;
+}
+
+namespace devo::app {
+
+void RegisterEval(CLI::App& app);
+void RegisterDemo(CLI::App& app);
+
+}  // namespace devo::app

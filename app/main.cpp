@@ -1,0 +1,41 @@
+// devo: DevNet visual odometry and mapping. This is the only place that parses argv, catches
+// exceptions and chooses exit codes: 0 success, 2 bad input (file, line and reason on one
+// line), 1 anything else.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "app/commands.h"
+#include "core/common/error.h"
+#include "core/common/log.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"devo: DevNet monocular visual odometry, mapping and trajectory evaluation"};
+  app.set_version_flag("--version", std::string("devo ") + DEVO_VERSION);
+  app.require_subcommand(1);
+  bool verbose = false;
+  app.add_flag("-v,--verbose", verbose, "Print debug messages");
+  devo::app::RegisterEval(app);
+  devo::app::RegisterDemo(app);
+  app.parse_complete_callback([&] { devo::log::SetLevel(verbose ? devo::log::Level::kDebug : devo::log::Level::kInfo); });
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  } catch (const devo::InputError& e) {
+    std::fprintf(stderr, "devo: error: %s\n", e.what());
+    return 2;
+  } catch (const devo::DataError& e) {
+    std::fprintf(stderr, "devo: error: %s\n", e.what());
+    return 2;
+  } catch (const devo::ContractError& e) {
+    std::fprintf(stderr, "devo: internal error (please report): %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "devo: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
