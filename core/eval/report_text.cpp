@@ -44,7 +44,7 @@ std::string SequenceReportText(const SequenceEvaluation& e) {
   }
   fmt::format_to(out, "\n");
   const auto& k = e.kitti_options;
-  fmt::format_to(out, "  KITTI devkit  {}  [{} arithmetic]\n", KittiLine(e.kitti, k.IsStandard()),
+  fmt::format_to(out, "  KITTI devkit  {}  [{}]\n", KittiLine(e.kitti, k.IsStandard()),
                  k.precision == Precision::kFloat ? "float arithmetic, as the devkit" : "double arithmetic");
   fmt::format_to(out, "  ATE  [m]      rmse {:.6f}  mean {:.6f}  median {:.6f}  std {:.6f}  max {:.6f}\n",
                  e.ate.rmse, e.ate.mean, e.ate.median, e.ate.std, e.ate.max);

@@ -21,7 +21,9 @@ Pose InverseRigid(const Pose& a_from_b) {
 
 double RotationAngleRad(const Eigen::Matrix3d& rotation) {
   const double c = 0.5 * (rotation.trace() - 1.0);
-  return std::acos(std::clamp(c, -1.0, 1.0));
+  const Eigen::Vector3d axis(rotation(2, 1) - rotation(1, 2), rotation(0, 2) - rotation(2, 0),
+                             rotation(1, 0) - rotation(0, 1));
+  return std::atan2(0.5 * axis.norm(), c);
 }
 
 double OrthonormalityError(const Eigen::Matrix3d& rotation) {

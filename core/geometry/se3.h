@@ -16,7 +16,9 @@ Pose MakePose(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translatio
 /// Inverse of a rigid transform: (R, t)^-1 = (R^T, -R^T t). Exact only for orthonormal R.
 Pose InverseRigid(const Pose& a_from_b);
 
-/// Rotation angle of R in radians, acos(clamp((trace(R) - 1) / 2, -1, 1)).
+/// Rotation angle of R in radians, atan2(|vee(R - R^T)| / 2, (trace(R) - 1) / 2).
+/// Unlike acos((trace - 1) / 2) this stays accurate for small angles and for rotation blocks
+/// rounded in a file (an error of 1e-7 in the trace moves the acos form by ~0.02 deg).
 double RotationAngleRad(const Eigen::Matrix3d& rotation);
 
 /// Largest absolute entry of R^T R - I (0 for an exact rotation).

@@ -1,0 +1,36 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Real KITTI fixtures live beside the project (../shared/data); tests skip when absent.
+get_filename_component(DEVO_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
+function(devo_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${DEVO_ROOT_INCLUDE})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
+    DEVO_SHARED_DATA="${DEVO_SHARED_DATA}"
+    DEVO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    DEVO_BINARY="$<TARGET_FILE:devo>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+devo_test(common_test
+  SOURCES core/common/text_parse_test.cpp core/common/atomic_file_test.cpp
+  LIBS devo_common)
+devo_test(geometry_test
+  SOURCES core/geometry/se3_test.cpp core/geometry/umeyama_test.cpp core/geometry/pinhole_camera_test.cpp
+  LIBS devo_geometry)
+devo_test(io_test
+  SOURCES core/io/trajectory_io_test.cpp core/io/kitti_calib_test.cpp core/io/kitti_odometry_test.cpp
+          core/io/kitti_raw_test.cpp core/io/image_io_test.cpp
+  LIBS devo_io opencv_imgcodecs)
+devo_test(eval_test
+  SOURCES core/eval/kitti_metric_test.cpp core/eval/ate_rpe_test.cpp core/eval/evaluate_test.cpp
+          core/eval/reference_estimates_test.cpp core/eval/plots_test.cpp
+  LIBS devo_eval nlohmann_json::nlohmann_json opencv_imgcodecs)
+devo_test(app_test
+  SOURCES app/cli_test.cpp
+  LIBS devo_common nlohmann_json::nlohmann_json)
+add_dependencies(app_test devo)

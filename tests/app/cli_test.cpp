@@ -1,0 +1,160 @@
+// The devo binary as a user meets it: exit codes, one-line errors naming file and line, JSON.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "tests/support/shared_data.h"
+#include "tests/support/temp_dir.h"
+
+namespace devo {
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Result Devo(const std::string& args) {
+  const std::string cmd = std::string("'") + DEVO_BINARY + "' " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  char buf[4096];
+  while (pipe && std::fgets(buf, sizeof buf, pipe)) r.output += buf;
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string Line12(double z) {
+  std::ostringstream s;
+  s << "1 0 0 0 0 1 0 0 0 0 1 " << z << "\n";
+  return s.str();
+}
+
+std::string Straight(int n, double step) {
+  std::string out;
+  for (int i = 0; i < n; ++i) out += Line12(step * i);
+  return out;
+}
+
+TEST(Cli, VersionAndHelp) {
+  EXPECT_EQ(Devo("--version").code, 0);
+  EXPECT_NE(Devo("--version").output.find("devo "), std::string::npos);
+  const Result help = Devo("eval --help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.output.find("--align"), std::string::npos);
+  EXPECT_EQ(Devo("").code, 2);  // a subcommand is required
+}
+
+class CliBadInput : public ::testing::Test {
+ protected:
+  Result Eval(const std::string& gt_text, const std::string& est_text, const std::string& extra = "") {
+    const auto gt = dir_.Write("gt.txt", gt_text);
+    const auto est = dir_.Write("est.txt", est_text);
+    return Devo("eval --gt " + gt.string() + " --est " + est.string() + " " + extra);
+  }
+  void ExpectError(const Result& r, const std::string& substring) {
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find(substring), std::string::npos) << r.output;
+    // One line: the error itself.
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  }
+  testing::TempDir dir_;
+};
+
+TEST_F(CliBadInput, EachBadInputIsOneLineAndExitCode2) {
+  const std::string good = Straight(20, 1.0);
+  ExpectError(Eval(good, Straight(19, 1.0) + "1 0 0 0 0 1 0 0 0 0 1\n"), "est.txt:20: expected 12 numbers (kitti format), found 11");
+  ExpectError(Eval(good, Line12(0) + "1 0 0 0 0 1 0 0 0 0 1 zz\n"), "est.txt:2: 'zz' is not a number");
+  ExpectError(Eval(good, Line12(0) + "1 0 0 0 0 1 0 0 0 0 1 nan\n"), "est.txt:2: value 'nan' is not finite");
+  ExpectError(Eval(good, Line12(0) + "1 0 0 0 0 1 0 0 0 0 1 -inf\n"), "est.txt:2: value '-inf' is not finite");
+  ExpectError(Eval("", good), "gt.txt: no poses in file");
+  ExpectError(Eval(good, Straight(19, 1.0)), "est.txt: 19 poses, but the ground truth");
+  ExpectError(Eval(good, good, "--align se3"), "degenerate alignment");
+  ExpectError(Devo("eval --gt " + (dir_ / "nope.txt").string() + " --est " + (dir_ / "nope.txt").string()),
+              "nope.txt: file not found");
+  ExpectError(Eval(good, good, "--align affine"), "--align");
+  ExpectError(Eval(good, good, "--segment-lengths 10,-5"), "--segment-lengths");
+}
+
+TEST_F(CliBadInput, OffOrthonormalRotationIsOnlyAWarning) {
+  const std::string good = Straight(20, 1.0);
+  const Result r = Eval(good, "1.01 0 0 0 0 1 0 0 0 0 1 0\n" + good.substr(good.find('\n') + 1));
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("not orthonormal"), std::string::npos) << r.output;
+}
+
+TEST_F(CliBadInput, JsonHasTheStableKeysAndNullsWithoutSegments) {
+  const auto gt = dir_.Write("gt.txt", Straight(60, 1.0));
+  const auto est = dir_.Write("est.txt", Straight(60, 1.02));
+  const Result r = Devo("eval -q --gt " + gt.string() + " --est " + est.string() + " --align scale --json " +
+                        (dir_ / "e.json").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(dir_ / "e.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["frames"], 60);
+  EXPECT_EQ(j["alignment"]["mode"], "scale");
+  EXPECT_NEAR(j["alignment"]["scale"].get<double>(), 1.0 / 1.02, 1e-9);
+  EXPECT_TRUE(j["kitti"]["t_err_percent"].is_null());
+  EXPECT_TRUE(j["kitti"]["r_err_deg_per_100m"].is_null());
+  EXPECT_EQ(j["kitti"]["segments"], 0);
+  for (const char* k : {"rmse_m", "mean_m", "median_m", "max_m"}) EXPECT_TRUE(j["ate"].contains(k)) << k;
+  for (const char* k : {"delta_frames", "trans_rmse_m", "rot_rmse_deg"}) EXPECT_TRUE(j["rpe"].contains(k)) << k;
+  EXPECT_LT(j["ate"]["rmse_m"].get<double>(), 1e-9);
+
+  // Short segments on request, labelled as non-standard.
+  const Result s = Devo("eval --gt " + gt.string() + " --est " + est.string() + " --segment-lengths 10,20 --json " +
+                        (dir_ / "s.json").string());
+  ASSERT_EQ(s.code, 0) << s.output;
+  EXPECT_NE(s.output.find("NON-STANDARD"), std::string::npos);
+  std::ifstream sin(dir_ / "s.json");
+  const auto sj = nlohmann::json::parse(sin);
+  EXPECT_FALSE(sj["kitti"]["standard"].get<bool>());
+  // 5 segments of 10 m at 2 % x 11/10 and 4 of 20 m at 2 % x 21/20 (hand-worked as in the unit test).
+  EXPECT_NEAR(sj["kitti"]["t_err_percent"].get<double>(), (5 * 2.2 + 4 * 2.1) / 9.0, 1e-3);
+}
+
+TEST(Cli, SeveralSequencesGiveOnePooledFigure) {
+  DEVO_REQUIRE_SHARED("kitti_gt_poses/poses/04.txt");
+  testing::TempDir dir;
+  // Estimates: the ground truths of 03 and 04 with a 1 % scale error.
+  for (const char* seq : {"03", "04"}) {
+    std::ifstream in(testing::SharedData(std::string("kitti_gt_poses/poses/") + seq + ".txt"));
+    std::ofstream out(dir / (std::string(seq) + ".txt"));
+    double v[12];
+    while (in >> v[0]) {
+      for (int i = 1; i < 12; ++i) in >> v[i];
+      v[3] *= 1.01, v[7] *= 1.01, v[11] *= 1.01;
+      for (int i = 0; i < 12; ++i) out << v[i] << (i == 11 ? '\n' : ' ');
+    }
+  }
+  const Result r = Devo("eval --gt-dir " + testing::SharedData("kitti_gt_poses").string() + " --est-dir " +
+                        dir.path().string() + " --seqs 03,04 --json " + (dir / "multi.json").string() + " --plot " +
+                        (dir / "plots").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(dir / "multi.json");
+  const auto j = nlohmann::json::parse(in);
+  const int n03 = j["sequences"]["03"]["kitti"]["segments"];
+  const int n04 = j["sequences"]["04"]["kitti"]["segments"];
+  EXPECT_EQ(j["pooled"]["segments"].get<int>(), n03 + n04);
+  // A 1 % scale error is a ~1 % translation error on every segment.
+  EXPECT_NEAR(j["pooled"]["t_err_percent"].get<double>(), 1.0, 0.05);
+  EXPECT_TRUE(std::filesystem::exists(dir / "plots/03_path.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "plots/pooled_tl.png"));
+}
+
+TEST(Cli, DemoRunsOnTheBundledExample) {
+  testing::TempDir dir;
+  const Result r = Devo("demo --out " + (dir / "demo").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "demo/eval.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "demo/plots/synthetic_path.png"));
+}
+
+}  // namespace
+}  // namespace devo
