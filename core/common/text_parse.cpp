@@ -12,23 +12,34 @@
 namespace devo {
 namespace fs = std::filesystem;
 
-std::vector<TextLine> ReadTextLines(const fs::path& path) {
+std::string ReadTextFile(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw IoError(path, 0, "file not found");
   if (fs::is_directory(path, ec)) throw IoError(path, 0, "is a folder, expected a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(path, 0, "cannot open for reading");
+  std::ostringstream content;
+  content << in.rdbuf();
+  if (in.bad()) throw IoError(path, 0, "read error");
+  return content.str();
+}
+
+std::vector<TextLine> SplitLines(std::string_view content) {
   std::vector<TextLine> lines;
-  std::string text;
   int number = 0;
-  while (std::getline(in, text)) {
-    ++number;
-    if (!text.empty() && text.back() == '\r') text.pop_back();
-    lines.push_back({number, std::move(text)});
+  size_t start = 0;
+  while (start < content.size()) {
+    size_t end = content.find('\n', start);
+    if (end == std::string_view::npos) end = content.size();
+    std::string_view text = content.substr(start, end - start);
+    if (!text.empty() && text.back() == '\r') text.remove_suffix(1);
+    lines.push_back({++number, std::string(text)});
+    start = end + 1;
   }
-  if (in.bad()) throw IoError(path, number + 1, "read error");
   return lines;
 }
+
+std::vector<TextLine> ReadTextLines(const fs::path& path) { return SplitLines(ReadTextFile(path)); }
 
 bool IsBlank(std::string_view text) {
   for (const char c : text) {

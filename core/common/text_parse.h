@@ -16,8 +16,13 @@ struct TextLine {
   std::string text;
 };
 
-/// Reads a whole text file. Throws IoError when it is missing, a folder, or unreadable.
-/// Windows line endings are accepted.
+/// Reads a whole file into memory. Throws IoError when it is missing, a folder, or unreadable.
+std::string ReadTextFile(const std::filesystem::path& path);
+
+/// Splits text into numbered lines; Windows line endings are accepted.
+std::vector<TextLine> SplitLines(std::string_view content);
+
+/// SplitLines(ReadTextFile(path)).
 std::vector<TextLine> ReadTextLines(const std::filesystem::path& path);
 
 /// True when the line holds nothing but whitespace.

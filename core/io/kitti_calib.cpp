@@ -33,9 +33,14 @@ PinholeCamera FromProjection(const Matrix34d& p, int width, int height) {
 }  // namespace
 
 CalibFile CalibFile::Read(const fs::path& path, const std::vector<std::string>& text_keys) {
+  return Parse(ReadTextFile(path), path, text_keys);
+}
+
+CalibFile CalibFile::Parse(std::string_view text, const fs::path& path,
+                           const std::vector<std::string>& text_keys) {
   CalibFile out;
   out.path_ = path;
-  for (const TextLine& line : ReadTextLines(path)) {
+  for (const TextLine& line : SplitLines(text)) {
     if (IsBlank(line.text)) continue;
     const size_t colon = line.text.find(':');
     if (colon == std::string::npos || colon == 0) {
@@ -71,6 +76,11 @@ const std::vector<double>& CalibFile::Values(const std::string& key, size_t coun
   return it->second.values;
 }
 
+int CalibFile::Line(const std::string& key) const {
+  const auto it = rows_.find(key);
+  return it == rows_.end() ? 0 : it->second.line;
+}
+
 Matrix34d CalibFile::Matrix34(const std::string& key, const std::string& why) const {
   const std::vector<double>& v = Values(key, 12, why);
   Matrix34d m;
@@ -82,6 +92,10 @@ Matrix34d CalibFile::Matrix34(const std::string& key, const std::string& why) co
 
 KittiOdometryCalib KittiOdometryCalib::Read(const fs::path& path) {
   return KittiOdometryCalib(CalibFile::Read(path));
+}
+
+KittiOdometryCalib KittiOdometryCalib::Parse(std::string_view text, const fs::path& name) {
+  return KittiOdometryCalib(CalibFile::Parse(text, name));
 }
 
 bool KittiOdometryCalib::HasProjection(int camera) const {
@@ -114,6 +128,10 @@ KittiRawCamToCam KittiRawCamToCam::Read(const fs::path& path) {
   return KittiRawCamToCam(CalibFile::Read(path, {"calib_time"}));
 }
 
+KittiRawCamToCam KittiRawCamToCam::Parse(std::string_view text, const fs::path& name) {
+  return KittiRawCamToCam(CalibFile::Parse(text, name, {"calib_time"}));
+}
+
 Matrix34d KittiRawCamToCam::RectifiedProjection(int camera) const {
   CheckCamera(camera);
   return file_.Matrix34(fmt::format("P_rect_0{}", camera), fmt::format("camera {}", camera));
@@ -121,9 +139,15 @@ Matrix34d KittiRawCamToCam::RectifiedProjection(int camera) const {
 
 Eigen::Vector2i KittiRawCamToCam::RectifiedSize(int camera) const {
   CheckCamera(camera);
-  const auto& v = file_.Values(fmt::format("S_rect_0{}", camera), 2,
-                               fmt::format("the size of camera {}", camera));
-  return Eigen::Vector2i(static_cast<int>(std::lround(v[0])), static_cast<int>(std::lround(v[1])));
+  const std::string key = fmt::format("S_rect_0{}", camera);
+  const auto& v = file_.Values(key, 2, fmt::format("the size of camera {}", camera));
+  for (const double x : v) {
+    if (!(x >= 1.0 && x <= 1e5) || x != std::floor(x)) {
+      throw IoError(file_.path(), file_.Line(key),
+                    fmt::format("{} must be two positive whole numbers of pixels", key));
+    }
+  }
+  return Eigen::Vector2i(static_cast<int>(v[0]), static_cast<int>(v[1]));
 }
 
 PinholeCamera KittiRawCamToCam::Camera(int camera, int width, int height) const {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "core/geometry/pinhole_camera.h"
@@ -24,6 +25,9 @@ class CalibFile {
   /// `text_keys` (such as raw KITTI's calib_time). Throws IoError(path, line) otherwise.
   static CalibFile Read(const std::filesystem::path& path,
                         const std::vector<std::string>& text_keys = {});
+  /// As Read, from text in memory; `name` is used in messages.
+  static CalibFile Parse(std::string_view text, const std::filesystem::path& name,
+                         const std::vector<std::string>& text_keys = {});
 
   const std::filesystem::path& path() const { return path_; }
   bool Has(const std::string& key) const { return rows_.count(key) != 0; }
@@ -32,6 +36,8 @@ class CalibFile {
   const std::vector<double>& Values(const std::string& key, size_t count,
                                     const std::string& why = "") const;
   Matrix34d Matrix34(const std::string& key, const std::string& why = "") const;
+  /// The line `key` was read from (0 when absent).
+  int Line(const std::string& key) const;
 
  private:
   struct Row {
@@ -46,6 +52,7 @@ class CalibFile {
 class KittiOdometryCalib {
  public:
   static KittiOdometryCalib Read(const std::filesystem::path& path);
+  static KittiOdometryCalib Parse(std::string_view text, const std::filesystem::path& name);
 
   bool HasProjection(int camera) const;
   /// P<camera>; throws IoError naming the file when the row is absent.
@@ -68,6 +75,7 @@ class KittiOdometryCalib {
 class KittiRawCamToCam {
  public:
   static KittiRawCamToCam Read(const std::filesystem::path& path);
+  static KittiRawCamToCam Parse(std::string_view text, const std::filesystem::path& name);
 
   /// P_rect_0<camera>.
   Matrix34d RectifiedProjection(int camera) const;

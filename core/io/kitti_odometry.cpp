@@ -34,8 +34,12 @@ std::vector<fs::path> ListPngs(const fs::path& dir) {
 }  // namespace
 
 std::vector<double> ReadTimesFile(const fs::path& path) {
+  return ParseTimesText(ReadTextFile(path), path);
+}
+
+std::vector<double> ParseTimesText(std::string_view text, const fs::path& path) {
   std::vector<double> times;
-  for (const TextLine& line : ReadTextLines(path)) {
+  for (const TextLine& line : SplitLines(text)) {
     if (IsBlank(line.text)) continue;
     const double t = ParseNumbersExactly(line.text, 1, path, line.number)[0];
     if (!times.empty() && t < times.back()) {

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
@@ -68,5 +69,7 @@ class KittiOdometrySequence {
 
 /// Reads times.txt (one number a line, seconds). Throws IoError(path, line) on bad lines.
 std::vector<double> ReadTimesFile(const std::filesystem::path& path);
+/// As ReadTimesFile, from text in memory; `name` is used in messages.
+std::vector<double> ParseTimesText(std::string_view text, const std::filesystem::path& name);
 
 }  // namespace devo

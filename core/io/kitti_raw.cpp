@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
 #include <sstream>
 
 #include "core/common/error.h"
@@ -14,19 +15,28 @@ namespace devo {
 namespace fs = std::filesystem;
 namespace {
 
+// A frame number: decimal digits only, within int range (KITTI writes 10 digits, so values up
+// to 9999999999 are well formed but beyond int: those are refused, not wrapped).
 std::optional<int> ParseFrameNumber(const std::string& text) {
-  if (text.empty() || text.size() > 10) return std::nullopt;
+  if (text.empty()) return std::nullopt;
   if (!std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; })) {
     return std::nullopt;
   }
-  return std::stoi(text);
+  int value = 0;
+  const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (result.ec != std::errc() || result.ptr != text.data() + text.size()) return std::nullopt;
+  return value;
 }
 
 }  // namespace
 
 std::vector<KittiRawFrameRef> ReadSplitFile(const fs::path& path) {
+  return ParseSplitText(ReadTextFile(path), path);
+}
+
+std::vector<KittiRawFrameRef> ParseSplitText(std::string_view text, const fs::path& path) {
   std::vector<KittiRawFrameRef> refs;
-  for (const TextLine& line : ReadTextLines(path)) {
+  for (const TextLine& line : SplitLines(text)) {
     if (IsBlank(line.text)) continue;
     std::istringstream in(line.text);
     std::string folder, frame, side, extra;

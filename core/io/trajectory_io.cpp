@@ -77,7 +77,12 @@ TrajectoryFormat ParseTrajectoryFormat(std::string_view name) {
 }
 
 TrajectoryFile ReadTrajectoryFile(const fs::path& path, const TrajectoryReadOptions& options) {
-  const std::vector<TextLine> lines = ReadTextLines(path);
+  return ParseTrajectoryText(ReadTextFile(path), path, options);
+}
+
+TrajectoryFile ParseTrajectoryText(std::string_view text_in, const fs::path& path,
+                                   const TrajectoryReadOptions& options) {
+  const std::vector<TextLine> lines = SplitLines(text_in);
   TrajectoryFile out;
   out.trajectory.source = path;
   TrajectoryFormat format = options.format;

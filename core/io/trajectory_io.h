@@ -39,6 +39,10 @@ struct TrajectoryFile {
 TrajectoryFile ReadTrajectoryFile(const std::filesystem::path& path,
                                   const TrajectoryReadOptions& options = {});
 
+/// As ReadTrajectoryFile, from text already in memory; `name` is used in messages.
+TrajectoryFile ParseTrajectoryText(std::string_view text, const std::filesystem::path& name,
+                                   const TrajectoryReadOptions& options = {});
+
 /// Shorthand for ReadTrajectoryFile(path, {format}).trajectory.
 Trajectory ReadTrajectory(const std::filesystem::path& path,
                           TrajectoryFormat format = TrajectoryFormat::kAuto);

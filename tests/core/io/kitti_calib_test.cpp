@@ -54,5 +54,13 @@ TEST(KittiRawCamToCam, ReadsRectifiedProjectionsAndSizes) {
   EXPECT_NEAR(half.fx, 721.5377 * 0.5, 1e-9);
 }
 
+TEST(KittiRawCamToCam, NonPositiveRectifiedSizeIsAnInputError) {
+  // Found by fuzz_calib: a negative S_rect reached a DEVO_CHECK inside PinholeCamera::Resized.
+  testing::TempDir dir;
+  const auto calib = KittiRawCamToCam::Read(
+      dir.Write("c.txt", "calib_time: x\nS_rect_03: 1242 -75\nP_rect_03: 721 0 609 0 0 721 172 0 0 0 1 0\n"));
+  EXPECT_INPUT_ERROR(calib.Camera(3, 640, 192), IoError, 2, "S_rect_03 must be two positive whole numbers");
+}
+
 }  // namespace
 }  // namespace devo
