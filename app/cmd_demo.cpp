@@ -20,7 +20,8 @@ void RegisterDemo(CLI::App& app) {
       "demo",
       "Run devo on its embedded default. For now: evaluate the bundled synthetic trajectory "
       "example (sim3 alignment), with plots and JSON");
-  cmd->add_option("--example", *example, "Folder with the example gt.txt and est.txt")->capture_default_str();
+  cmd->add_option("--example", *example, "Folder with the example gt.txt and est.txt")
+      ->capture_default_str();
   cmd->add_option("--out", *out, "Output folder")->capture_default_str();
   cmd->callback([=] {
     EvalCommandOptions o;

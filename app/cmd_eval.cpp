@@ -108,9 +108,11 @@ void RegisterEval(CLI::App& app) {
   cmd->add_option("--gt-dir", opts->gt_dir,
                   "Folder of ground truths NN.txt (or a KITTI root holding poses/NN.txt)");
   cmd->add_option("--est-dir", opts->est_dir, "Folder of estimates NN.txt, one per sequence");
-  cmd->add_option("--seqs", opts->seqs, "Sequences to evaluate with --est-dir, e.g. 09,10 (default: all)")
+  cmd->add_option("--seqs", opts->seqs,
+                  "Sequences to evaluate with --est-dir, e.g. 09,10 (default: all)")
       ->delimiter(',');
-  cmd->add_option("--name", opts->name, "Sequence name for one pair (default: the estimate's file stem)");
+  cmd->add_option("--name", opts->name,
+                  "Sequence name for one pair (default: the estimate's file stem)");
   cmd->add_option("--align", *align, "Alignment of the estimate before every metric")
       ->check(CLI::IsMember({"none", "se3", "sim3", "scale"}))
       ->capture_default_str();
@@ -124,7 +126,8 @@ void RegisterEval(CLI::App& app) {
       ->delimiter(',');
   cmd->add_option("--step-frames", opts->eval.kitti.step_frames, "Frames between segment starts")
       ->capture_default_str();
-  cmd->add_option("--rpe-delta", opts->eval.rpe_delta_frames, "RPE frame distance")->capture_default_str();
+  cmd->add_option("--rpe-delta", opts->eval.rpe_delta_frames, "RPE frame distance")
+      ->capture_default_str();
   cmd->add_option("--snippet", opts->eval.snippet_frames, "Snippet ATE length in frames")
       ->capture_default_str();
   cmd->add_option("--max-time-diff", opts->eval.max_time_diff_s,

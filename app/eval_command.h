@@ -14,7 +14,7 @@ struct EvalCommandOptions {
   std::filesystem::path gt, est;          // one pair
   std::filesystem::path gt_dir, est_dir;  // or several sequences
   std::vector<std::string> seqs;
-  std::string name;                       // sequence name for one pair (default: est stem)
+  std::string name;  // sequence name for one pair (default: est stem)
   TrajectoryFormat est_format = TrajectoryFormat::kAuto;
   TrajectoryFormat gt_format = TrajectoryFormat::kAuto;
   EvalOptions eval;

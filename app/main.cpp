@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", verbose, "Print debug messages");
   devo::app::RegisterEval(app);
   devo::app::RegisterDemo(app);
-  app.parse_complete_callback([&] { devo::log::SetLevel(verbose ? devo::log::Level::kDebug : devo::log::Level::kInfo); });
+  app.parse_complete_callback(
+      [&] { devo::log::SetLevel(verbose ? devo::log::Level::kDebug : devo::log::Level::kInfo); });
 
   try {
     app.parse(argc, argv);

@@ -18,8 +18,8 @@ std::filesystem::path Data(const char* relative) {
   return std::filesystem::path(env ? env : DEVO_SHARED_DATA) / relative;
 }
 
-const char* kGt = "kitti_gt_poses/poses/00.txt";
-const char* kEst = "reference_estimates/evo_KITTI_00/KITTI_00_ORB.txt";
+constexpr const char* kGt = "kitti_gt_poses/poses/00.txt";
+constexpr const char* kEst = "reference_estimates/evo_KITTI_00/KITTI_00_ORB.txt";
 
 bool HaveData(benchmark::State& state) {
   if (std::filesystem::exists(Data(kGt)) && std::filesystem::exists(Data(kEst))) return true;
@@ -70,7 +70,8 @@ void BM_KittiSegmentsOnly(benchmark::State& state) {
   devo::KittiMetricOptions o;
   o.precision = state.range(0) == 0 ? devo::Precision::kFloat : devo::Precision::kDouble;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(devo::ComputeSegmentErrors(gt.world_from_cam, frames, est.world_from_cam, o));
+    benchmark::DoNotOptimize(
+        devo::ComputeSegmentErrors(gt.world_from_cam, frames, est.world_from_cam, o));
   }
 }
 BENCHMARK(BM_KittiSegmentsOnly)->Arg(0)->Arg(1)->ArgName("double")->Unit(benchmark::kMillisecond);

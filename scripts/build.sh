@@ -3,6 +3,7 @@
 #   scripts/build.sh [--tests] [--bench] [extra cmake arguments]
 set -euo pipefail
 cd "$(dirname "$0")/.."
+export CCACHE_BASEDIR=$PWD  # lets clones in other folders share the cache
 tests=OFF bench=OFF extra=()
 for a in "$@"; do
   case "$a" in

@@ -1,8 +1,19 @@
 #!/usr/bin/env bash
-# Fresh machine to test report: installs what devo needs, builds it with the tests and the
-# benchmarks (so they keep compiling), and runs the whole suite.
+# Fresh machine to test report: installs what devo needs, then runs every gate:
+#   1. clang-format and clang-tidy on the C++ sources           (scripts/lint.sh)
+#   2. libFuzzer targets, 30 s each, zero crashes               (scripts/fuzz.sh 30)
+#   3. the test suite under ASan + UBSan + LeakSanitizer        (scripts/sanitize.sh)
+#   4. the test suite in the Release build (tests + benchmarks built)
+# Set DEVO_QUICK=1 to run only step 4.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+export CCACHE_BASEDIR=$PWD
 bash scripts/setup.sh
 bash scripts/build.sh --tests --bench
+if [ "${DEVO_QUICK:-0}" != 1 ]; then
+  echo "== lint";     bash scripts/lint.sh
+  echo "== fuzz";     bash scripts/fuzz.sh "${DEVO_FUZZ_SECONDS:-30}"
+  echo "== sanitize"; bash scripts/sanitize.sh | tail -n 4
+fi
+echo "== tests (Release)"
 ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 600

@@ -57,7 +57,8 @@ void Commit(const fs::path& tmp, const fs::path& path) {
 void WriteFileAtomically(const fs::path& path, std::string_view content) {
   WriteThroughTemporary(path, [&](const fs::path& tmp) {
     std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (f == nullptr) throw IoError(path, 0, std::string("cannot open for writing: ") + std::strerror(errno));
+    if (f == nullptr)
+      throw IoError(path, 0, std::string("cannot open for writing: ") + std::strerror(errno));
     const size_t written = std::fwrite(content.data(), 1, content.size(), f);
     const bool ok = written == content.size() && std::fflush(f) == 0;
     const std::string why = std::strerror(errno);

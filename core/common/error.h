@@ -58,9 +58,9 @@ class ContractError : public std::logic_error {
 
 }  // namespace devo
 
-#define DEVO_CHECK(condition, message)                                          \
-  do {                                                                          \
-    if (!(condition)) {                                                         \
-      ::devo::ThrowContractError(#condition, __FILE__, __LINE__, (message));    \
-    }                                                                           \
+#define DEVO_CHECK(condition, message)                                       \
+  do {                                                                       \
+    if (!(condition)) {                                                      \
+      ::devo::ThrowContractError(#condition, __FILE__, __LINE__, (message)); \
+    }                                                                        \
   } while (false)

@@ -78,8 +78,8 @@ std::vector<double> ParseNumbers(std::string_view text, const fs::path& path, in
   return values;
 }
 
-std::vector<double> ParseNumbersExactly(std::string_view text, size_t count,
-                                        const fs::path& path, int line) {
+std::vector<double> ParseNumbersExactly(std::string_view text, size_t count, const fs::path& path,
+                                        int line) {
   std::vector<double> values = ParseNumbers(text, path, line);
   if (values.size() != count) {
     std::ostringstream msg;

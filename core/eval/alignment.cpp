@@ -9,7 +9,8 @@ namespace {
 
 Eigen::Matrix3Xd PositionsOf(const std::vector<Pose>& poses) {
   Eigen::Matrix3Xd p(3, static_cast<Eigen::Index>(poses.size()));
-  for (size_t i = 0; i < poses.size(); ++i) p.col(static_cast<Eigen::Index>(i)) = poses[i].topRightCorner<3, 1>();
+  for (size_t i = 0; i < poses.size(); ++i)
+    p.col(static_cast<Eigen::Index>(i)) = poses[i].topRightCorner<3, 1>();
   return p;
 }
 
@@ -17,10 +18,14 @@ Eigen::Matrix3Xd PositionsOf(const std::vector<Pose>& poses) {
 
 std::string_view ToString(AlignMode mode) {
   switch (mode) {
-    case AlignMode::kNone: return "none";
-    case AlignMode::kSe3: return "se3";
-    case AlignMode::kSim3: return "sim3";
-    case AlignMode::kScale: return "scale";
+    case AlignMode::kNone:
+      return "none";
+    case AlignMode::kSe3:
+      return "se3";
+    case AlignMode::kSim3:
+      return "sim3";
+    case AlignMode::kScale:
+      return "scale";
   }
   return "?";
 }
@@ -36,10 +41,14 @@ AlignMode ParseAlignMode(std::string_view name) {
 Sim3 ComputeAlignment(const std::vector<Pose>& gt, const std::vector<Pose>& est, AlignMode mode) {
   DEVO_CHECK(gt.size() == est.size(), "alignment needs matched poses");
   switch (mode) {
-    case AlignMode::kNone: return Sim3{};
-    case AlignMode::kSe3: return AlignUmeyama(PositionsOf(est), PositionsOf(gt), false);
-    case AlignMode::kSim3: return AlignUmeyama(PositionsOf(est), PositionsOf(gt), true);
-    case AlignMode::kScale: return AlignScaleOnly(PositionsOf(est), PositionsOf(gt));
+    case AlignMode::kNone:
+      return Sim3{};
+    case AlignMode::kSe3:
+      return AlignUmeyama(PositionsOf(est), PositionsOf(gt), false);
+    case AlignMode::kSim3:
+      return AlignUmeyama(PositionsOf(est), PositionsOf(gt), true);
+    case AlignMode::kScale:
+      return AlignScaleOnly(PositionsOf(est), PositionsOf(gt));
   }
   return Sim3{};
 }

@@ -11,9 +11,12 @@ namespace devo {
 
 const char* ToString(MatchMethod method) {
   switch (method) {
-    case MatchMethod::kLine: return "line";
-    case MatchMethod::kIndex: return "index";
-    case MatchMethod::kTimestamp: return "timestamp";
+    case MatchMethod::kLine:
+      return "line";
+    case MatchMethod::kIndex:
+      return "index";
+    case MatchMethod::kTimestamp:
+      return "timestamp";
   }
   return "?";
 }

@@ -19,8 +19,8 @@ const char* ToString(MatchMethod method);
 
 struct Association {
   MatchMethod method = MatchMethod::kLine;
-  std::vector<size_t> gt;      ///< matched ground-truth pose numbers
-  std::vector<size_t> est;     ///< matched estimated pose numbers, same length
+  std::vector<size_t> gt;   ///< matched ground-truth pose numbers
+  std::vector<size_t> est;  ///< matched estimated pose numbers, same length
   /// Frame number of each pair in the evaluated sequence: the ground-truth frame (line or
   /// index), or the pair's rank for timestamp matching (where the matched ground truth is
   /// itself the sequence).

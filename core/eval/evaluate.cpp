@@ -49,12 +49,14 @@ SequenceEvaluation EvaluateSequence(const Trajectory& gt, const Trajectory& est,
   try {
     r.alignment = ComputeAlignment(r.gt_matched, est_matched, options.align);
   } catch (const DataError& e) {
-    throw IoError(est.source, 0, fmt::format("cannot align onto {}: {}", gt.source.string(), e.what()));
+    throw IoError(est.source, 0,
+                  fmt::format("cannot align onto {}: {}", gt.source.string(), e.what()));
   }
   r.est_aligned = ApplyAlignment(r.alignment, est_matched);
 
   // KITTI devkit metric: distances along the full ground truth when frames are indexed.
-  const std::vector<Pose>& gt_seq = a.method == MatchMethod::kIndex ? gt.world_from_cam : r.gt_matched;
+  const std::vector<Pose>& gt_seq =
+      a.method == MatchMethod::kIndex ? gt.world_from_cam : r.gt_matched;
   r.segments = ComputeSegmentErrors(gt_seq, a.frames, r.est_aligned, options.kitti);
   r.kitti = SummarizeSegments(r.segments, options.kitti);
   Trajectory gt_traj;
@@ -67,20 +69,25 @@ SequenceEvaluation EvaluateSequence(const Trajectory& gt, const Trajectory& est,
         JoinLengths(options.kitti.lengths_m), options.kitti.step_frames));
   }
   if (r.segments.empty()) {
-    const double shortest = *std::min_element(options.kitti.lengths_m.begin(), options.kitti.lengths_m.end());
+    const double shortest =
+        *std::min_element(options.kitti.lengths_m.begin(), options.kitti.lengths_m.end());
     r.notes.push_back(fmt::format(
         "the ground-truth path is {:.1f} m long, shorter than the shortest segment ({:g} m): no "
         "KITTI segment, so no t_err/r_err{}",
         r.gt_path_length_m, shortest,
-        options.kitti.IsStandard() ? "; --segment-lengths 10,20,30,40,50 gives a non-standard figure" : ""));
+        options.kitti.IsStandard()
+            ? "; --segment-lengths 10,20,30,40,50 gives a non-standard figure"
+            : ""));
   }
 
   r.ate = ComputeStats(AbsoluteTranslationErrors(r.gt_matched, r.est_aligned));
-  const RpeErrors rpe = RelativePoseErrors(r.gt_matched, r.est_aligned, a.frames, options.rpe_delta_frames);
+  const RpeErrors rpe =
+      RelativePoseErrors(r.gt_matched, r.est_aligned, a.frames, options.rpe_delta_frames);
   r.rpe_translation = ComputeStats(rpe.translation_m);
   r.rpe_rotation = ComputeStats(rpe.rotation_deg);
   if (rpe.translation_m.empty()) {
-    r.notes.push_back(fmt::format("no pose pair is {} frames apart: no RPE", options.rpe_delta_frames));
+    r.notes.push_back(
+        fmt::format("no pose pair is {} frames apart: no RPE", options.rpe_delta_frames));
   }
   // The snippet ATE aligns each snippet itself: it is computed on the unaligned estimate.
   r.snippet_ate = ComputeSnippetAte(r.gt_matched, est_matched, a.frames, options.snippet_frames);

@@ -56,6 +56,7 @@ std::vector<SegmentError> Compute(const std::vector<Pose>& gt, const std::vector
   const bool all_present = frames.size() == gt.size();
 
   std::vector<SegmentError> errors;
+  errors.reserve(gt.size() / static_cast<size_t>(o.step_frames) * o.lengths_m.size() + 1);
   const auto n = static_cast<int64_t>(gt.size());
   for (int64_t first = 0; first < n; first += o.step_frames) {
     const auto first_it = est_of_frame.find(first);
@@ -119,6 +120,7 @@ KittiSummary Summarize(const std::vector<SegmentError>& segments, const KittiMet
   out.segments = static_cast<int>(segments.size());
   if (segments.empty()) return out;
   std::vector<const SegmentError*> all;
+  all.reserve(segments.size());
   for (const auto& s : segments) all.push_back(&s);
   const KittiBin total = MeanOf<T>(all, 0.0);
   out.t_err_percent = total.t_err_percent;

@@ -17,8 +17,8 @@ enum class Precision { kFloat, kDouble };
 struct KittiMetricOptions {
   /// Segment lengths in metres; the devkit's 100..800 m unless the user chose others.
   std::vector<double> lengths_m = {100, 200, 300, 400, 500, 600, 700, 800};
-  int step_frames = 10;              ///< a segment starts at every step_frames-th frame
-  double frame_interval_s = 0.1;     ///< for the devkit's speed = len / (0.1 * frames)
+  int step_frames = 10;           ///< a segment starts at every step_frames-th frame
+  double frame_interval_s = 0.1;  ///< for the devkit's speed = len / (0.1 * frames)
   Precision precision = Precision::kFloat;
 
   /// True for the devkit's own lengths (figures comparable with the KITTI leaderboard).
@@ -44,8 +44,8 @@ struct KittiBin {
 
 struct KittiSummary {
   int segments = 0;
-  double t_err_percent = 0.0;       ///< meaningful only when segments > 0
-  double r_err_deg_per_100m = 0.0;  ///< meaningful only when segments > 0
+  double t_err_percent = 0.0;        ///< meaningful only when segments > 0
+  double r_err_deg_per_100m = 0.0;   ///< meaningful only when segments > 0
   std::vector<KittiBin> per_length;  ///< bins with >= 3 segments, as the devkit writes them
   std::vector<KittiBin> per_speed;   ///< 2, 4, ..., 24 m/s bins (+-2 m/s), >= 3 segments
 };

@@ -52,18 +52,21 @@ Range PaddedRange(const std::vector<double>& a, const std::vector<double>& b, do
   return {lo - pad, hi + pad};
 }
 
-void Legend(plstream& pls, const std::vector<std::string>& labels, const std::vector<PLINT>& colours) {
+void Legend(plstream& pls, const std::vector<std::string>& labels,
+            const std::vector<PLINT>& colours) {
   const PLINT n = static_cast<PLINT>(labels.size());
   std::vector<PLINT> opts(labels.size(), PL_LEGEND_LINE);
   std::vector<const char*> text;
+  text.reserve(labels.size());
   for (const auto& l : labels) text.push_back(l.c_str());
   std::vector<PLINT> styles(labels.size(), 1);
   std::vector<PLFLT> widths(labels.size(), 2.0);
   PLFLT w = 0, h = 0;
-  pls.legend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE,
-             0.02, 0.02, 0.1, 0, kBlack, 1, 0, 0, n, opts.data(), 1.0, 1.0, 2.0, 0.0,
-             colours.data(), text.data(), nullptr, nullptr, nullptr, nullptr, colours.data(),
-             styles.data(), widths.data(), nullptr, nullptr, nullptr, nullptr);
+  pls.legend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX,
+             PL_POSITION_TOP | PL_POSITION_LEFT | PL_POSITION_INSIDE, 0.02, 0.02, 0.1, 0, kBlack, 1,
+             0, 0, n, opts.data(), 1.0, 1.0, 2.0, 0.0, colours.data(), text.data(), nullptr,
+             nullptr, nullptr, nullptr, colours.data(), styles.data(), widths.data(), nullptr,
+             nullptr, nullptr, nullptr);
 }
 
 fs::path PathPlot(const fs::path& dir, const SequenceEvaluation& e) {
@@ -81,7 +84,7 @@ fs::path PathPlot(const fs::path& dir, const SequenceEvaluation& e) {
   const double half = 0.5 * std::max(rx.hi - rx.lo, rz.hi - rz.lo);
   const double cx = 0.5 * (rx.lo + rx.hi), cz = 0.5 * (rz.lo + rz.hi);
 
-  const fs::path file = dir / (e.name + "_path.png");
+  fs::path file = dir / (e.name + "_path.png");
   WriteThroughTemporary(file, [&](const fs::path& tmp) {
     auto pls = OpenPage(tmp, 800, 800);
     pls->col0(kBlack);
@@ -97,13 +100,19 @@ fs::path PathPlot(const fs::path& dir, const SequenceEvaluation& e) {
     PLFLT sx = gx.front(), sz = gz.front();
     pls->poin(1, &sx, &sz, 17);
     pls->width(1.0);
-    Legend(*pls, {"Ground truth", "Estimate", }, {kRed, kBlue});
+    Legend(*pls,
+           {
+               "Ground truth",
+               "Estimate",
+           },
+           {kRed, kBlue});
   });
   return file;
 }
 
 fs::path BinPlot(const fs::path& file, const std::string& title, const std::string& xlabel,
-                 const std::string& ylabel, const std::vector<double>& x, const std::vector<double>& y) {
+                 const std::string& ylabel, const std::vector<double>& x,
+                 const std::vector<double>& y) {
   WriteThroughTemporary(file, [&](const fs::path& tmp) {
     auto pls = OpenPage(tmp, 800, 500);
     const Range rx = PaddedRange(x, {}, 0.05);
@@ -134,8 +143,8 @@ std::vector<fs::path> WriteKittiBinPlots(const fs::path& dir, const std::string&
     }
     files.push_back(BinPlot(dir / (name + "_tl.png"), name + ": translation error",
                             "Path length [m]", "Translation error [%]", len, t));
-    files.push_back(BinPlot(dir / (name + "_rl.png"), name + ": rotation error",
-                            "Path length [m]", "Rotation error [deg/100m]", len, r));
+    files.push_back(BinPlot(dir / (name + "_rl.png"), name + ": rotation error", "Path length [m]",
+                            "Rotation error [deg/100m]", len, r));
   }
   if (!s.per_speed.empty()) {
     std::vector<double> v, t, r;
@@ -144,10 +153,10 @@ std::vector<fs::path> WriteKittiBinPlots(const fs::path& dir, const std::string&
       t.push_back(b.t_err_percent);
       r.push_back(b.r_err_deg_per_100m);
     }
-    files.push_back(BinPlot(dir / (name + "_tv.png"), name + ": translation error",
-                            "Speed [km/h]", "Translation error [%]", v, t));
-    files.push_back(BinPlot(dir / (name + "_rv.png"), name + ": rotation error",
-                            "Speed [km/h]", "Rotation error [deg/100m]", v, r));
+    files.push_back(BinPlot(dir / (name + "_tv.png"), name + ": translation error", "Speed [km/h]",
+                            "Translation error [%]", v, t));
+    files.push_back(BinPlot(dir / (name + "_rv.png"), name + ": rotation error", "Speed [km/h]",
+                            "Rotation error [deg/100m]", v, r));
   }
   return files;
 }

@@ -34,15 +34,16 @@ json Summary(const KittiSummary& s) {
 }
 
 json Stats(const ErrorStats& s, const std::string& prefix, const std::string& unit) {
-  return json{{prefix + "rmse" + unit, s.rmse}, {prefix + "mean" + unit, s.mean},
+  return json{{prefix + "rmse" + unit, s.rmse},     {prefix + "mean" + unit, s.mean},
               {prefix + "median" + unit, s.median}, {prefix + "std" + unit, s.std},
-              {prefix + "min" + unit, s.min}, {prefix + "max" + unit, s.max}};
+              {prefix + "min" + unit, s.min},       {prefix + "max" + unit, s.max}};
 }
 
 json Sequence(const SequenceEvaluation& e) {
   json rotation = json::array();
   for (int r = 0; r < 3; ++r) {
-    rotation.push_back({e.alignment.rotation(r, 0), e.alignment.rotation(r, 1), e.alignment.rotation(r, 2)});
+    rotation.push_back(
+        {e.alignment.rotation(r, 0), e.alignment.rotation(r, 1), e.alignment.rotation(r, 2)});
   }
   json kitti = Summary(e.kitti);
   kitti["standard"] = e.kitti_options.IsStandard();
@@ -70,7 +71,8 @@ json Sequence(const SequenceEvaluation& e) {
        {{"mode", std::string(ToString(e.align_mode))},
         {"scale", e.alignment.scale},
         {"rotation", rotation},
-        {"translation", {e.alignment.translation.x(), e.alignment.translation.y(), e.alignment.translation.z()}}}},
+        {"translation",
+         {e.alignment.translation.x(), e.alignment.translation.y(), e.alignment.translation.z()}}}},
       {"kitti", kitti},
       {"ate", ate},
       {"rpe", rpe},

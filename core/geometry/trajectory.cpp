@@ -13,9 +13,9 @@ Eigen::Matrix3Xd Trajectory::Positions() const {
 double Trajectory::PathLength() const {
   double length = 0.0;
   for (size_t i = 1; i < size(); ++i) {
-    length += (world_from_cam[i].topRightCorner<3, 1>() -
-               world_from_cam[i - 1].topRightCorner<3, 1>())
-                  .norm();
+    length +=
+        (world_from_cam[i].topRightCorner<3, 1>() - world_from_cam[i - 1].topRightCorner<3, 1>())
+            .norm();
   }
   return length;
 }

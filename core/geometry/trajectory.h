@@ -12,10 +12,10 @@
 namespace devo {
 
 struct Trajectory {
-  std::vector<Pose> world_from_cam;   ///< pose of each frame, p_world = T * p_cam
-  std::vector<double> timestamps_s;   ///< empty, or one per pose
-  std::vector<int64_t> frame_indices; ///< empty, or one per pose (strictly increasing)
-  std::filesystem::path source;       ///< the file it was read from, for messages (may be empty)
+  std::vector<Pose> world_from_cam;    ///< pose of each frame, p_world = T * p_cam
+  std::vector<double> timestamps_s;    ///< empty, or one per pose
+  std::vector<int64_t> frame_indices;  ///< empty, or one per pose (strictly increasing)
+  std::filesystem::path source;        ///< the file it was read from, for messages (may be empty)
 
   size_t size() const { return world_from_cam.size(); }
   bool empty() const { return world_from_cam.empty(); }

@@ -22,7 +22,7 @@ Sim3 AlignUmeyama(const Eigen::Matrix3Xd& from, const Eigen::Matrix3Xd& to, bool
   const Eigen::Matrix3d cov = to_c * from_c.transpose() / static_cast<double>(n);
 
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Vector3d d = svd.singularValues();
+  const Eigen::Vector3d& d = svd.singularValues();
   // Rank below 2 (coincident or collinear positions) leaves the rotation undetermined.
   if (!(sigma_from > 0.0) || !(d(0) > 0.0) || d(1) <= 1e-10 * d(0)) {
     throw DataError(

@@ -20,8 +20,9 @@ struct Sim3 {
 /// Umeyama alignment of `from` onto `to` (3 x n each, column i paired with column i):
 /// cross-covariance sum (to - mean_to)(from - mean_from)^T / n, SVD U D V^T,
 /// S = diag(1, 1, -1) when det(U) det(V) < 0, R = U S V^T,
-/// scale = trace(D S) / sigma_from^2 when `with_scale` (1 otherwise), t = mean_to - scale R mean_from.
-/// Throws DataError for fewer than 3 pairs or a degenerate (collinear or coincident) set.
+/// scale = trace(D S) / sigma_from^2 when `with_scale` (1 otherwise), t = mean_to - scale R
+/// mean_from. Throws DataError for fewer than 3 pairs or a degenerate (collinear or coincident)
+/// set.
 Sim3 AlignUmeyama(const Eigen::Matrix3Xd& from, const Eigen::Matrix3Xd& to, bool with_scale);
 
 /// Scale-only alignment: s = sum from.to / sum from.from (no rotation or translation).

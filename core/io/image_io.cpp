@@ -25,10 +25,16 @@ cv::Mat ReadColourImage(const fs::path& path) {
   cv::Mat image = Decode(path, cv::IMREAD_UNCHANGED);
   if (image.depth() != CV_8U) throw IoError(path, 0, "expected an 8-bit image");
   switch (image.channels()) {
-    case 1: cv::cvtColor(image, image, cv::COLOR_GRAY2BGR); break;
-    case 3: break;
-    case 4: cv::cvtColor(image, image, cv::COLOR_BGRA2BGR); break;
-    default: throw IoError(path, 0, "expected 1, 3 or 4 channels");
+    case 1:
+      cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
+      break;
+    case 3:
+      break;
+    case 4:
+      cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
+      break;
+    default:
+      throw IoError(path, 0, "expected 1, 3 or 4 channels");
   }
   return image;
 }

@@ -51,9 +51,9 @@ CalibFile CalibFile::Parse(std::string_view text, const fs::path& path,
     const std::string_view rest = std::string_view(line.text).substr(colon + 1);
     if (std::find(text_keys.begin(), text_keys.end(), key) != text_keys.end()) continue;
     if (out.rows_.count(key) != 0) {
-      throw IoError(path, line.number,
-                    fmt::format("row '{}' appears twice (first on line {})", key,
-                                out.rows_.at(key).line));
+      throw IoError(
+          path, line.number,
+          fmt::format("row '{}' appears twice (first on line {})", key, out.rows_.at(key).line));
     }
     out.rows_[key] = Row{line.number, ParseNumbers(rest, path, line.number)};
   }
@@ -69,9 +69,9 @@ const std::vector<double>& CalibFile::Values(const std::string& key, size_t coun
                   fmt::format("no {} row{}", key, why.empty() ? "" : ", needed for " + why));
   }
   if (it->second.values.size() != count) {
-    throw IoError(path_, it->second.line,
-                  fmt::format("row {} has {} numbers, expected {}", key, it->second.values.size(),
-                              count));
+    throw IoError(
+        path_, it->second.line,
+        fmt::format("row {} has {} numbers, expected {}", key, it->second.values.size(), count));
   }
   return it->second.values;
 }
@@ -85,7 +85,7 @@ Matrix34d CalibFile::Matrix34(const std::string& key, const std::string& why) co
   const std::vector<double>& v = Values(key, 12, why);
   Matrix34d m;
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<size_t>(r * 4 + c)];
+    for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<size_t>(r) * 4 + static_cast<size_t>(c)];
   }
   return m;
 }
@@ -105,11 +105,12 @@ bool KittiOdometryCalib::HasProjection(int camera) const {
 
 Matrix34d KittiOdometryCalib::Projection(int camera) const {
   CheckCamera(camera);
-  const Matrix34d p =
-      file_.Matrix34("P" + std::to_string(camera), fmt::format("camera {}", camera));
+  const std::string key = "P" + std::to_string(camera);
+  Matrix34d p = file_.Matrix34(key, fmt::format("camera {}", camera));
   if (!(p(0, 0) > 0.0) || !(p(1, 1) > 0.0) || std::abs(p(2, 2) - 1.0) > 1e-6) {
-    throw IoError(file_.path(), 0,
-                  fmt::format("P{} is not a rectified projection (fx, fy > 0, P[2][2] = 1)", camera));
+    throw IoError(
+        file_.path(), file_.Line(key),
+        fmt::format("P{} is not a rectified projection (fx, fy > 0, P[2][2] = 1)", camera));
   }
   return p;
 }

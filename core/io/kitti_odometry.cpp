@@ -25,7 +25,8 @@ bool LooksLikeSequenceDir(const fs::path& dir) {
 std::vector<fs::path> ListPngs(const fs::path& dir) {
   std::vector<fs::path> files;
   for (const auto& entry : fs::directory_iterator(dir)) {
-    if (entry.is_regular_file() && entry.path().extension() == ".png") files.push_back(entry.path());
+    if (entry.is_regular_file() && entry.path().extension() == ".png")
+      files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
   return files;
@@ -57,7 +58,8 @@ KittiOdometrySequence KittiOdometrySequence::Open(const fs::path& path,
   std::error_code ec;
   if (!fs::is_directory(path, ec)) throw IoError(path, 0, "sequence folder not found");
   if (options.camera < 0 || options.camera > 3) {
-    throw ConfigError("--camera", 0, fmt::format("KITTI camera must be 0-3, got {}", options.camera));
+    throw ConfigError("--camera", 0,
+                      fmt::format("KITTI camera must be 0-3, got {}", options.camera));
   }
   KittiOdometrySequence seq;
   if (!sequence_id.empty() && fs::is_directory(path / "sequences" / sequence_id, ec)) {

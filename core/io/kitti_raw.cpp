@@ -58,7 +58,8 @@ std::vector<KittiRawFrameRef> ParseSplitText(std::string_view text, const fs::pa
 KittiRawDrive KittiRawDrive::Open(const fs::path& drive_dir, int camera) {
   std::error_code ec;
   if (camera != 2 && camera != 3) {
-    throw ConfigError("camera", 0, fmt::format("KITTI raw colour camera must be 2 or 3, got {}", camera));
+    throw ConfigError("camera", 0,
+                      fmt::format("KITTI raw colour camera must be 2 or 3, got {}", camera));
   }
   if (!fs::is_directory(drive_dir, ec)) throw IoError(drive_dir, 0, "drive folder not found");
   KittiRawDrive drive;
@@ -81,7 +82,8 @@ KittiRawDrive KittiRawDrive::Open(const fs::path& drive_dir, int camera) {
 }
 
 fs::path KittiRawDrive::ImagePath(int frame) const {
-  return drive_dir_ / fmt::format("image_0{}", camera_index_) / "data" / fmt::format("{:010d}.png", frame);
+  return drive_dir_ / fmt::format("image_0{}", camera_index_) / "data" /
+         fmt::format("{:010d}.png", frame);
 }
 
 std::optional<fs::path> KittiRawDrive::DepthPath(int frame) const {
@@ -97,10 +99,11 @@ std::optional<fs::path> KittiRawDrive::DepthPath(int frame) const {
 
 cv::Mat KittiRawDrive::LoadImage(int frame) const {
   const fs::path path = ImagePath(frame);
-  const cv::Mat image = ReadColourImage(path);
+  cv::Mat image = ReadColourImage(path);
   if (image.cols != camera_.width || image.rows != camera_.height) {
-    throw IoError(path, 0, fmt::format("frame {} is {}x{}, the drive's first frame is {}x{}", frame,
-                                       image.cols, image.rows, camera_.width, camera_.height));
+    throw IoError(path, 0,
+                  fmt::format("frame {} is {}x{}, the drive's first frame is {}x{}", frame,
+                              image.cols, image.rows, camera_.width, camera_.height));
   }
   return image;
 }
@@ -108,13 +111,15 @@ cv::Mat KittiRawDrive::LoadImage(int frame) const {
 cv::Mat KittiRawDrive::LoadDepth(int frame) const {
   const std::optional<fs::path> path = DepthPath(frame);
   if (!path) {
-    throw IoError(drive_dir_ / "proj_depth", 0,
-                  fmt::format("no projected depth for frame {} of camera {}", frame, camera_index_));
+    throw IoError(
+        drive_dir_ / "proj_depth", 0,
+        fmt::format("no projected depth for frame {} of camera {}", frame, camera_index_));
   }
   cv::Mat depth = ReadDepthPng(*path);
   if (depth.cols != camera_.width || depth.rows != camera_.height) {
-    throw IoError(*path, 0, fmt::format("depth is {}x{}, the images are {}x{}", depth.cols,
-                                        depth.rows, camera_.width, camera_.height));
+    throw IoError(*path, 0,
+                  fmt::format("depth is {}x{}, the images are {}x{}", depth.cols, depth.rows,
+                              camera_.width, camera_.height));
   }
   return depth;
 }

@@ -27,7 +27,8 @@ struct KittiRawFrameRef {
 /// Reads a split file. Throws IoError(path, line) on a malformed line.
 std::vector<KittiRawFrameRef> ReadSplitFile(const std::filesystem::path& path);
 /// As ReadSplitFile, from text in memory; `name` is used in messages.
-std::vector<KittiRawFrameRef> ParseSplitText(std::string_view text, const std::filesystem::path& name);
+std::vector<KittiRawFrameRef> ParseSplitText(std::string_view text,
+                                             const std::filesystem::path& name);
 
 class KittiRawDrive {
  public:

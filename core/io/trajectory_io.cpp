@@ -17,24 +17,32 @@ namespace {
 
 size_t ValuesPerLine(TrajectoryFormat format) {
   switch (format) {
-    case TrajectoryFormat::kKitti: return 12;
-    case TrajectoryFormat::kKittiIndexed: return 13;
-    case TrajectoryFormat::kTum: return 8;
-    case TrajectoryFormat::kAuto: break;
+    case TrajectoryFormat::kKitti:
+      return 12;
+    case TrajectoryFormat::kKittiIndexed:
+      return 13;
+    case TrajectoryFormat::kTum:
+      return 8;
+    case TrajectoryFormat::kAuto:
+      break;
   }
   return 0;
 }
 
 TrajectoryFormat DetectFormat(size_t count, const fs::path& path, int line) {
   switch (count) {
-    case 12: return TrajectoryFormat::kKitti;
-    case 13: return TrajectoryFormat::kKittiIndexed;
-    case 8: return TrajectoryFormat::kTum;
-    default: break;
+    case 12:
+      return TrajectoryFormat::kKitti;
+    case 13:
+      return TrajectoryFormat::kKittiIndexed;
+    case 8:
+      return TrajectoryFormat::kTum;
+    default:
+      break;
   }
-  throw IoError(path, line,
-                fmt::format("expected 12 (KITTI), 13 (indexed KITTI) or 8 (TUM) numbers, found {}",
-                            count));
+  throw IoError(
+      path, line,
+      fmt::format("expected 12 (KITTI), 13 (indexed KITTI) or 8 (TUM) numbers, found {}", count));
 }
 
 Pose PoseFromRowMajor(const double* v) {
@@ -58,10 +66,14 @@ Pose PoseFromTum(const std::vector<double>& v, const fs::path& path, int line) {
 
 std::string_view ToString(TrajectoryFormat format) {
   switch (format) {
-    case TrajectoryFormat::kAuto: return "auto";
-    case TrajectoryFormat::kKitti: return "kitti";
-    case TrajectoryFormat::kKittiIndexed: return "kitti-indexed";
-    case TrajectoryFormat::kTum: return "tum";
+    case TrajectoryFormat::kAuto:
+      return "auto";
+    case TrajectoryFormat::kKitti:
+      return "kitti";
+    case TrajectoryFormat::kKittiIndexed:
+      return "kitti-indexed";
+    case TrajectoryFormat::kTum:
+      return "tum";
   }
   return "?";
 }
@@ -71,9 +83,9 @@ TrajectoryFormat ParseTrajectoryFormat(std::string_view name) {
                        TrajectoryFormat::kKittiIndexed, TrajectoryFormat::kTum}) {
     if (ToString(f) == name) return f;
   }
-  throw ConfigError("--format", 0,
-                    fmt::format("unknown trajectory format '{}' (auto, kitti, kitti-indexed, tum)",
-                                name));
+  throw ConfigError(
+      "--format", 0,
+      fmt::format("unknown trajectory format '{}' (auto, kitti, kitti-indexed, tum)", name));
 }
 
 TrajectoryFile ReadTrajectoryFile(const fs::path& path, const TrajectoryReadOptions& options) {
@@ -171,19 +183,20 @@ std::string FormatTrajectory(const Trajectory& trajectory, TrajectoryFormat form
     const Pose& p = trajectory.world_from_cam[i];
     if (format == TrajectoryFormat::kTum) {
       Eigen::Quaterniond q(NearestRotation(p.topLeftCorner<3, 3>()));
-      fmt::format_to(std::back_inserter(buf), "{:.9f} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e}\n",
-                     trajectory.timestamps_s[i], p(0, 3), p(1, 3), p(2, 3), q.x(), q.y(), q.z(),
-                     q.w());
+      fmt::format_to(
+          std::back_inserter(buf), "{:.9f} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e}\n",
+          trajectory.timestamps_s[i], p(0, 3), p(1, 3), p(2, 3), q.x(), q.y(), q.z(), q.w());
       continue;
     }
     if (format == TrajectoryFormat::kKittiIndexed) {
-      const int64_t id = trajectory.has_frame_indices() ? trajectory.frame_indices[i]
-                                                        : static_cast<int64_t>(i);
+      const int64_t id =
+          trajectory.has_frame_indices() ? trajectory.frame_indices[i] : static_cast<int64_t>(i);
       fmt::format_to(std::back_inserter(buf), "{} ", id);
     }
     for (int r = 0; r < 3; ++r) {
       for (int c = 0; c < 4; ++c) {
-        fmt::format_to(std::back_inserter(buf), "{:.9e}{}", p(r, c), (r == 2 && c == 3) ? '\n' : ' ');
+        fmt::format_to(std::back_inserter(buf), "{:.9e}{}", p(r, c),
+                       (r == 2 && c == 3) ? '\n' : ' ');
       }
     }
   }

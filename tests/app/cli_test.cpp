@@ -53,7 +53,8 @@ TEST(Cli, VersionAndHelp) {
 
 class CliBadInput : public ::testing::Test {
  protected:
-  Result Eval(const std::string& gt_text, const std::string& est_text, const std::string& extra = "") {
+  Result Eval(const std::string& gt_text, const std::string& est_text,
+              const std::string& extra = "") {
     const auto gt = dir_.Write("gt.txt", gt_text);
     const auto est = dir_.Write("est.txt", est_text);
     return Devo("eval --gt " + gt.string() + " --est " + est.string() + " " + extra);
@@ -69,15 +70,20 @@ class CliBadInput : public ::testing::Test {
 
 TEST_F(CliBadInput, EachBadInputIsOneLineAndExitCode2) {
   const std::string good = Straight(20, 1.0);
-  ExpectError(Eval(good, Straight(19, 1.0) + "1 0 0 0 0 1 0 0 0 0 1\n"), "est.txt:20: expected 12 numbers (kitti format), found 11");
-  ExpectError(Eval(good, Line12(0) + "1 0 0 0 0 1 0 0 0 0 1 zz\n"), "est.txt:2: 'zz' is not a number");
-  ExpectError(Eval(good, Line12(0) + "1 0 0 0 0 1 0 0 0 0 1 nan\n"), "est.txt:2: value 'nan' is not finite");
-  ExpectError(Eval(good, Line12(0) + "1 0 0 0 0 1 0 0 0 0 1 -inf\n"), "est.txt:2: value '-inf' is not finite");
+  ExpectError(Eval(good, Straight(19, 1.0) + "1 0 0 0 0 1 0 0 0 0 1\n"),
+              "est.txt:20: expected 12 numbers (kitti format), found 11");
+  ExpectError(Eval(good, Line12(0) + "1 0 0 0 0 1 0 0 0 0 1 zz\n"),
+              "est.txt:2: 'zz' is not a number");
+  ExpectError(Eval(good, Line12(0) + "1 0 0 0 0 1 0 0 0 0 1 nan\n"),
+              "est.txt:2: value 'nan' is not finite");
+  ExpectError(Eval(good, Line12(0) + "1 0 0 0 0 1 0 0 0 0 1 -inf\n"),
+              "est.txt:2: value '-inf' is not finite");
   ExpectError(Eval("", good), "gt.txt: no poses in file");
   ExpectError(Eval(good, Straight(19, 1.0)), "est.txt: 19 poses, but the ground truth");
   ExpectError(Eval(good, good, "--align se3"), "degenerate alignment");
-  ExpectError(Devo("eval --gt " + (dir_ / "nope.txt").string() + " --est " + (dir_ / "nope.txt").string()),
-              "nope.txt: file not found");
+  ExpectError(
+      Devo("eval --gt " + (dir_ / "nope.txt").string() + " --est " + (dir_ / "nope.txt").string()),
+      "nope.txt: file not found");
   ExpectError(Eval(good, good, "--align affine"), "--align");
   ExpectError(Eval(good, good, "--segment-lengths 10,-5"), "--segment-lengths");
 }
@@ -92,8 +98,8 @@ TEST_F(CliBadInput, OffOrthonormalRotationIsOnlyAWarning) {
 TEST_F(CliBadInput, JsonHasTheStableKeysAndNullsWithoutSegments) {
   const auto gt = dir_.Write("gt.txt", Straight(60, 1.0));
   const auto est = dir_.Write("est.txt", Straight(60, 1.02));
-  const Result r = Devo("eval -q --gt " + gt.string() + " --est " + est.string() + " --align scale --json " +
-                        (dir_ / "e.json").string());
+  const Result r = Devo("eval -q --gt " + gt.string() + " --est " + est.string() +
+                        " --align scale --json " + (dir_ / "e.json").string());
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream in(dir_ / "e.json");
   const auto j = nlohmann::json::parse(in);
@@ -103,19 +109,22 @@ TEST_F(CliBadInput, JsonHasTheStableKeysAndNullsWithoutSegments) {
   EXPECT_TRUE(j["kitti"]["t_err_percent"].is_null());
   EXPECT_TRUE(j["kitti"]["r_err_deg_per_100m"].is_null());
   EXPECT_EQ(j["kitti"]["segments"], 0);
-  for (const char* k : {"rmse_m", "mean_m", "median_m", "max_m"}) EXPECT_TRUE(j["ate"].contains(k)) << k;
-  for (const char* k : {"delta_frames", "trans_rmse_m", "rot_rmse_deg"}) EXPECT_TRUE(j["rpe"].contains(k)) << k;
+  for (const char* k : {"rmse_m", "mean_m", "median_m", "max_m"})
+    EXPECT_TRUE(j["ate"].contains(k)) << k;
+  for (const char* k : {"delta_frames", "trans_rmse_m", "rot_rmse_deg"})
+    EXPECT_TRUE(j["rpe"].contains(k)) << k;
   EXPECT_LT(j["ate"]["rmse_m"].get<double>(), 1e-9);
 
   // Short segments on request, labelled as non-standard.
-  const Result s = Devo("eval --gt " + gt.string() + " --est " + est.string() + " --segment-lengths 10,20 --json " +
-                        (dir_ / "s.json").string());
+  const Result s = Devo("eval --gt " + gt.string() + " --est " + est.string() +
+                        " --segment-lengths 10,20 --json " + (dir_ / "s.json").string());
   ASSERT_EQ(s.code, 0) << s.output;
   EXPECT_NE(s.output.find("NON-STANDARD"), std::string::npos);
   std::ifstream sin(dir_ / "s.json");
   const auto sj = nlohmann::json::parse(sin);
   EXPECT_FALSE(sj["kitti"]["standard"].get<bool>());
-  // 5 segments of 10 m at 2 % x 11/10 and 4 of 20 m at 2 % x 21/20 (hand-worked as in the unit test).
+  // 5 segments of 10 m at 2 % x 11/10 and 4 of 20 m at 2 % x 21/20 (hand-worked as in the unit
+  // test).
   EXPECT_NEAR(sj["kitti"]["t_err_percent"].get<double>(), (5 * 2.2 + 4 * 2.1) / 9.0, 1e-3);
 }
 
@@ -133,9 +142,9 @@ TEST(Cli, SeveralSequencesGiveOnePooledFigure) {
       for (int i = 0; i < 12; ++i) out << v[i] << (i == 11 ? '\n' : ' ');
     }
   }
-  const Result r = Devo("eval --gt-dir " + testing::SharedData("kitti_gt_poses").string() + " --est-dir " +
-                        dir.path().string() + " --seqs 03,04 --json " + (dir / "multi.json").string() + " --plot " +
-                        (dir / "plots").string());
+  const Result r = Devo("eval --gt-dir " + testing::SharedData("kitti_gt_poses").string() +
+                        " --est-dir " + dir.path().string() + " --seqs 03,04 --json " +
+                        (dir / "multi.json").string() + " --plot " + (dir / "plots").string());
   ASSERT_EQ(r.code, 0) << r.output;
   std::ifstream in(dir / "multi.json");
   const auto j = nlohmann::json::parse(in);

@@ -15,10 +15,10 @@ inline std::filesystem::path SharedData(const std::string& relative) {
 
 }  // namespace devo::testing
 
-#define DEVO_REQUIRE_SHARED(relative)                                                       \
-  do {                                                                                      \
-    if (!std::filesystem::exists(::devo::testing::SharedData(relative))) {                  \
-      GTEST_SKIP() << "fixture " << ::devo::testing::SharedData(relative)                   \
+#define DEVO_REQUIRE_SHARED(relative)                                                         \
+  do {                                                                                        \
+    if (!std::filesystem::exists(::devo::testing::SharedData(relative))) {                    \
+      GTEST_SKIP() << "fixture " << ::devo::testing::SharedData(relative)                     \
                    << " is absent (real KITTI data lives in ../shared/data beside the repo)"; \
-    }                                                                                       \
+    }                                                                                         \
   } while (false)

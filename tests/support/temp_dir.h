@@ -31,7 +31,7 @@ class TempDir {
 
   /// Writes `content` to `name` inside the folder and returns the path.
   std::filesystem::path Write(const std::string& name, const std::string& content) const {
-    const auto p = path_ / name;
+    auto p = path_ / name;
     std::filesystem::create_directories(p.parent_path());
     std::ofstream(p, std::ios::binary) << content;
     return p;

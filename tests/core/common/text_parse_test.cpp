@@ -19,7 +19,8 @@ TEST(ParseNumbers, ParsesExponentsSignsAndSpacing) {
 }
 
 TEST(ParseNumbers, RejectsNonNumbersNanAndInfWithFileAndLine) {
-  EXPECT_INPUT_ERROR(ParseNumbers("1 2 x3", "poses.txt", 7), IoError, 7, "poses.txt:7: 'x3' is not a number");
+  EXPECT_INPUT_ERROR(ParseNumbers("1 2 x3", "poses.txt", 7), IoError, 7,
+                     "poses.txt:7: 'x3' is not a number");
   EXPECT_INPUT_ERROR(ParseNumbers("1 nan", "poses.txt", 3), IoError, 3, "not finite");
   EXPECT_INPUT_ERROR(ParseNumbers("inf 1", "poses.txt", 4), IoError, 4, "not finite");
   EXPECT_INPUT_ERROR(ParseNumbers("-INF", "poses.txt", 5), IoError, 5, "not finite");
@@ -29,7 +30,8 @@ TEST(ParseNumbers, RejectsNonNumbersNanAndInfWithFileAndLine) {
 
 TEST(ParseNumbers, ExactCountIsEnforced) {
   EXPECT_EQ(ParseNumbersExactly("1 2 3", 3, "f", 1).size(), 3u);
-  EXPECT_INPUT_ERROR(ParseNumbersExactly("1 2", 3, "f.txt", 12), IoError, 12, "expected 3 numbers, found 2");
+  EXPECT_INPUT_ERROR(ParseNumbersExactly("1 2", 3, "f.txt", 12), IoError, 12,
+                     "expected 3 numbers, found 2");
 }
 
 TEST(ReadTextLines, NumbersLinesAndStripsCarriageReturns) {

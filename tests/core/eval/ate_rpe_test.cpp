@@ -40,8 +40,10 @@ TEST(Rpe, OnePerturbedStepShowsUpInTwoPairs) {
   const auto gt = Circle(20);
   auto est = gt;
   // Frame 10 is shifted by 0.3 m along x of the world and rotated 1 deg about its own z.
-  est[10] = MakePose(gt[10].topLeftCorner<3, 3>() * Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
-                     gt[10].topRightCorner<3, 1>() + Eigen::Vector3d(0.3, 0, 0));
+  est[10] =
+      MakePose(gt[10].topLeftCorner<3, 3>() *
+                   Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix(),
+               gt[10].topRightCorner<3, 1>() + Eigen::Vector3d(0.3, 0, 0));
   const RpeErrors rpe = RelativePoseErrors(gt, est, Frames(20), 1);
   ASSERT_EQ(rpe.translation_m.size(), 19u);
   for (size_t i = 0; i < 19; ++i) {

@@ -36,9 +36,11 @@ Trajectory Noisy(const Trajectory& gt, unsigned seed) {
     if (i > 0) {
       const Pose rel = InverseRigid(gt.world_from_cam[i - 1]) * gt.world_from_cam[i];
       const Eigen::Matrix3d dr =
-          Eigen::AngleAxisd(0.002 * n(rng), Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized()).toRotationMatrix();
-      pose = pose * MakePose(rel.topLeftCorner<3, 3>() * dr, 1.02 * rel.topRightCorner<3, 1>() +
-                                                              0.01 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+          Eigen::AngleAxisd(0.002 * n(rng), Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized())
+              .toRotationMatrix();
+      pose = pose * MakePose(rel.topLeftCorner<3, 3>() * dr,
+                             1.02 * rel.topRightCorner<3, 1>() +
+                                 0.01 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
     }
     est.world_from_cam.push_back(pose);
   }
@@ -48,7 +50,8 @@ Trajectory Noisy(const Trajectory& gt, unsigned seed) {
 Trajectory Transformed(const Trajectory& t, const Sim3& s) {
   Trajectory out = t;
   for (auto& p : out.world_from_cam) {
-    p = MakePose(s.rotation * p.topLeftCorner<3, 3>(), s * Eigen::Vector3d(p.topRightCorner<3, 1>()));
+    p = MakePose(s.rotation * p.topLeftCorner<3, 3>(),
+                 s * Eigen::Vector3d(p.topRightCorner<3, 1>()));
   }
   return out;
 }
@@ -56,7 +59,8 @@ Trajectory Transformed(const Trajectory& t, const Sim3& s) {
 Sim3 SomeSim3(double scale) {
   Sim3 s;
   s.scale = scale;
-  s.rotation = Eigen::AngleAxisd(0.8, Eigen::Vector3d(0.2, 1, -0.3).normalized()).toRotationMatrix();
+  s.rotation =
+      Eigen::AngleAxisd(0.8, Eigen::Vector3d(0.2, 1, -0.3).normalized()).toRotationMatrix();
   s.translation = Eigen::Vector3d(12, -3, 40);
   return s;
 }
@@ -120,8 +124,9 @@ TEST(Evaluate, PooledFigureIsWeightedBySegmentCount) {
   ASSERT_NE(a.kitti.segments, b.kitti.segments);
   const KittiSummary pooled = PoolKitti({a, b}, {});
   EXPECT_EQ(pooled.segments, a.kitti.segments + b.kitti.segments);
-  const double weighted = (a.kitti.t_err_percent * a.kitti.segments + b.kitti.t_err_percent * b.kitti.segments) /
-                          (a.kitti.segments + b.kitti.segments);
+  const double weighted =
+      (a.kitti.t_err_percent * a.kitti.segments + b.kitti.t_err_percent * b.kitti.segments) /
+      (a.kitti.segments + b.kitti.segments);
   EXPECT_NEAR(pooled.t_err_percent, weighted, 1e-4);
 }
 
@@ -143,10 +148,12 @@ TEST(Evaluate, LengthMismatchAndDegenerateAlignmentNameTheEstimate) {
   Trajectory est = gt;
   est.source = "est.txt";
   est.world_from_cam.pop_back();
-  EXPECT_INPUT_ERROR(EvaluateSequence(gt, est, {}, "x"), IoError, 0, "est.txt: 49 poses, but the ground truth gt.txt has 50");
+  EXPECT_INPUT_ERROR(EvaluateSequence(gt, est, {}, "x"), IoError, 0,
+                     "est.txt: 49 poses, but the ground truth gt.txt has 50");
   Trajectory line;
   line.source = "line.txt";
-  for (int i = 0; i < 50; ++i) line.world_from_cam.push_back(MakePose(Eigen::Matrix3d::Identity(), {0, 0, double(i)}));
+  for (int i = 0; i < 50; ++i)
+    line.world_from_cam.push_back(MakePose(Eigen::Matrix3d::Identity(), {0, 0, double(i)}));
   EvalOptions o;
   o.align = AlignMode::kSe3;
   EXPECT_INPUT_ERROR(EvaluateSequence(line, line, o, "x"), IoError, 0, "degenerate alignment");

@@ -10,7 +10,9 @@ namespace {
 
 std::vector<Pose> StraightLine(int n, double step_m) {
   std::vector<Pose> poses;
-  for (int i = 0; i < n; ++i) poses.push_back(MakePose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, step_m * i)));
+  poses.reserve(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i)
+    poses.push_back(MakePose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, step_m * i)));
   return poses;
 }
 
@@ -61,7 +63,9 @@ TEST(KittiMetric, FourPoseSquareHandWorked) {
   std::vector<Pose> est = gt;
   // The estimate's last corner is 10 m too far and yawed by 2 degrees:
   // E = inv(est_rel) gt_rel has |t| = |R^T (0, 0, -10)| = 10 and angle 2 deg.
-  est[3] = MakePose(Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix(), {0, 0, 110});
+  est[3] =
+      MakePose(Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix(),
+               {0, 0, 110});
   const auto segments = ComputeSegmentErrors(gt, AllFrames(4), est, {});
   ASSERT_EQ(segments.size(), 2u);
   EXPECT_EQ(segments[0].last_frame, 2);
@@ -99,7 +103,8 @@ TEST(KittiMetric, MissingFramesUseTheNextPresentFrame) {
   for (const auto& s : segments) {
     EXPECT_EQ(s.last_frame % 2, 0);
     EXPECT_EQ(s.first_frame % 10, 0);
-    EXPECT_NEAR(s.t_err_m_per_m, 0.01 * static_cast<double>(s.last_frame - s.first_frame) / s.length_m, 1e-6);
+    EXPECT_NEAR(s.t_err_m_per_m,
+                0.01 * static_cast<double>(s.last_frame - s.first_frame) / s.length_m, 1e-6);
   }
 }
 

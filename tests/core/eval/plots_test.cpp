@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "tests/support/temp_dir.h"
 
@@ -15,8 +15,10 @@ TEST(Plots, WritesDecodablePngsWithBothPaths) {
   Trajectory gt, est;
   for (int i = 0; i < 1200; ++i) {
     const double a = i * 0.004;
-    gt.world_from_cam.push_back(MakePose(Eigen::Matrix3d::Identity(), {200 * std::sin(a), 0, 200 * (1 - std::cos(a))}));
-    est.world_from_cam.push_back(MakePose(Eigen::Matrix3d::Identity(), {205 * std::sin(a), 0, 190 * (1 - std::cos(a))}));
+    gt.world_from_cam.push_back(
+        MakePose(Eigen::Matrix3d::Identity(), {200 * std::sin(a), 0, 200 * (1 - std::cos(a))}));
+    est.world_from_cam.push_back(
+        MakePose(Eigen::Matrix3d::Identity(), {205 * std::sin(a), 0, 190 * (1 - std::cos(a))}));
   }
   const auto e = EvaluateSequence(gt, est, {}, "09");
   testing::TempDir dir;

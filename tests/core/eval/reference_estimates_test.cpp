@@ -13,13 +13,14 @@
 namespace devo {
 namespace {
 
-const char* kGt00 = "kitti_gt_poses/poses/00.txt";
+constexpr const char* kGt00 = "kitti_gt_poses/poses/00.txt";
 
-std::optional<nlohmann::json> RunNumpy(const std::string& gt, const std::string& est, const std::string& align,
-                                       const std::string& precision) {
+std::optional<nlohmann::json> RunNumpy(const std::string& gt, const std::string& est,
+                                       const std::string& align, const std::string& precision) {
   if (std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") != 0) return std::nullopt;
-  const std::string cmd = std::string("/usr/bin/python3 ") + DEVO_SOURCE_DIR + "/tools/traj_eval_numpy.py '" + gt +
-                          "' '" + est + "' --align " + align + " --precision " + precision;
+  const std::string cmd = std::string("/usr/bin/python3 ") + DEVO_SOURCE_DIR +
+                          "/tools/traj_eval_numpy.py '" + gt + "' '" + est + "' --align " + align +
+                          " --precision " + precision;
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
   std::string out;
   char buf[4096];
@@ -52,12 +53,15 @@ TEST_P(ReferenceEstimates, MatchTheIndependentNumpyImplementation) {
   EXPECT_NEAR(r.kitti.t_err_percent / rd.kitti.t_err_percent, 1.0, 1e-4);
   EXPECT_NEAR(r.kitti.r_err_deg_per_100m / rd.kitti.r_err_deg_per_100m, 1.0, 1e-4);
 
-  const auto np = RunNumpy(testing::SharedData(kGt00).string(), testing::SharedData(est_rel).string(), align, "float");
-  if (!np) GTEST_SKIP() << "/usr/bin/python3 with numpy is absent: the cross-check with NumPy did not run";
+  const auto np = RunNumpy(testing::SharedData(kGt00).string(),
+                           testing::SharedData(est_rel).string(), align, "float");
+  if (!np)
+    GTEST_SKIP() << "/usr/bin/python3 with numpy is absent: the cross-check with NumPy did not run";
   const auto& j = *np;
   EXPECT_EQ(j["kitti"]["segments"].get<int>(), r.kitti.segments);
   EXPECT_NEAR(j["kitti"]["t_err_percent"].get<double>() / r.kitti.t_err_percent, 1.0, 2e-6);
-  EXPECT_NEAR(j["kitti"]["r_err_deg_per_100m"].get<double>() / r.kitti.r_err_deg_per_100m, 1.0, 2e-5);
+  EXPECT_NEAR(j["kitti"]["r_err_deg_per_100m"].get<double>() / r.kitti.r_err_deg_per_100m, 1.0,
+              2e-5);
   EXPECT_NEAR(j["alignment"]["scale"].get<double>(), r.alignment.scale, 1e-9);
   EXPECT_NEAR(j["ate"]["rmse_m"].get<double>(), r.ate.rmse, 1e-9);
   EXPECT_NEAR(j["ate"]["median_m"].get<double>(), r.ate.median, 1e-9);

@@ -27,8 +27,9 @@ TEST(Se3, SmallAngleSurvivesRoundedRotationBlocks) {
 }
 
 TEST(Se3, InverseRigidIsTheInverse) {
-  const Pose t = MakePose(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix(),
-                          Eigen::Vector3d(4, -5, 6));
+  const Pose t =
+      MakePose(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix(),
+               Eigen::Vector3d(4, -5, 6));
   EXPECT_TRUE((InverseRigid(t) * t).isApprox(Pose::Identity(), 1e-12));
   EXPECT_TRUE(InverseRigid(t).isApprox(t.inverse(), 1e-12));
 }

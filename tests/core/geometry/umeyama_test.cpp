@@ -20,7 +20,8 @@ Eigen::Matrix3Xd RandomPoints(int n, unsigned seed) {
 
 TEST(Umeyama, RecoversAnExactSimilarity) {
   const Eigen::Matrix3Xd x = RandomPoints(50, 1);
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, -1, 0.2).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d r =
+      Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, -1, 0.2).normalized()).toRotationMatrix();
   const Eigen::Vector3d t(5, -7, 2);
   const double s = 0.37;
   const Eigen::Matrix3Xd y = ((s * r * x).colwise() + t).eval();

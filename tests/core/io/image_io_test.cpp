@@ -14,7 +14,8 @@ namespace {
 TEST(DepthPng, RoundTripIsExactToOne256thMetre) {
   testing::TempDir dir;
   cv::Mat depth(4, 5, CV_32FC1);
-  for (int i = 0; i < depth.rows * depth.cols; ++i) depth.at<float>(i) = 0.5f + 3.37f * static_cast<float>(i);
+  for (int i = 0; i < depth.rows * depth.cols; ++i)
+    depth.at<float>(i) = 0.5f + 3.37f * static_cast<float>(i);
   depth.at<float>(0) = 0.0f;
   depth.at<float>(1) = std::nanf("");
   depth.at<float>(2) = -3.0f;
@@ -28,7 +29,8 @@ TEST(DepthPng, RoundTripIsExactToOne256thMetre) {
   EXPECT_EQ(back.at<float>(1), 0.0f);
   EXPECT_EQ(back.at<float>(2), 0.0f);
   EXPECT_FLOAT_EQ(back.at<float>(3), 65535.0f / 256.0f);
-  for (int i = 4; i < depth.rows * depth.cols; ++i) EXPECT_NEAR(back.at<float>(i), depth.at<float>(i), 0.5 / 256);
+  for (int i = 4; i < depth.rows * depth.cols; ++i)
+    EXPECT_NEAR(back.at<float>(i), depth.at<float>(i), 0.5 / 256);
 }
 
 TEST(DepthPng, EightBitOrMissingFilesAreErrors) {

@@ -41,7 +41,8 @@ TEST(KittiOdometry, OpensTheRealExcerptFromItsRootWithGreyFallback) {
 
 TEST(KittiOdometry, OpensASequenceFolderDirectlyAndFindsGroundTruth) {
   DEVO_REQUIRE_SHARED(kExcerpt);
-  const auto seq = KittiOdometrySequence::Open(testing::SharedData(kExcerpt) / "sequences/06", "", {1, true});
+  const auto seq =
+      KittiOdometrySequence::Open(testing::SharedData(kExcerpt) / "sequences/06", "", {1, true});
   EXPECT_EQ(seq.id(), "06");
   EXPECT_EQ(seq.camera_index(), 1);
   EXPECT_TRUE(seq.GroundTruthPath().has_value());
@@ -49,8 +50,8 @@ TEST(KittiOdometry, OpensASequenceFolderDirectlyAndFindsGroundTruth) {
 
 TEST(KittiOdometry, WithoutFallbackAMissingColourFolderIsAnError) {
   DEVO_REQUIRE_SHARED(kExcerpt);
-  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(testing::SharedData(kExcerpt), "06", {2, false}), IoError, 0,
-                     "image folder not found");
+  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(testing::SharedData(kExcerpt), "06", {2, false}),
+                     IoError, 0, "image folder not found");
 }
 
 class SmallSequence : public ::testing::Test {
@@ -83,26 +84,32 @@ TEST_F(SmallSequence, ReadsColourFramesLazily) {
 TEST_F(SmallSequence, FrameOfAnotherSizeIsNamed) {
   WriteFrame(1, cv::Size(65, 24));
   const auto seq = KittiOdometrySequence::Open(dir_.path(), "00");
-  EXPECT_INPUT_ERROR(seq.LoadImage(1), IoError, 0, "frame 1 is 65x24, but the sequence's first frame is 64x24");
+  EXPECT_INPUT_ERROR(seq.LoadImage(1), IoError, 0,
+                     "frame 1 is 65x24, but the sequence's first frame is 64x24");
 }
 
 TEST_F(SmallSequence, MissingFrameAndTimesMismatchAreErrors) {
   std::filesystem::remove(dir_ / "sequences/00/image_2/000001.png");
-  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "00"), IoError, 0, "frame 1 is missing");
+  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "00"), IoError, 0,
+                     "frame 1 is missing");
   WriteFrame(1, cv::Size(64, 24));
   dir_.Write("sequences/00/times.txt", "0\n0.1\n");
-  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "00"), IoError, 0, "2 timestamps but 3 images");
+  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "00"), IoError, 0,
+                     "2 timestamps but 3 images");
   dir_.Write("sequences/00/times.txt", "0\n0.1\nlater\n");
-  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "00"), IoError, 3, "'later' is not a number");
+  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "00"), IoError, 3,
+                     "'later' is not a number");
 }
 
 TEST_F(SmallSequence, AbsentProjectionRowIsAnErrorNamingCalib) {
   dir_.Write("sequences/00/calib.txt", "P0: 100 0 32 0 0 100 12 0 0 0 1 0\n");
-  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "00"), IoError, 0, "calib.txt: no P2 row");
+  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "00"), IoError, 0,
+                     "calib.txt: no P2 row");
 }
 
 TEST_F(SmallSequence, UnknownSequenceIsAnError) {
-  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "07"), IoError, 0, "sequence folder not found");
+  EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path(), "07"), IoError, 0,
+                     "sequence folder not found");
   EXPECT_INPUT_ERROR(KittiOdometrySequence::Open(dir_.path()), IoError, 0, "give the sequence id");
 }
 

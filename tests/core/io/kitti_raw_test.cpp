@@ -53,11 +53,13 @@ TEST(SplitFile, ParsesMonodepthLinesAndRejectsMalformedOnes) {
   EXPECT_EQ(refs[0].camera, 2);
   EXPECT_EQ(refs[1].camera, 3);
   EXPECT_INPUT_ERROR(ReadSplitFile(dir.Write("a.txt", "a 1 l\nb 2\n")), IoError, 2, "expected");
-  EXPECT_INPUT_ERROR(ReadSplitFile(dir.Write("b.txt", "a x1 l\n")), IoError, 1, "not a frame number");
+  EXPECT_INPUT_ERROR(ReadSplitFile(dir.Write("b.txt", "a x1 l\n")), IoError, 1,
+                     "not a frame number");
   EXPECT_INPUT_ERROR(ReadSplitFile(dir.Write("c.txt", "a 1 left\n")), IoError, 1, "side must be");
   EXPECT_INPUT_ERROR(ReadSplitFile(dir.Write("d.txt", "\n")), IoError, 0, "no entries");
   // Found by fuzz_split: a 10-digit frame beyond int range threw std::out_of_range.
-  EXPECT_INPUT_ERROR(ReadSplitFile(dir.Write("e.txt", "a 8000000001 l\n")), IoError, 1, "not a frame number");
+  EXPECT_INPUT_ERROR(ReadSplitFile(dir.Write("e.txt", "a 8000000001 l\n")), IoError, 1,
+                     "not a frame number");
 }
 
 }  // namespace

@@ -17,7 +17,8 @@ Trajectory RandomTrajectory(int n, unsigned seed) {
   Trajectory t;
   for (int i = 0; i < n; ++i) {
     const Eigen::Matrix3d r =
-        Eigen::AngleAxisd(3.0 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized()).toRotationMatrix();
+        Eigen::AngleAxisd(3.0 * u(rng), Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized())
+            .toRotationMatrix();
     t.world_from_cam.push_back(MakePose(r, Eigen::Vector3d(100 * u(rng), u(rng), 500 * u(rng))));
     t.timestamps_s.push_back(1305031102.0 + 0.1 * i);
     t.frame_indices.push_back(3 * i + 1);
@@ -37,7 +38,8 @@ TEST(TrajectoryIo, KittiRoundTripKeepsTenSignificantDigits) {
   EXPECT_FALSE(back.trajectory.has_frame_indices());
   EXPECT_EQ(back.off_orthonormal, 0);
   for (size_t i = 0; i < t.size(); ++i) {
-    EXPECT_LT((back.trajectory.world_from_cam[i] - t.world_from_cam[i]).cwiseAbs().maxCoeff(), 5e-7);
+    EXPECT_LT((back.trajectory.world_from_cam[i] - t.world_from_cam[i]).cwiseAbs().maxCoeff(),
+              5e-7);
     EXPECT_LT(OrthonormalityError(back.trajectory.world_from_cam[i].topLeftCorner<3, 3>()), 1e-9);
   }
 }
@@ -66,7 +68,8 @@ TEST(TrajectoryIo, TumRoundTripKeepsPoseAndTime) {
 
 TEST(TrajectoryIo, TumReaderSkipsCommentsAndNormalisesQuaternions) {
   testing::TempDir dir;
-  const auto p = dir.Write("gt.txt", "# timestamp tx ty tz qx qy qz qw\n1.0 1 2 3 0 0 0 2\n2.0 1 2 3 0 0 1 1\n");
+  const auto p = dir.Write(
+      "gt.txt", "# timestamp tx ty tz qx qy qz qw\n1.0 1 2 3 0 0 0 2\n2.0 1 2 3 0 0 1 1\n");
   const Trajectory t = ReadTrajectory(p);
   ASSERT_EQ(t.size(), 2u);
   EXPECT_TRUE((t.world_from_cam[0].topLeftCorner<3, 3>().isIdentity(1e-15)));
@@ -94,26 +97,31 @@ TEST(TrajectoryIo, BadInputNamesFileAndLine) {
   EXPECT_INPUT_ERROR(ReadTrajectory(dir / "missing.txt"), IoError, 0, "file not found");
   EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("empty.txt", "")), IoError, 0, "no poses");
   EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("blank.txt", "\n  \n")), IoError, 0, "no poses");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("short.txt", kLine12 + "1 0 0 0 0 1 0 0 0 0 1\n")), IoError, 2,
-                     "expected 12 numbers (kitti format), found 11");
+  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("short.txt", kLine12 + "1 0 0 0 0 1 0 0 0 0 1\n")),
+                     IoError, 2, "expected 12 numbers (kitti format), found 11");
   EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("odd.txt", "1 2 3\n")), IoError, 1,
                      "expected 12 (KITTI), 13 (indexed KITTI) or 8 (TUM) numbers, found 3");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("word.txt", kLine12 + kLine12 + "1 0 0 0 0 1 0 zero 0 0 1 0\n")),
-                     IoError, 3, "'zero' is not a number");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("nan.txt", "1 0 0 nan 0 1 0 0 0 0 1 0\n")), IoError, 1, "not finite");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("inf.txt", kLine12 + "1 0 0 0 0 1 0 0 0 0 1 inf\n")), IoError, 2,
-                     "not finite");
+  EXPECT_INPUT_ERROR(
+      ReadTrajectory(dir.Write("word.txt", kLine12 + kLine12 + "1 0 0 0 0 1 0 zero 0 0 1 0\n")),
+      IoError, 3, "'zero' is not a number");
+  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("nan.txt", "1 0 0 nan 0 1 0 0 0 0 1 0\n")), IoError,
+                     1, "not finite");
+  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("inf.txt", kLine12 + "1 0 0 0 0 1 0 0 0 0 1 inf\n")),
+                     IoError, 2, "not finite");
   EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("gap.txt", kLine12 + "\n" + kLine12)), IoError, 2,
                      "blank line inside the trajectory");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("idx.txt", "5 " + kLine12 + "5 " + kLine12)), IoError, 2,
-                     "strictly increasing");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("neg.txt", "-1 " + kLine12)), IoError, 1, "non-negative integer");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("frac.txt", "1.5 " + kLine12)), IoError, 1, "non-negative integer");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("q.txt", "1 0 0 0 0 0 0 0\n")), IoError, 1, "zero length");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("t.txt", "2 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n")), IoError, 2,
-                     "timestamps must be strictly increasing");
-  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("forced.txt", kLine12), TrajectoryFormat::kTum), IoError, 1,
-                     "expected 8 numbers (tum format), found 12");
+  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("idx.txt", "5 " + kLine12 + "5 " + kLine12)), IoError,
+                     2, "strictly increasing");
+  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("neg.txt", "-1 " + kLine12)), IoError, 1,
+                     "non-negative integer");
+  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("frac.txt", "1.5 " + kLine12)), IoError, 1,
+                     "non-negative integer");
+  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("q.txt", "1 0 0 0 0 0 0 0\n")), IoError, 1,
+                     "zero length");
+  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("t.txt", "2 0 0 0 0 0 0 1\n1 0 0 0 0 0 0 1\n")),
+                     IoError, 2, "timestamps must be strictly increasing");
+  EXPECT_INPUT_ERROR(ReadTrajectory(dir.Write("forced.txt", kLine12), TrajectoryFormat::kTum),
+                     IoError, 1, "expected 8 numbers (tum format), found 12");
 }
 
 TEST(TrajectoryIo, FormatNamesRoundTrip) {
