@@ -13,7 +13,7 @@ bash scripts/build.sh --tests --bench
 if [ "${DEVO_QUICK:-0}" != 1 ]; then
   echo "== lint";     bash scripts/lint.sh
   echo "== fuzz";     bash scripts/fuzz.sh "${DEVO_FUZZ_SECONDS:-30}"
-  echo "== sanitize"; bash scripts/sanitize.sh | tail -n 4
+  echo "== sanitize"; bash scripts/sanitize.sh
 fi
 echo "== tests (Release)"
 ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 600
