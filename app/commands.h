@@ -10,5 +10,6 @@ namespace devo::app {
 
 void RegisterEval(CLI::App& app);
 void RegisterDemo(CLI::App& app);
+void RegisterSynth(CLI::App& app);
 
 }  // namespace devo::app

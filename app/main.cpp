@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", verbose, "Print debug messages");
   devo::app::RegisterEval(app);
   devo::app::RegisterDemo(app);
+  devo::app::RegisterSynth(app);
   app.parse_complete_callback(
       [&] { devo::log::SetLevel(verbose ? devo::log::Level::kDebug : devo::log::Level::kInfo); });
 

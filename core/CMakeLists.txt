@@ -1,5 +1,5 @@
 # One library target per folder; dependencies point one way:
-# common -> geometry -> io -> eval. Heavy libraries are linked PRIVATE.
+# common -> geometry -> io -> {synth, eval}. Heavy libraries are linked PRIVATE.
 function(devo_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
   add_library(devo_${name} ${ARG_SOURCES})
@@ -10,4 +10,5 @@ endfunction()
 add_subdirectory(common)
 add_subdirectory(geometry)
 add_subdirectory(io)
+add_subdirectory(synth)
 add_subdirectory(eval)

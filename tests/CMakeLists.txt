@@ -34,3 +34,6 @@ devo_test(app_test
   SOURCES app/cli_test.cpp
   LIBS devo_common nlohmann_json::nlohmann_json)
 add_dependencies(app_test devo)
+devo_test(synth_test
+  SOURCES core/synth/synthetic_sequence_test.cpp
+  LIBS devo_synth devo_io opencv_imgproc opencv_imgcodecs)

@@ -1,3 +1,3 @@
 devo_library(common
-  SOURCES error.cpp atomic_file.cpp text_parse.cpp log.cpp
+  SOURCES error.cpp atomic_file.cpp text_parse.cpp log.cpp progress.cpp
   PRIVATE spdlog::spdlog fmt::fmt)

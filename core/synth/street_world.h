@@ -1,0 +1,119 @@
+// The procedural street world: a textured road and ground plane, building facades (bricks,
+// plaster with windows), walls, poles, crates, parked cars, and cars that drive; a sky at
+// infinity. Geometry is analytic (planes, yaw-oriented boxes, vertical cylinders) and rays
+// are intersected exactly; textures are band-limited by the pixel footprint.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "core/synth/camera_path.h"
+
+namespace devo::synth {
+
+enum class Material { kGround, kBrick, kPlaster, kConcrete, kMetal, kCrate, kCarBody };
+
+/// A box standing on or above the ground, rotated by `yaw_rad` about the vertical axis.
+struct Box {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  ///< world frame (y down)
+  Eigen::Vector3d half = Eigen::Vector3d::Ones();    ///< half extents along its own x (across), y
+                                                     ///< (height), z (along yaw)
+  double yaw_rad = 0.0;
+  double cos_yaw = 1.0, sin_yaw = 0.0;  ///< cached by SetYaw
+  Material material = Material::kConcrete;
+  Eigen::Vector3f colour = Eigen::Vector3f::Constant(0.5f);  ///< base colour
+  uint32_t id = 0;                                           ///< texture seed and object id
+
+  void SetYaw(double yaw) {
+    yaw_rad = yaw;
+    cos_yaw = std::cos(yaw);
+    sin_yaw = std::sin(yaw);
+  }
+  /// Box frame -> world rotation applied to a vector (rotation about the vertical axis).
+  Eigen::Vector3d ToWorld(const Eigen::Vector3d& v) const {
+    return {cos_yaw * v.x() + sin_yaw * v.z(), v.y(), -sin_yaw * v.x() + cos_yaw * v.z()};
+  }
+  Eigen::Vector3d ToLocal(const Eigen::Vector3d& v) const {
+    return {cos_yaw * v.x() - sin_yaw * v.z(), v.y(), sin_yaw * v.x() + cos_yaw * v.z()};
+  }
+};
+
+/// A vertical cylinder from y_top to y_bottom (y down, so y_top < y_bottom).
+struct Cylinder {
+  double x = 0.0, z = 0.0, radius = 0.1, y_top = 0.0, y_bottom = 0.0;
+  Eigen::Vector3f colour = Eigen::Vector3f::Constant(0.5f);
+  uint32_t id = 0;
+};
+
+/// A car driving along the road: arc length s(t) = s0 + speed * t on lateral offset `lane_m`
+/// (negative: left of the centreline), facing along the road or against it.
+struct MovingCar {
+  double s0_m = 0.0, speed_m_per_frame = 1.0, lane_m = 0.0;
+  bool oncoming = false;
+  Box body;  ///< size, colour and id; its pose is computed per frame
+};
+
+struct RayHit {
+  double t = 0.0;  ///< ray parameter; with direction (x, y, 1) in camera terms, the depth
+  bool sky = true;
+  bool moving = false;
+  Eigen::Vector3f colour = Eigen::Vector3f::Zero();
+};
+
+class StreetWorld {
+ public:
+  StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars);
+
+  /// Boxes and cylinders near `world_from_cam` at `frame` (static ones within 160 m ahead,
+  /// and the moving cars at their positions of that frame), for fast repeated ray casting.
+  struct View {
+    std::vector<Box> boxes;
+    std::vector<double> box_radius;  ///< bounding-sphere radius, for a cheap early reject
+    std::vector<bool> box_moving;
+    std::vector<Cylinder> cylinders;
+    Eigen::Vector3d origin;
+  };
+  View ViewAt(const Pose& world_from_cam, size_t frame) const;
+
+  /// Nearest hit of the ray origin + t * direction (t > 0) in `view`, shaded. The pixel
+  /// footprint `footprint_per_t` (metres per pixel at t = 1, along the ray) band-limits the
+  /// textures. Sky when nothing is hit.
+  RayHit Trace(const View& view, const Eigen::Vector3d& direction, double footprint_per_t) const;
+
+  /// Colour of the sky in a (world) direction: depends on the direction only.
+  Eigen::Vector3f Sky(const Eigen::Vector3d& direction) const;
+
+  const std::vector<Box>& static_boxes() const { return boxes_; }
+  const std::vector<Cylinder>& cylinders() const { return cylinders_; }
+  const std::vector<MovingCar>& moving_cars() const { return cars_; }
+  double ground_y() const { return ground_y_; }
+  /// Pose (centre, yaw) of moving car `i` at `frame`.
+  Box CarAt(size_t i, size_t frame) const;
+  /// Signed lateral distance from the centreline and arc length of a ground point; lateral
+  /// is +inf when the point is far from the road.
+  void RoadCoordinates(double x, double z, double* s_m, double* lateral_m) const;
+
+ private:
+  Eigen::Vector3f ShadeGround(const Eigen::Vector3d& p, double footprint) const;
+  Eigen::Vector3f ShadeBox(const Box& box, const Eigen::Vector3d& local, int axis,
+                           double footprint) const;
+  Eigen::Vector3f ShadeCylinder(const Cylinder& c, const Eigen::Vector3d& p,
+                                double footprint) const;
+
+  const CameraPath& path_;
+  uint64_t seed_;
+  double ground_y_;
+  std::vector<Box> boxes_;
+  std::vector<Cylinder> cylinders_;
+  std::vector<MovingCar> cars_;
+  // Centreline segments indexed by a ground grid for RoadCoordinates.
+  double cell_m_ = 8.0;
+  double min_x_ = 0.0, min_z_ = 0.0;
+  int grid_w_ = 0, grid_h_ = 0;
+  std::vector<std::vector<uint32_t>> grid_;
+};
+
+}  // namespace devo::synth

@@ -1,0 +1,301 @@
+#include "core/synth/synthetic_sequence.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "core/common/error.h"
+#include "core/io/image_io.h"
+#include "core/io/kitti_odometry.h"
+#include "core/io/trajectory_io.h"
+#include "tests/support/temp_dir.h"
+
+namespace devo {
+namespace {
+
+SynthOptions Small(int frames, uint64_t seed, int width = 320, int height = 96,
+                   int supersample = 1) {
+  SynthOptions o;
+  o.frames = frames;
+  o.seed = seed;
+  o.width = width;
+  o.height = height;
+  o.supersample = supersample;
+  return o;
+}
+
+std::string Slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Projects pixel (u, v) of frame a with depth z into frame b: (u', v', z').
+Eigen::Vector3d Reproject(const SyntheticSequence& seq, const Pose& world_from_a,
+                          const Pose& world_from_b, double u, double v, double z) {
+  const Eigen::Vector3d p_a = seq.camera().Backproject(u, v, z);
+  const Eigen::Vector3d p_b =
+      (InverseRigid(world_from_b) * world_from_a * p_a.homogeneous()).head<3>();
+  const auto uv = seq.camera().Project(p_b);
+  if (!uv) return Eigen::Vector3d(-1, -1, -1);
+  return Eigen::Vector3d(uv->x(), uv->y(), p_b.z());
+}
+
+// True when the ray of frame `other` through (q.x, q.y) hits the world point of pixel (u, v)
+// at depth z in frame `from` (posed at world_from_a): the same surface point, to rounding.
+bool SeesSamePoint(const SyntheticSequence& seq, const Pose& world_from_a, double u, double v,
+                   double z, size_t other, const Eigen::Vector3d& q) {
+  const SynthRay ray = seq.Cast(other, q.x(), q.y());
+  if (ray.depth_m <= 0.0) return false;
+  const Eigen::Vector3d x_a =
+      (world_from_a * seq.camera().Backproject(u, v, z).homogeneous()).head<3>();
+  const Eigen::Vector3d x_b =
+      (seq.WorldFromCam(other) * seq.camera().Backproject(q.x(), q.y(), ray.depth_m).homogeneous())
+          .head<3>();
+  return (x_a - x_b).norm() < 1e-5 * (1.0 + z);
+}
+
+TEST(SynthPath, StartsAtTheOriginAndDrivesLikeACar) {
+  const SyntheticSequence seq(Small(600, 4));
+  EXPECT_TRUE(seq.WorldFromCam(0).isApprox(Pose::Identity(), 1e-12));
+  double min_yaw_rate = 0.0, max_yaw_rate = 0.0;
+  for (size_t i = 1; i < seq.size(); ++i) {
+    const Pose rel = InverseRigid(seq.WorldFromCam(i - 1)) * seq.WorldFromCam(i);
+    const double step = rel.topRightCorner<3, 1>().norm();
+    EXPECT_GT(step, 0.45) << i;
+    EXPECT_LT(step, 1.6) << i;
+    // Mostly forward motion, small pitch/roll changes.
+    EXPECT_GT(rel(2, 3), 0.9 * step) << i;
+    const Eigen::Vector3d forward = seq.WorldFromCam(i).block<3, 1>(0, 2);
+    EXPECT_LT(std::fabs(forward.y()), std::sin(2.0 * M_PI / 180.0)) << i;
+    const double yaw_rate = std::atan2(rel(0, 2), rel(2, 2));
+    min_yaw_rate = std::min(min_yaw_rate, yaw_rate);
+    max_yaw_rate = std::max(max_yaw_rate, yaw_rate);
+  }
+  EXPECT_LT(min_yaw_rate, -0.004);  // curves of both signs (radius under ~250 m)
+  EXPECT_GT(max_yaw_rate, 0.004);
+  EXPECT_NEAR(seq.Gain(0), 1.0, 1e-12);
+  EXPECT_NEAR(seq.Bias(0), 0.0, 1e-12);
+}
+
+TEST(SynthPath, StopsBringTheCarToAHalt) {
+  SynthOptions o = Small(300, 2);
+  o.stops = true;
+  const SyntheticSequence seq(o);
+  int standing = 0;
+  for (size_t i = 1; i < seq.size(); ++i) {
+    const double step = (seq.WorldFromCam(i).topRightCorner<3, 1>() -
+                         seq.WorldFromCam(i - 1).topRightCorner<3, 1>())
+                            .norm();
+    if (step < 0.02) ++standing;
+  }
+  EXPECT_GE(standing, 10);
+}
+
+TEST(SynthRender, SameSeedSameBytesOtherSeedOtherWorld) {
+  const SyntheticSequence a(Small(5, 11)), b(Small(5, 11)), c(Small(5, 12));
+  const SynthFrame fa = a.Render(3), fb = b.Render(3), fc = c.Render(3);
+  EXPECT_EQ(cv::norm(fa.image, fb.image, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(fa.depth_m, fb.depth_m, cv::NORM_INF), 0.0);
+  cv::Mat diff;
+  cv::absdiff(fa.image, fc.image, diff);
+  EXPECT_GT(cv::mean(diff)[0], 10.0);  // a different street
+}
+
+TEST(SynthRender, FramesLookLikeAStreet) {
+  const SyntheticSequence seq(Small(2, 5, 640, 192, 1));
+  const SynthFrame f = seq.Render(0);
+  // Sky at the top centre (depth 0), road below the horizon at the bottom centre.
+  EXPECT_EQ(f.depth_m.at<float>(2, 320), 0.0f);
+  const float road = f.depth_m.at<float>(188, 320);
+  EXPECT_GT(road, 1.0f);
+  EXPECT_LT(road, 15.0f);
+  const int sky = cv::countNonZero(f.depth_m == 0);
+  EXPECT_GT(sky, 640 * 192 / 50);
+  EXPECT_LT(sky, 640 * 192 / 2);
+  // The car ahead in the camera's lane is marked as moving; most pixels are not.
+  const int moving = cv::countNonZero(f.moving);
+  EXPECT_GT(moving, 100);
+  EXPECT_LT(moving, 640 * 192 / 5);
+  // Texture: strong local gradients in the image.
+  cv::Mat grey, gx;
+  cv::cvtColor(f.image, grey, cv::COLOR_BGR2GRAY);
+  cv::Sobel(grey, gx, CV_32F, 1, 0);
+  EXPECT_GT(cv::mean(cv::abs(gx))[0], 8.0);
+}
+
+TEST(SynthGeometry, ReprojectionLandsOnTheSameSurfacePoint) {
+  const SyntheticSequence seq(Small(6, 7, 320, 96, 1));
+  const SynthFrame f = seq.Render(4);
+  for (const int other : {5, 2}) {
+    int checked = 0, same_point = 0;
+    for (int v = 0; v < f.depth_m.rows; v += 2) {
+      for (int u = 0; u < f.depth_m.cols; u += 2) {
+        const float z = f.depth_m.at<float>(v, u);
+        if (z <= 0.0f || f.moving.at<uint8_t>(v, u) != 0) continue;
+        // The stored depth is the exact depth of the pixel-centre ray (float rounding).
+        if ((u + v) % 64 == 0) {
+          EXPECT_NEAR(seq.Cast(4, u, v).depth_m, z, 1e-6 * z);
+        }
+        const Eigen::Vector3d q =
+            Reproject(seq, f.world_from_cam, seq.WorldFromCam(other), u, v, z);
+        if (q.z() <= 0.0 || !seq.camera().Contains(q.head<2>())) continue;
+        ++checked;
+        if (SeesSamePoint(seq, f.world_from_cam, u, v, z, other, q)) ++same_point;
+      }
+    }
+    ASSERT_GT(checked, 3000);
+    const double fraction = static_cast<double>(same_point) / checked;
+    // Static, unoccluded points reproject exactly; the rest are occluded in the other frame.
+    EXPECT_GT(fraction, 0.85) << "frame 4 -> " << other;
+  }
+  // A wrong pose (another frame's) breaks it: the check can fail.
+  int checked = 0, same_point = 0;
+  for (int v = 0; v < f.depth_m.rows; v += 3) {
+    for (int u = 0; u < f.depth_m.cols; u += 3) {
+      const float z = f.depth_m.at<float>(v, u);
+      if (z <= 0.0f) continue;
+      Pose wrong = seq.WorldFromCam(5);
+      wrong(0, 3) += 0.05;
+      const Eigen::Vector3d q = Reproject(seq, f.world_from_cam, wrong, u, v, z);
+      if (q.z() <= 0.0 || !seq.camera().Contains(q.head<2>())) continue;
+      ++checked;
+      if (SeesSamePoint(seq, f.world_from_cam, u, v, z, 5, q)) ++same_point;
+    }
+  }
+  EXPECT_LT(static_cast<double>(same_point) / checked, 0.01);
+}
+
+// Mean absolute photometric error of warping frame b into frame a with `a_from_b`-consistent
+// pose `world_from_b_used`, over static pixels of a that are unoccluded in b (exact geometry),
+// brightness undone. Returns the error in [0, 1] units and the pixel count.
+std::pair<double, int> WarpError(const SyntheticSequence& seq, const SynthFrame& a,
+                                 const SynthFrame& b, size_t b_index,
+                                 const Pose& world_from_b_used) {
+  const int w = a.image.cols, h = a.image.rows;
+  cv::Mat map_x(h, w, CV_32FC1, cv::Scalar(-1)), map_y(h, w, CV_32FC1, cv::Scalar(-1));
+  cv::Mat valid(h, w, CV_8UC1, cv::Scalar(0));
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const float z = a.depth_m.at<float>(v, u);
+      if (z <= 0.0f || a.moving.at<uint8_t>(v, u) != 0) continue;
+      // Pixels on a depth edge mix two surfaces in their anti-aliased colour: not a single
+      // static surface point, so left out.
+      bool edge = false;
+      for (int dv = -1; dv <= 1 && !edge; ++dv) {
+        for (int du = -1; du <= 1 && !edge; ++du) {
+          const int uu = std::clamp(u + du, 0, w - 1), vv = std::clamp(v + dv, 0, h - 1);
+          const float zn = a.depth_m.at<float>(vv, uu);
+          edge = zn <= 0.0f || std::fabs(zn - z) > 0.05f * z || a.moving.at<uint8_t>(vv, uu) != 0;
+        }
+      }
+      if (edge) continue;
+      const Eigen::Vector3d q_true = Reproject(seq, a.world_from_cam, b.world_from_cam, u, v, z);
+      if (q_true.z() <= 0.0 || q_true.x() < 1 || q_true.y() < 1 || q_true.x() > w - 2 ||
+          q_true.y() > h - 2)
+        continue;
+      const SynthRay ray = seq.Cast(b_index, q_true.x(), q_true.y());
+      if (ray.moving || ray.depth_m <= 0.0 ||
+          std::fabs(ray.depth_m - q_true.z()) > 1e-4 * q_true.z())
+        continue;
+      const Eigen::Vector3d q = Reproject(seq, a.world_from_cam, world_from_b_used, u, v, z);
+      if (q.z() <= 0.0) continue;
+      map_x.at<float>(v, u) = static_cast<float>(q.x());
+      map_y.at<float>(v, u) = static_cast<float>(q.y());
+      valid.at<uint8_t>(v, u) = 255;
+    }
+  }
+  cv::Mat warped;
+  cv::remap(b.image, warped, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  double sum = 0.0;
+  int n = 0;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      if (!valid.at<uint8_t>(v, u)) continue;
+      const cv::Vec3b pa = a.image.at<cv::Vec3b>(v, u), pb = warped.at<cv::Vec3b>(v, u);
+      for (int c = 0; c < 3; ++c) {
+        if (pa[c] == 0 || pa[c] == 255 || pb[c] == 0 || pb[c] == 255) continue;  // clipped
+        const double ia = (pa[c] / 255.0 - a.bias) / a.gain;
+        const double ib = (pb[c] / 255.0 - b.bias) / b.gain;
+        sum += std::fabs(ia - ib);
+        ++n;
+      }
+    }
+  }
+  return {n > 0 ? sum / n : 1.0, n};
+}
+
+TEST(SynthPhotometry, WarpingWithTruthIsConsistentAndPerturbationIsNot) {
+  SynthOptions o = Small(12, 3, 640, 192, 3);
+  const SyntheticSequence seq(o);
+  const size_t t = 10;
+  const SynthFrame a = seq.Render(t), b = seq.Render(t + 1);
+  ASSERT_GT(std::fabs(b.gain - a.gain) + std::fabs(b.bias - a.bias), 1e-4);  // exposure changed
+  const auto [truth, n] = WarpError(seq, a, b, t + 1, b.world_from_cam);
+  ASSERT_GT(n, 100000);
+  EXPECT_LT(truth, 2.0 / 255.0);
+  // 2 % of the frame-to-frame motion, sideways.
+  Pose rel = InverseRigid(a.world_from_cam) * b.world_from_cam;
+  rel(0, 3) += 0.02 * rel.topRightCorner<3, 1>().norm();
+  const auto [perturbed, m] = WarpError(seq, a, b, t + 1, a.world_from_cam * rel);
+  EXPECT_GT(perturbed, 1.5 * truth)
+      << "truth " << truth * 255 << "/255, perturbed " << perturbed * 255 << "/255";
+  std::printf("photometric MAE: truth %.3f/255 over %d values, 2%% perturbed %.3f/255\n",
+              truth * 255, n, perturbed * 255);
+}
+
+TEST(SynthOutput, KittiLayoutReadsBackWithTheFoundationReader) {
+  testing::TempDir dir;
+  SynthOptions o = Small(4, 9);
+  o.sequence = "07";
+  const SyntheticSequence seq(o);
+  WriteKittiSequence(seq, dir.path());
+  const auto kitti = KittiOdometrySequence::Open(dir.path(), "07");
+  ASSERT_EQ(kitti.size(), 4u);
+  EXPECT_EQ(kitti.camera_index(), 2);
+  EXPECT_NEAR(kitti.camera().fx, seq.camera().fx, 1e-9);
+  EXPECT_NEAR(kitti.camera().cy, seq.camera().cy, 1e-9);
+  EXPECT_NEAR(kitti.timestamps_s()[3], 0.3, 1e-9);
+  const SynthFrame f = seq.Render(2);
+  EXPECT_EQ(cv::norm(kitti.LoadImage(2), f.image, cv::NORM_INF), 0.0);
+  const cv::Mat depth = ReadDepthPng(dir / "sequences/07/depth_2/000002.png");
+  cv::Mat err;
+  cv::absdiff(depth, f.depth_m, err);
+  double max_err = 0.0;
+  cv::minMaxLoc(err, nullptr, &max_err, nullptr, nullptr, f.depth_m < 255.0f);
+  EXPECT_LE(max_err, 0.5 / 256.0 + 1e-6);
+  ASSERT_TRUE(kitti.GroundTruthPath().has_value());
+  const Trajectory gt = ReadTrajectory(*kitti.GroundTruthPath());
+  ASSERT_EQ(gt.size(), 4u);
+  EXPECT_LT((gt.world_from_cam[3] - seq.WorldFromCam(3)).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_TRUE(std::filesystem::exists(dir / "sequences/07/moving_2/000000.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "sequences/07/image_0/000003.png"));
+  // Same seed, same bytes on disk.
+  testing::TempDir again;
+  WriteKittiSequence(SyntheticSequence(o), again.path());
+  for (const char* f2 : {"sequences/07/image_2/000003.png", "sequences/07/depth_2/000001.png",
+                         "poses/07.txt", "sequences/07/calib.txt", "sequences/07/brightness.txt"}) {
+    EXPECT_EQ(Slurp(dir / f2), Slurp(again / f2)) << f2;
+  }
+}
+
+TEST(SynthOptions, InvalidOptionsAreConfigErrors) {
+  SynthOptions o;
+  o.frames = 0;
+  EXPECT_THROW(SyntheticSequence{o}, ConfigError);
+  o = SynthOptions{};
+  o.supersample = 0;
+  EXPECT_THROW(SyntheticSequence{o}, ConfigError);
+  EXPECT_THROW(SynthPreset("huge"), ConfigError);
+  EXPECT_EQ(SynthPreset("small").width, 640);
+}
+
+}  // namespace
+}  // namespace devo
