@@ -5,3 +5,7 @@ add_executable(eval_bench eval_bench.cpp)
 target_include_directories(eval_bench PRIVATE ${DEVO_ROOT_INCLUDE})
 target_compile_definitions(eval_bench PRIVATE DEVO_SHARED_DATA="${DEVO_SHARED_DATA}")
 target_link_libraries(eval_bench PRIVATE devo_eval devo_io benchmark::benchmark)
+
+add_executable(synth_bench synth_bench.cpp)
+target_include_directories(synth_bench PRIVATE ${DEVO_ROOT_INCLUDE})
+target_link_libraries(synth_bench PRIVATE devo_synth opencv_core benchmark::benchmark)
