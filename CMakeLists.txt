@@ -40,6 +40,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 find_package(PkgConfig REQUIRED)
+find_package(Torch REQUIRED)  # linked only by core/net (and its torch-facing consumers)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
 
 # Include paths are rooted at the repository root: #include "core/io/trajectory_io.h".

@@ -1,5 +1,11 @@
-add_executable(devo main.cpp cmd_eval.cpp cmd_demo.cpp cmd_synth.cpp)
+add_executable(devo main.cpp cmd_eval.cpp cmd_demo.cpp cmd_synth.cpp cmd_depth.cpp)
 target_include_directories(devo PRIVATE ${DEVO_ROOT_INCLUDE})
 target_compile_definitions(devo PRIVATE DEVO_VERSION="${PROJECT_VERSION}"
   DEVO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-target_link_libraries(devo PRIVATE devo_eval devo_synth devo_io devo_common CLI11::CLI11 fmt::fmt)
+target_link_libraries(devo PRIVATE devo_eval devo_synth devo_net devo_io devo_common CLI11::CLI11 fmt::fmt)
+# tcmalloc: LibTorch's large per-frame intermediates otherwise page-fault in afresh with
+# glibc malloc (see performance notes); linked, not preloaded, so every run gets it.
+find_library(TCMALLOC_LIBRARY NAMES tcmalloc_minimal libtcmalloc_minimal.so.4)
+if(TCMALLOC_LIBRARY AND NOT DEVO_SANITIZE AND NOT DEVO_BUILD_FUZZERS)
+  target_link_libraries(devo PRIVATE ${TCMALLOC_LIBRARY})
+endif()

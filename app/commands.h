@@ -11,5 +11,7 @@ namespace devo::app {
 void RegisterEval(CLI::App& app);
 void RegisterDemo(CLI::App& app);
 void RegisterSynth(CLI::App& app);
+void RegisterDepth(CLI::App& app);
+void RegisterInitModel(CLI::App& app);
 
 }  // namespace devo::app

@@ -18,6 +18,8 @@ int main(int argc, char** argv) {
   devo::app::RegisterEval(app);
   devo::app::RegisterDemo(app);
   devo::app::RegisterSynth(app);
+  devo::app::RegisterDepth(app);
+  devo::app::RegisterInitModel(app);
   app.parse_complete_callback(
       [&] { devo::log::SetLevel(verbose ? devo::log::Level::kDebug : devo::log::Level::kInfo); });
 

@@ -1,0 +1,198 @@
+#include "core/net/checkpoint.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "core/common/atomic_file.h"
+#include "core/common/error.h"
+#include "core/common/text_parse.h"
+
+namespace devo::net {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+DevNetConfig ConfigFromSpec(const ModelSpec& s) {
+  DevNetConfig c;
+  c.depth_layers = s.depth_layers;
+  c.pose_layers = s.pose_layers;
+  c.planes = s.planes;
+  c.height = s.height;
+  c.width = s.width;
+  c.min_depth_m = s.min_depth_m;
+  c.max_depth_m = s.max_depth_m;
+  c.embedding_frequencies = s.embedding_frequencies;
+  c.softplus_density = s.softplus_density;
+  c.render.normalize_weights = s.normalize_weights;
+  c.render.last_interval_m = s.last_interval_m;
+  c.fx_norm = s.fx_norm;
+  c.fy_norm = s.fy_norm;
+  c.cx_norm = s.cx_norm;
+  c.cy_norm = s.cy_norm;
+  return c;
+}
+
+ModelSpec SpecFromConfig(const DevNetConfig& c) {
+  ModelSpec s;
+  s.depth_layers = c.depth_layers;
+  s.pose_layers = c.pose_layers;
+  s.planes = static_cast<int>(c.planes);
+  s.height = static_cast<int>(c.height);
+  s.width = static_cast<int>(c.width);
+  s.min_depth_m = c.min_depth_m;
+  s.max_depth_m = c.max_depth_m;
+  s.embedding_frequencies = static_cast<int>(c.embedding_frequencies);
+  s.softplus_density = c.softplus_density;
+  s.normalize_weights = c.render.normalize_weights;
+  s.last_interval_m = c.render.last_interval_m;
+  s.fx_norm = c.fx_norm;
+  s.fy_norm = c.fy_norm;
+  s.cx_norm = c.cx_norm;
+  s.cy_norm = c.cy_norm;
+  return s;
+}
+
+namespace {
+
+json ToJson(const ModelSpec& s) {
+  return json{{"format", "devo-devnet-1"},
+              {"depth_layers", s.depth_layers},
+              {"pose_layers", s.pose_layers},
+              {"planes", s.planes},
+              {"height", s.height},
+              {"width", s.width},
+              {"min_depth_m", s.min_depth_m},
+              {"max_depth_m", s.max_depth_m},
+              {"embedding_frequencies", s.embedding_frequencies},
+              {"softplus_density", s.softplus_density},
+              {"normalize_weights", s.normalize_weights},
+              {"last_interval_m", s.last_interval_m},
+              {"intrinsics_normalised", {s.fx_norm, s.fy_norm, s.cx_norm, s.cy_norm}},
+              {"normalisation", s.normalisation},
+              {"step", s.step},
+              {"note", s.note}};
+}
+
+}  // namespace
+
+void SaveModel(const fs::path& dir, DevNet& model, const ModelSpec& spec_in) {
+  ModelSpec spec = SpecFromConfig(model->config());
+  spec.step = spec_in.step;
+  spec.note = spec_in.note;
+  fs::create_directories(dir);
+  WriteThroughTemporary(dir / "model.pt",
+                        [&](const fs::path& tmp) { torch::save(model, tmp.string()); });
+  WriteFileAtomically(dir / "meta.json", ToJson(spec).dump(2) + "\n");
+}
+
+ModelSpec ReadModelSpec(const fs::path& dir) {
+  const fs::path path = dir / "meta.json";
+  if (!fs::is_directory(dir)) throw IoError(dir, 0, "model folder not found");
+  json j;
+  try {
+    j = json::parse(ReadTextFile(path));
+  } catch (const json::parse_error& e) {
+    throw IoError(path, 0, fmt::format("not valid JSON ({})", e.what()));
+  }
+  static const char* kKeys[] = {"format",
+                                "depth_layers",
+                                "pose_layers",
+                                "planes",
+                                "height",
+                                "width",
+                                "min_depth_m",
+                                "max_depth_m",
+                                "embedding_frequencies",
+                                "softplus_density",
+                                "normalize_weights",
+                                "last_interval_m",
+                                "intrinsics_normalised",
+                                "normalisation",
+                                "step",
+                                "note"};
+  for (const auto& item : j.items()) {
+    if (std::find(std::begin(kKeys), std::end(kKeys), item.key()) == std::end(kKeys)) {
+      throw ConfigError(path, 0, fmt::format("unknown key '{}'", item.key()));
+    }
+  }
+  ModelSpec s;
+  try {
+    if (j.at("format").get<std::string>() != "devo-devnet-1") {
+      throw IoError(path, 0, "not a devo DevNet model (format must be devo-devnet-1)");
+    }
+    s.depth_layers = j.at("depth_layers").get<int>();
+    s.pose_layers = j.at("pose_layers").get<int>();
+    s.planes = j.at("planes").get<int>();
+    s.height = j.at("height").get<int>();
+    s.width = j.at("width").get<int>();
+    s.min_depth_m = j.at("min_depth_m").get<double>();
+    s.max_depth_m = j.at("max_depth_m").get<double>();
+    s.embedding_frequencies = j.at("embedding_frequencies").get<int>();
+    s.softplus_density = j.at("softplus_density").get<bool>();
+    s.normalize_weights = j.at("normalize_weights").get<bool>();
+    s.last_interval_m = j.at("last_interval_m").get<double>();
+    const auto k = j.at("intrinsics_normalised").get<std::vector<double>>();
+    if (k.size() != 4) throw IoError(path, 0, "intrinsics_normalised needs 4 numbers");
+    s.fx_norm = k[0];
+    s.fy_norm = k[1];
+    s.cx_norm = k[2];
+    s.cy_norm = k[3];
+    s.normalisation = j.value("normalisation", s.normalisation);
+    s.step = j.value("step", int64_t{0});
+    s.note = j.value("note", std::string());
+  } catch (const json::exception& e) {
+    throw IoError(path, 0, fmt::format("malformed model description: {}", e.what()));
+  }
+  try {
+    ConfigFromSpec(s).Validate();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(path, 0, e.what());
+  }
+  return s;
+}
+
+DevNet LoadModel(const fs::path& dir, ModelSpec* spec_out) {
+  const ModelSpec spec = ReadModelSpec(dir);
+  DevNet model(ConfigFromSpec(spec));
+  const fs::path weights = dir / "model.pt";
+  if (!fs::exists(weights)) throw IoError(weights, 0, "model weights not found");
+  // torch::load replaces tensors whatever their shape: remember what the declared
+  // architecture needs and compare afterwards.
+  std::vector<std::pair<std::string, std::vector<int64_t>>> expected;
+  for (const auto& p : model->named_parameters())
+    expected.emplace_back(p.key(), p.value().sizes().vec());
+  for (const auto& b : model->named_buffers())
+    expected.emplace_back(b.key(), b.value().sizes().vec());
+  try {
+    torch::load(model, weights.string());
+  } catch (const c10::Error& e) {
+    std::string why = e.what_without_backtrace();
+    if (why.size() > 200) why = why.substr(0, 200) + "...";
+    throw IoError(
+        weights, 0,
+        fmt::format("cannot load weights (truncated, corrupt, or made for another architecture "
+                    "than meta.json declares): {}",
+                    why));
+  }
+  const auto params = model->named_parameters();
+  const auto buffers = model->named_buffers();
+  for (const auto& [name, sizes] : expected) {
+    const torch::Tensor* t = params.find(name);
+    if (t == nullptr) t = buffers.find(name);
+    if (t == nullptr || t->sizes().vec() != sizes) {
+      throw IoError(
+          weights, 0,
+          fmt::format("weights made for another architecture than meta.json declares: {} has shape "
+                      "{}, expected {}",
+                      name, t ? fmt::format("{}", fmt::join(t->sizes().vec(), "x")) : "none",
+                      fmt::format("{}", fmt::join(sizes, "x"))));
+    }
+  }
+  model->eval();
+  if (spec_out != nullptr) *spec_out = spec;
+  return model;
+}
+
+}  // namespace devo::net

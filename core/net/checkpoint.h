@@ -1,0 +1,25 @@
+// Model folders: model.pt (every parameter and buffer of depth and pose networks, LibTorch
+// archive) and meta.json (the ModelSpec). Written through temporary files and renames; a
+// missing, truncated or mismatched file is an IoError naming it, never a crash.
+#pragma once
+
+#include <filesystem>
+
+#include "core/net/devnet.h"
+#include "core/net/model_spec.h"
+
+namespace devo::net {
+
+DevNetConfig ConfigFromSpec(const ModelSpec& spec);
+ModelSpec SpecFromConfig(const DevNetConfig& config);
+
+/// Writes `model` (its config, plus `step` and `note` of `spec`) into `dir`.
+void SaveModel(const std::filesystem::path& dir, DevNet& model, const ModelSpec& spec);
+
+/// Reads meta.json (throws IoError/ConfigError naming the file and key).
+ModelSpec ReadModelSpec(const std::filesystem::path& dir);
+
+/// Builds the model of meta.json and loads model.pt into it.
+DevNet LoadModel(const std::filesystem::path& dir, ModelSpec* spec_out = nullptr);
+
+}  // namespace devo::net

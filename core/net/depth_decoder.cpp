@@ -1,0 +1,98 @@
+#include "core/net/depth_decoder.h"
+
+#include <cmath>
+
+namespace devo::net {
+namespace nn = torch::nn;
+namespace {
+
+const std::vector<int64_t> kDecoderChannels = {16, 32, 64, 128, 256};
+
+// Monodepth2's Conv3x3: reflection pad 1, 3x3 convolution ("conv").
+class Conv3x3Impl : public nn::Module {
+ public:
+  Conv3x3Impl(int64_t in, int64_t out)
+      : conv_(register_module("conv", nn::Conv2d(nn::Conv2dOptions(in, out, 3)))) {}
+  torch::Tensor forward(const torch::Tensor& x) {
+    return conv_(torch::reflection_pad2d(x, {1, 1, 1, 1}));
+  }
+
+ private:
+  nn::Conv2d conv_;
+};
+TORCH_MODULE(Conv3x3);
+
+// Monodepth2's ConvBlock: Conv3x3 ("conv") then ELU.
+class ConvBlockImpl : public nn::Module {
+ public:
+  ConvBlockImpl(int64_t in, int64_t out) : conv_(register_module("conv", Conv3x3(in, out))) {}
+  torch::Tensor forward(const torch::Tensor& x) { return torch::elu(conv_(x)); }
+
+ private:
+  Conv3x3 conv_;
+};
+TORCH_MODULE(ConvBlock);
+
+}  // namespace
+
+DensityDecoderImpl::DensityDecoderImpl(const std::vector<int64_t>& num_ch_enc,
+                                       const DecoderOptions& options)
+    : options_(options), num_ch_enc_(num_ch_enc) {
+  const int64_t embed = options.embedding_frequencies > 0
+                            ? options.planes * (1 + 2 * options.embedding_frequencies)
+                            : 0;
+  // Order as Monodepth2's OrderedDict: (upconv 4 0), (upconv 4 1), ..., (upconv 0 1), then
+  // the heads (dispconv 0..3).
+  for (int i = 4; i >= 0; --i) {
+    const int64_t in0 = i == 4 ? num_ch_enc.back() : kDecoderChannels[static_cast<size_t>(i + 1)];
+    decoder_->push_back(ConvBlock(in0, kDecoderChannels[static_cast<size_t>(i)]));
+    int64_t in1 = kDecoderChannels[static_cast<size_t>(i)];
+    if (i > 0) in1 += num_ch_enc[static_cast<size_t>(i - 1)] + embed;
+    decoder_->push_back(ConvBlock(in1, kDecoderChannels[static_cast<size_t>(i)]));
+  }
+  for (int s = 0; s < 4; ++s)
+    decoder_->push_back(Conv3x3(kDecoderChannels[static_cast<size_t>(s)], options.planes));
+  register_module("decoder", decoder_);
+}
+
+torch::Tensor DensityDecoderImpl::Embed(const torch::Tensor& q) const {
+  std::vector<torch::Tensor> parts{q};
+  for (int64_t l = 0; l < options_.embedding_frequencies; ++l) {
+    const double f = std::pow(2.0, static_cast<double>(l)) * M_PI;
+    parts.push_back(torch::sin(f * q));
+    parts.push_back(torch::cos(f * q));
+  }
+  return torch::cat(parts, 1);  // [B, K * E]
+}
+
+std::vector<torch::Tensor> DensityDecoderImpl::forward(const std::vector<torch::Tensor>& features,
+                                                       const torch::Tensor& plane_disparity) {
+  TORCH_CHECK(features.size() == 5, "five encoder features expected");
+  TORCH_CHECK(plane_disparity.size(1) == options_.planes, "plane count differs from the decoder's");
+  const bool embed = options_.embedding_frequencies > 0;
+  const torch::Tensor e = embed ? Embed(plane_disparity) : torch::Tensor();
+  std::vector<torch::Tensor> sigma(4);
+  torch::Tensor x = features[4];
+  size_t m = 0;
+  for (int i = 4; i >= 0; --i) {
+    x = decoder_[m++]->as<ConvBlock>()->forward(x);
+    x = torch::upsample_nearest2d(x, {x.size(2) * 2, x.size(3) * 2});
+    if (i > 0) {
+      const torch::Tensor& skip = features[static_cast<size_t>(i - 1)];
+      std::vector<torch::Tensor> cat{x, skip};
+      if (embed)
+        cat.push_back(
+            e.view({e.size(0), e.size(1), 1, 1}).expand({-1, -1, skip.size(2), skip.size(3)}));
+      x = torch::cat(cat, 1);
+    }
+    x = decoder_[m++]->as<ConvBlock>()->forward(x);
+    if (i < 4) {
+      const torch::Tensor raw = decoder_[static_cast<size_t>(10 + i)]->as<Conv3x3>()->forward(x);
+      sigma[static_cast<size_t>(i)] =
+          options_.softplus_density ? torch::softplus(raw) : torch::relu(raw) + 1e-8;
+    }
+  }
+  return sigma;
+}
+
+}  // namespace devo::net

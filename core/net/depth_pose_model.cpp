@@ -1,0 +1,135 @@
+#include "core/net/depth_pose_model.h"
+
+#include <torch/torch.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "core/common/error.h"
+#include "core/net/checkpoint.h"
+
+namespace devo {
+
+struct DepthPoseModel::Impl {
+  net::DevNet model{nullptr};
+  ModelSpec spec;
+  torch::Tensor planes_depth, planes_disparity;
+  // One reusable input buffer per role: no per-frame allocation of the network input.
+  torch::Tensor image_buffer, pair_buffer;
+};
+
+DepthPoseModel::DepthPoseModel() : impl_(std::make_unique<Impl>()) {}
+DepthPoseModel::DepthPoseModel(DepthPoseModel&&) noexcept = default;
+DepthPoseModel& DepthPoseModel::operator=(DepthPoseModel&&) noexcept = default;
+DepthPoseModel::~DepthPoseModel() = default;
+
+namespace {
+
+// CV_8UC3 BGR (any size) -> RGB float in [0, 1], resized (area when shrinking), written into
+// `dst` ([1, 3, H, W] slice) without allocating a new tensor.
+void FillInput(const cv::Mat& bgr, int width, int height, torch::Tensor dst) {
+  cv::Mat resized;
+  if (bgr.cols == width && bgr.rows == height) {
+    resized = bgr;
+  } else {
+    cv::resize(bgr, resized, cv::Size(width, height), 0, 0,
+               bgr.cols > width ? cv::INTER_AREA : cv::INTER_LINEAR);
+  }
+  cv::Mat rgb;
+  cv::cvtColor(resized, rgb, cv::COLOR_BGR2RGB);
+  cv::Mat f;
+  rgb.convertTo(f, CV_32FC3, 1.0 / 255.0);
+  const torch::Tensor hwc = torch::from_blob(f.data, {height, width, 3}, torch::kFloat32);
+  dst.copy_(hwc.permute({2, 0, 1}));
+}
+
+}  // namespace
+
+DepthPoseModel DepthPoseModel::Load(const std::filesystem::path& dir,
+                                    const InferenceOptions& options) {
+  if (options.threads < 1) throw ConfigError("threads", 0, "must be at least 1");
+  torch::set_num_threads(options.threads);
+  DepthPoseModel m;
+  m.impl_->model = net::LoadModel(dir, &m.impl_->spec);
+  const net::Planes planes =
+      net::MakePlanes(1, net::ConfigFromSpec(m.impl_->spec).plane_options(), false);
+  m.impl_->planes_depth = planes.depth;
+  m.impl_->planes_disparity = planes.disparity;
+  m.impl_->image_buffer = torch::empty({1, 3, m.impl_->spec.height, m.impl_->spec.width});
+  m.impl_->pair_buffer = torch::empty({1, 6, m.impl_->spec.height, m.impl_->spec.width});
+  return m;
+}
+
+void DepthPoseModel::CreateUntrained(const std::filesystem::path& dir, const ModelSpec& spec,
+                                     uint64_t seed) {
+  torch::manual_seed(seed);
+  net::DevNetConfig config = net::ConfigFromSpec(spec);
+  try {
+    config.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("model", 0, e.what());
+  }
+  net::DevNet model(config);
+  net::SaveModel(dir, model, spec);
+}
+
+const ModelSpec& DepthPoseModel::spec() const { return impl_->spec; }
+
+PinholeCamera DepthPoseModel::DefaultCamera(int width, int height) const {
+  const ModelSpec& s = impl_->spec;
+  return {s.fx_norm * width,
+          s.fy_norm * height,
+          s.cx_norm * width - 0.5,
+          s.cy_norm * height - 0.5,
+          width,
+          height};
+}
+
+DepthPrediction DepthPoseModel::PredictDepth(const cv::Mat& bgr,
+                                             const PinholeCamera& camera) const {
+  DEVO_CHECK(bgr.type() == CV_8UC3 && !bgr.empty(), "PredictDepth needs a CV_8UC3 image");
+  const ModelSpec& s = impl_->spec;
+  const PinholeCamera net_cam = camera.width == s.width && camera.height == s.height
+                                    ? camera
+                                    : PinholeCamera{camera}.Resized(s.width, s.height);
+  torch::InferenceMode guard;
+  FillInput(bgr, s.width, s.height, impl_->image_buffer[0]);
+  net::Planes planes{impl_->planes_depth, impl_->planes_disparity};
+  const net::DepthOutputs out = impl_->model->PredictDepth(
+      impl_->image_buffer, planes, net_cam.fx, net_cam.fy, net_cam.cx, net_cam.cy, false);
+  auto to_mat = [&](const torch::Tensor& t) {
+    const torch::Tensor c = t[0][0].contiguous();
+    cv::Mat small(s.height, s.width, CV_32FC1, c.data_ptr<float>());
+    cv::Mat full;
+    if (bgr.cols == s.width && bgr.rows == s.height) {
+      full = small.clone();
+    } else {
+      cv::resize(small, full, bgr.size(), 0, 0, cv::INTER_LINEAR);
+    }
+    return full;
+  };
+  return {to_mat(out.render[0].depth), to_mat(out.render[0].uncertainty)};
+}
+
+MotionPrediction DepthPoseModel::PredictMotion(const cv::Mat& first_bgr,
+                                               const cv::Mat& second_bgr) const {
+  DEVO_CHECK(first_bgr.type() == CV_8UC3 && second_bgr.type() == CV_8UC3,
+             "PredictMotion needs CV_8UC3 images");
+  const ModelSpec& s = impl_->spec;
+  torch::InferenceMode guard;
+  FillInput(first_bgr, s.width, s.height, impl_->pair_buffer[0].narrow(0, 0, 3));
+  FillInput(second_bgr, s.width, s.height, impl_->pair_buffer[0].narrow(0, 3, 3));
+  const net::PoseOutput p = impl_->model->PredictPose(impl_->pair_buffer);
+  const torch::Tensor m = net::TransformFromParameters(p.axis_angle, p.translation, false)[0]
+                              .to(torch::kFloat64)
+                              .contiguous();
+  MotionPrediction out;
+  const double* d = m.data_ptr<double>();
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) out.second_from_first(r, c) = d[r * 4 + c];
+  }
+  out.a = p.a[0].item<double>();
+  out.b = p.b[0].item<double>();
+  return out;
+}
+
+}  // namespace devo

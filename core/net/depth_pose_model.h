@@ -1,0 +1,59 @@
+// DevNet inference for the rest of devo, without LibTorch in the interface: depth (and its
+// uncertainty) of one image, and relative motion and brightness of an image pair. Images of
+// any size are resized to the model's resolution with the intrinsics scaled alike; depth is
+// returned at the input size.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+
+#include <opencv2/core/mat.hpp>
+
+#include "core/geometry/pinhole_camera.h"
+#include "core/geometry/se3.h"
+#include "core/net/model_spec.h"
+
+namespace devo {
+
+struct DepthPrediction {
+  cv::Mat depth_m;        ///< CV_32FC1 at the input size
+  cv::Mat uncertainty_m;  ///< CV_32FC1, standard deviation of depth under the plane weights
+};
+
+struct MotionPrediction {
+  Pose second_from_first;   ///< maps points of the first image's camera into the second's
+  double a = 1.0, b = 0.0;  ///< brightness: a * (second warped into first) + b ~ first
+};
+
+struct InferenceOptions {
+  int threads = 2;  ///< intra-op threads of LibTorch
+};
+
+class DepthPoseModel {
+ public:
+  /// Loads a model folder (meta.json + model.pt). Throws IoError/ConfigError naming the file.
+  static DepthPoseModel Load(const std::filesystem::path& dir,
+                             const InferenceOptions& options = {});
+  /// Writes a freshly initialised (untrained, seeded) model folder.
+  static void CreateUntrained(const std::filesystem::path& dir, const ModelSpec& spec,
+                              uint64_t seed);
+
+  DepthPoseModel(DepthPoseModel&&) noexcept;
+  DepthPoseModel& operator=(DepthPoseModel&&) noexcept;
+  ~DepthPoseModel();
+
+  const ModelSpec& spec() const;
+  /// Intrinsics the model assumes for an image of width x height without calibration.
+  PinholeCamera DefaultCamera(int width, int height) const;
+
+  /// `bgr` CV_8UC3 of any size; `camera` its intrinsics.
+  DepthPrediction PredictDepth(const cv::Mat& bgr, const PinholeCamera& camera) const;
+  MotionPrediction PredictMotion(const cv::Mat& first_bgr, const cv::Mat& second_bgr) const;
+
+ private:
+  DepthPoseModel();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace devo

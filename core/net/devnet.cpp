@@ -1,0 +1,70 @@
+#include "core/net/devnet.h"
+
+#include <stdexcept>
+
+namespace devo::net {
+
+void DevNetConfig::Validate() const {
+  auto bad = [](const std::string& what) { throw std::invalid_argument(what); };
+  if (depth_layers != 18 && depth_layers != 50) bad("depth_layers must be 18 or 50");
+  if (pose_layers != 18 && pose_layers != 50) bad("pose_layers must be 18 or 50");
+  if (planes < 2 || planes > 256) bad("planes must be 2..256");
+  if (height < 32 || width < 32 || height % 32 != 0 || width % 32 != 0) {
+    bad("height and width must be positive multiples of 32");
+  }
+  if (!(min_depth_m > 0.0 && max_depth_m > min_depth_m)) bad("need 0 < min_depth_m < max_depth_m");
+  if (embedding_frequencies < 0 || embedding_frequencies > 10)
+    bad("embedding_frequencies must be 0..10");
+}
+
+DevNetImpl::DevNetImpl(const DevNetConfig& config) : config_(config) {
+  config.Validate();
+  depth_encoder = register_module("depth_encoder", ResnetEncoder(config.depth_layers, 1));
+  depth_decoder = register_module(
+      "depth_decoder", DensityDecoder(depth_encoder->num_ch_enc(),
+                                      DecoderOptions{config.planes, config.embedding_frequencies,
+                                                     config.softplus_density}));
+  pose_encoder = register_module("pose_encoder", ResnetEncoder(config.pose_layers, 2));
+  pose_decoder = register_module("pose_decoder", PoseDecoder(pose_encoder->num_ch_enc().back()));
+  ray_cache_.resize(4);
+  ray_cache_key_.resize(4, {0, 0, 0, 0});
+}
+
+torch::Tensor DevNetImpl::RayFactors(int scale, double fx, double fy, double cx, double cy) {
+  const double f = 1.0 / static_cast<double>(1 << scale);
+  const std::array<double, 4> key{fx, fy, cx, cy};
+  auto& cached = ray_cache_[static_cast<size_t>(scale)];
+  if (!cached.defined() || ray_cache_key_[static_cast<size_t>(scale)] != key) {
+    // Intrinsics of the scale-s image: pixel centres of the coarse grid map to
+    // u_s = (u + 0.5) f - 0.5.
+    cached = RayLengthFactors(fx * f, fy * f, (cx + 0.5) * f - 0.5, (cy + 0.5) * f - 0.5,
+                              config_.height >> scale, config_.width >> scale);
+    ray_cache_key_[static_cast<size_t>(scale)] = key;
+  }
+  return cached;
+}
+
+DepthOutputs DevNetImpl::PredictDepth(const torch::Tensor& images, const Planes& planes, double fx,
+                                      double fy, double cx, double cy, bool all_scales) {
+  DepthOutputs out;
+  out.planes = planes;
+  out.sigma = depth_decoder->forward(depth_encoder->forward(images), planes.disparity);
+  const int scales = all_scales ? 4 : 1;
+  for (int s = 0; s < scales; ++s) {
+    out.render.push_back(RenderDepth(out.sigma[static_cast<size_t>(s)], planes.depth,
+                                     RayFactors(s, fx, fy, cx, cy), config_.render));
+  }
+  return out;
+}
+
+PoseOutput DevNetImpl::PredictPose(const torch::Tensor& pair) {
+  return pose_decoder->forward(pose_encoder->forward(pair).back());
+}
+
+int64_t CountParameters(const torch::nn::Module& module) {
+  int64_t n = 0;
+  for (const auto& p : module.parameters()) n += p.numel();
+  return n;
+}
+
+}  // namespace devo::net

@@ -1,0 +1,26 @@
+// What a DevNet model folder declares about itself (torch-free): architecture, resolution,
+// plane range, normalisation and training state. Stored as meta.json beside model.pt.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace devo {
+
+struct ModelSpec {
+  int depth_layers = 18;
+  int pose_layers = 18;
+  int planes = 24;
+  int height = 192, width = 640;
+  double min_depth_m = 0.1, max_depth_m = 100.0;
+  int embedding_frequencies = 3;
+  bool softplus_density = false;
+  bool normalize_weights = true;
+  double last_interval_m = 1e3;
+  double fx_norm = 0.58, fy_norm = 1.92, cx_norm = 0.5, cy_norm = 0.5;
+  std::string normalisation = "(x - 0.45) / 0.225";  ///< informative; fixed by the encoder
+  int64_t step = 0;                                  ///< training step that produced it
+  std::string note;                                  ///< free text (how it was made)
+};
+
+}  // namespace devo

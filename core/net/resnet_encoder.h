@@ -1,0 +1,67 @@
+// ResNet-18/50 encoders with torchvision's layer layout and parameter names, as Monodepth2
+// wraps them: every parameter lives under "encoder." (encoder.conv1.weight,
+// encoder.layer1.0.bn1.running_mean, ...), so PyTorch state dicts map onto them key for key.
+// Input: images in [0, 1], normalised inside as Monodepth2 does, (x - 0.45) / 0.225.
+// Torch-facing: only core/net and core/train include this header.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+namespace devo::net {
+
+class BasicBlockImpl : public torch::nn::Module {
+ public:
+  static constexpr int kExpansion = 1;
+  BasicBlockImpl(int64_t in, int64_t planes, int64_t stride);
+  torch::Tensor forward(const torch::Tensor& x);
+
+ private:
+  torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr};
+  torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr};
+  torch::nn::Sequential downsample_{nullptr};
+};
+TORCH_MODULE(BasicBlock);
+
+class BottleneckImpl : public torch::nn::Module {
+ public:
+  static constexpr int kExpansion = 4;
+  BottleneckImpl(int64_t in, int64_t planes, int64_t stride);
+  torch::Tensor forward(const torch::Tensor& x);
+
+ private:
+  torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, conv3_{nullptr};
+  torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr}, bn3_{nullptr};
+  torch::nn::Sequential downsample_{nullptr};
+};
+TORCH_MODULE(Bottleneck);
+
+/// The torchvision ResNet trunk (no avgpool/fc), registered under "encoder".
+class ResNetTrunkImpl : public torch::nn::Module {
+ public:
+  ResNetTrunkImpl(int layers, int input_channels);
+  /// Features at 1/2 (relu(bn1(conv1))), 1/4, 1/8, 1/16, 1/32 of the input size.
+  std::vector<torch::Tensor> forward(const torch::Tensor& x);
+
+  torch::nn::Conv2d conv1{nullptr};
+  torch::nn::BatchNorm2d bn1{nullptr};
+  torch::nn::Sequential layer1{nullptr}, layer2{nullptr}, layer3{nullptr}, layer4{nullptr};
+};
+TORCH_MODULE(ResNetTrunk);
+
+class ResnetEncoderImpl : public torch::nn::Module {
+ public:
+  /// `layers` 18 or 50; `input_images` 1 (depth, 3 channels) or 2 (pose, 6 channels).
+  ResnetEncoderImpl(int layers, int input_images);
+  /// `images` [B, 3 * input_images, H, W] in [0, 1]; returns the five feature maps.
+  std::vector<torch::Tensor> forward(const torch::Tensor& images);
+  const std::vector<int64_t>& num_ch_enc() const { return num_ch_enc_; }
+
+ private:
+  ResNetTrunk encoder_{nullptr};
+  std::vector<int64_t> num_ch_enc_;
+};
+TORCH_MODULE(ResnetEncoder);
+
+}  // namespace devo::net

@@ -1,0 +1,196 @@
+#include "core/net/devnet.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <random>
+
+#include "core/common/error.h"
+#include "core/net/checkpoint.h"
+#include "core/net/depth_pose_model.h"
+#include "tests/support/error_matchers.h"
+#include "tests/support/temp_dir.h"
+
+namespace devo::net {
+namespace {
+
+DevNetConfig Tiny(int64_t planes = 8) {
+  DevNetConfig c;
+  c.planes = planes;
+  c.height = 64;
+  c.width = 128;
+  return c;
+}
+
+TEST(ResnetEncoder, TorchvisionNamesAndParameterCounts) {
+  const ResnetEncoder r18(18, 1), r50(50, 1), pose(18, 2);
+  // torchvision resnet18/50 without the fc layer: 11,689,512 - 513,000 and 25,557,032 - 2,049,000.
+  EXPECT_EQ(CountParameters(*r18), 11176512);
+  EXPECT_EQ(CountParameters(*r50), 23508032);
+  EXPECT_EQ(CountParameters(*pose), 11176512 + 64 * 3 * 7 * 7);  // conv1 takes 6 channels
+  const auto params = r18->named_parameters();
+  const auto buffers = r18->named_buffers();
+  for (const char* key :
+       {"encoder.conv1.weight", "encoder.bn1.bias", "encoder.layer1.0.conv1.weight",
+        "encoder.layer2.0.downsample.0.weight", "encoder.layer4.1.bn2.weight"}) {
+    EXPECT_TRUE(params.contains(key)) << key;
+  }
+  EXPECT_TRUE(buffers.contains("encoder.layer3.1.bn1.running_var"));
+  EXPECT_TRUE(r50->named_parameters().contains("encoder.layer4.2.conv3.weight"));
+}
+
+TEST(DevNet, OutputShapesAndRangesAtEveryScale) {
+  torch::manual_seed(1);
+  DevNet model(Tiny());
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor images = torch::rand({2, 3, 64, 128});
+  const Planes planes = MakePlanes(2, model->config().plane_options(), false);
+  const DepthOutputs out = model->PredictDepth(images, planes, 74.0, 123.0, 63.5, 31.5, true);
+  ASSERT_EQ(out.sigma.size(), 4u);
+  ASSERT_EQ(out.render.size(), 4u);
+  for (int s = 0; s < 4; ++s) {
+    EXPECT_EQ(out.sigma[s].sizes(), (std::vector<int64_t>{2, 8, 64 >> s, 128 >> s}));
+    EXPECT_EQ(out.render[s].depth.sizes(), (std::vector<int64_t>{2, 1, 64 >> s, 128 >> s}));
+    EXPECT_GE(out.sigma[s].min().item<float>(), 0.0f);
+    EXPECT_GE(out.render[s].depth.min().item<float>(),
+              0.1f - 1e-4f);  // normalised: within the planes
+    EXPECT_LE(out.render[s].depth.max().item<float>(), 100.0f + 1e-3f);
+    EXPECT_TRUE(torch::isfinite(out.render[s].uncertainty).all().item<bool>());
+  }
+  const PoseOutput pose = model->PredictPose(torch::rand({2, 6, 64, 128}));
+  EXPECT_EQ(pose.axis_angle.sizes(), (std::vector<int64_t>{2, 3}));
+  EXPECT_EQ(pose.translation.sizes(), (std::vector<int64_t>{2, 3}));
+  EXPECT_GT(pose.a.min().item<float>(), 0.0f);
+  // Deterministic: the same input gives the same output.
+  const DepthOutputs again = model->PredictDepth(images, planes, 74.0, 123.0, 63.5, 31.5, false);
+  EXPECT_TRUE(torch::equal(again.render[0].depth, out.render[0].depth));
+}
+
+TEST(DevNet, PlaneEmbeddingConditionsTheDensities) {
+  torch::manual_seed(2);
+  DevNet model(Tiny());
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor images = torch::rand({1, 3, 64, 128});
+  const Planes a = MakePlanes(1, model->config().plane_options(), false);
+  const Planes b = MakePlanes(1, model->config().plane_options(), true);
+  const auto sa = model->PredictDepth(images, a, 74, 123, 63.5, 31.5, false).sigma[0];
+  const auto sb = model->PredictDepth(images, b, 74, 123, 63.5, 31.5, false).sigma[0];
+  EXPECT_FALSE(torch::allclose(sa, sb));
+  EXPECT_EQ(model->depth_decoder->Embed(a.disparity).size(1), 8 * 7);  // E = 1 + 2 * 3
+}
+
+TEST(PoseNet, AxisAngleMatchesEigenAndInverts) {
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0.0, 0.7);
+  torch::Tensor v = torch::empty({16, 3}, torch::kFloat64),
+                t = torch::empty({16, 3}, torch::kFloat64);
+  for (int64_t i = 0; i < 16; ++i) {
+    for (int64_t j = 0; j < 3; ++j) {
+      v[i][j] = n(rng);
+      t[i][j] = n(rng);
+    }
+  }
+  const torch::Tensor r = AxisAngleToMatrix(v);
+  for (int64_t i = 0; i < 16; ++i) {
+    const Eigen::Vector3d e(v[i][0].item<double>(), v[i][1].item<double>(), v[i][2].item<double>());
+    const Eigen::Matrix3d expected = Eigen::AngleAxisd(e.norm(), e.normalized()).toRotationMatrix();
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) EXPECT_NEAR(r[i][a][b].item<double>(), expected(a, b), 1e-6);
+    }
+  }
+  const torch::Tensor m = TransformFromParameters(v, t, false),
+                      mi = TransformFromParameters(v, t, true);
+  // Monodepth2's axis / (theta + 1e-7) leaves R orthonormal to ~1e-7 only.
+  EXPECT_TRUE(torch::allclose(torch::bmm(m, mi), torch::eye(4, torch::kFloat64).expand({16, 4, 4}),
+                              1e-6, 1e-6));
+  EXPECT_TRUE(torch::allclose(m.narrow(1, 0, 3).select(2, 3), t));
+}
+
+bool SameState(torch::nn::Module& a, torch::nn::Module& b) {
+  const auto pa = a.named_parameters(), pb = b.named_parameters();
+  const auto ba = a.named_buffers(), bb = b.named_buffers();
+  if (pa.size() != pb.size() || ba.size() != bb.size()) return false;
+  for (const auto& p : pa) {
+    if (!torch::equal(p.value(), pb[p.key()])) return false;
+  }
+  for (const auto& p : ba) {
+    if (!torch::equal(p.value(), bb[p.key()])) return false;
+  }
+  return true;
+}
+
+TEST(Checkpoint, RoundTripIsBitExact) {
+  testing::TempDir dir;
+  torch::manual_seed(7);
+  DevNet model(Tiny());
+  ModelSpec spec;
+  spec.step = 1234;
+  spec.note = "round trip";
+  SaveModel(dir.path(), model, spec);
+  ModelSpec loaded_spec;
+  DevNet loaded = LoadModel(dir.path(), &loaded_spec);
+  EXPECT_TRUE(SameState(*model, *loaded));
+  EXPECT_EQ(loaded_spec.step, 1234);
+  EXPECT_EQ(loaded_spec.planes, 8);
+  EXPECT_EQ(loaded_spec.height, 64);
+  EXPECT_EQ(loaded_spec.note, "round trip");
+}
+
+TEST(Checkpoint, BadModelFoldersAreClearErrors) {
+  testing::TempDir dir;
+  torch::manual_seed(8);
+  DevNet model(Tiny());
+  SaveModel(dir / "m", model, {});
+  EXPECT_INPUT_ERROR(LoadModel(dir / "absent"), IoError, 0, "model folder not found");
+  // Truncated weights.
+  const auto weights = dir / "m/model.pt";
+  const auto size = std::filesystem::file_size(weights);
+  std::filesystem::resize_file(weights, size / 2);
+  EXPECT_INPUT_ERROR(LoadModel(dir / "m"), IoError, 0, "cannot load weights");
+  // Weights of another architecture than meta.json declares.
+  SaveModel(dir / "m", model, {});
+  DevNet other(Tiny(16));
+  SaveModel(dir / "other", other, {});
+  std::filesystem::copy_file(dir / "other/model.pt", weights,
+                             std::filesystem::copy_options::overwrite_existing);
+  EXPECT_INPUT_ERROR(LoadModel(dir / "m"), IoError, 0,
+                     "another architecture than meta.json declares");
+  // A meta.json with an unknown key, or that is not JSON.
+  std::string meta;
+  {
+    std::ifstream in(dir / "other/meta.json");
+    meta.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  dir.Write("other/meta.json", meta.substr(0, meta.rfind('}')) + ", \"learning_rate\": 1}\n");
+  EXPECT_INPUT_ERROR(ReadModelSpec(dir / "other"), ConfigError, 0, "unknown key 'learning_rate'");
+  dir.Write("other/meta.json", "{ not json");
+  EXPECT_INPUT_ERROR(ReadModelSpec(dir / "other"), IoError, 0, "not valid JSON");
+}
+
+TEST(DepthPoseModel, AnyImageSizeGivesDepthAtThatSize) {
+  testing::TempDir dir;
+  ModelSpec spec;
+  spec.planes = 8;
+  spec.height = 64;
+  spec.width = 128;
+  DepthPoseModel::CreateUntrained(dir.path(), spec, 3);
+  const DepthPoseModel model = DepthPoseModel::Load(dir.path());
+  cv::Mat image(150, 300, CV_8UC3);
+  cv::randu(image, 0, 255);
+  const PinholeCamera cam = model.DefaultCamera(300, 150);
+  const DepthPrediction d = model.PredictDepth(image, cam);
+  EXPECT_EQ(d.depth_m.size(), image.size());
+  EXPECT_EQ(d.uncertainty_m.size(), image.size());
+  const DepthPrediction again = model.PredictDepth(image, cam);
+  EXPECT_EQ(cv::norm(d.depth_m, again.depth_m, cv::NORM_INF), 0.0);
+  const MotionPrediction m = model.PredictMotion(image, image);
+  EXPECT_LT(OrthonormalityError(m.second_from_first.topLeftCorner<3, 3>()), 1e-5);
+  EXPECT_GT(m.a, 0.0);
+}
+
+}  // namespace
+}  // namespace devo::net
