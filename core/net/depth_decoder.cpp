@@ -16,6 +16,18 @@ class Conv3x3Impl : public nn::Module {
   torch::Tensor forward(const torch::Tensor& x) {
     return conv_(torch::reflection_pad2d(x, {1, 1, 1, 1}));
   }
+  // The same convolution of [x, c] where c is `constant` ([B, C_c]) tiled over the image:
+  // with reflection padding a constant channel stays constant, so its contribution is the
+  // per-output bias (sum over the 3x3 taps of its weights) . c. Exact, and it saves the
+  // convolution over the tiled channels.
+  torch::Tensor ForwardWithConstant(const torch::Tensor& x, const torch::Tensor& constant) {
+    const int64_t c = x.size(1);
+    const torch::Tensor w = conv_->weight;
+    const torch::Tensor y =
+        torch::conv2d(torch::reflection_pad2d(x, {1, 1, 1, 1}), w.narrow(1, 0, c), conv_->bias);
+    const torch::Tensor tap_sum = w.narrow(1, c, w.size(1) - c).sum({2, 3});  // [out, C_c]
+    return y + torch::matmul(constant, tap_sum.t()).unsqueeze(2).unsqueeze(3);
+  }
 
  private:
   nn::Conv2d conv_;
@@ -27,6 +39,9 @@ class ConvBlockImpl : public nn::Module {
  public:
   ConvBlockImpl(int64_t in, int64_t out) : conv_(register_module("conv", Conv3x3(in, out))) {}
   torch::Tensor forward(const torch::Tensor& x) { return torch::elu(conv_(x)); }
+  torch::Tensor ForwardWithConstant(const torch::Tensor& x, const torch::Tensor& constant) {
+    return torch::elu(conv_->ForwardWithConstant(x, constant));
+  }
 
  private:
   Conv3x3 conv_;
@@ -77,15 +92,24 @@ std::vector<torch::Tensor> DensityDecoderImpl::forward(const std::vector<torch::
   for (int i = 4; i >= 0; --i) {
     x = decoder_[m++]->as<ConvBlock>()->forward(x);
     x = torch::upsample_nearest2d(x, {x.size(2) * 2, x.size(3) * 2});
+    auto* block = decoder_[m++]->as<ConvBlock>();
     if (i > 0) {
       const torch::Tensor& skip = features[static_cast<size_t>(i - 1)];
-      std::vector<torch::Tensor> cat{x, skip};
-      if (embed)
-        cat.push_back(
-            e.view({e.size(0), e.size(1), 1, 1}).expand({-1, -1, skip.size(2), skip.size(3)}));
-      x = torch::cat(cat, 1);
+      x = torch::cat({x, skip}, 1);
+      if (embed && options_.fuse_embedding) {
+        x = block->ForwardWithConstant(x, e);
+      } else {
+        if (embed) {
+          x = torch::cat(
+              {x,
+               e.view({e.size(0), e.size(1), 1, 1}).expand({-1, -1, skip.size(2), skip.size(3)})},
+              1);
+        }
+        x = block->forward(x);
+      }
+    } else {
+      x = block->forward(x);
     }
-    x = decoder_[m++]->as<ConvBlock>()->forward(x);
     if (i < 4) {
       const torch::Tensor raw = decoder_[static_cast<size_t>(10 + i)]->as<Conv3x3>()->forward(x);
       sigma[static_cast<size_t>(i)] =

@@ -16,6 +16,9 @@ struct DecoderOptions {
   int64_t planes = 24;
   int64_t embedding_frequencies = 3;  ///< L: E = 1 + 2 L channels per plane (0: no embedding)
   bool softplus_density = false;      ///< softplus instead of the released code's ReLU
+  /// Compute the tiled embedding channels' convolution as the per-channel bias it equals
+  /// (exact; the tiled tensor is never built). false: concatenate as written.
+  bool fuse_embedding = true;
 };
 
 class DensityDecoderImpl : public torch::nn::Module {

@@ -54,8 +54,13 @@ DepthPoseModel DepthPoseModel::Load(const std::filesystem::path& dir,
       net::MakePlanes(1, net::ConfigFromSpec(m.impl_->spec).plane_options(), false);
   m.impl_->planes_depth = planes.depth;
   m.impl_->planes_disparity = planes.disparity;
-  m.impl_->image_buffer = torch::empty({1, 3, m.impl_->spec.height, m.impl_->spec.width});
-  m.impl_->pair_buffer = torch::empty({1, 6, m.impl_->spec.height, m.impl_->spec.width});
+  const auto layout =
+      options.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
+  if (options.channels_last) net::ToChannelsLast(*m.impl_->model);
+  m.impl_->image_buffer = torch::empty({1, 3, m.impl_->spec.height, m.impl_->spec.width},
+                                       torch::TensorOptions().memory_format(layout));
+  m.impl_->pair_buffer = torch::empty({1, 6, m.impl_->spec.height, m.impl_->spec.width},
+                                      torch::TensorOptions().memory_format(layout));
   return m;
 }
 

@@ -27,6 +27,9 @@ struct MotionPrediction {
 
 struct InferenceOptions {
   int threads = 2;  ///< intra-op threads of LibTorch
+  /// NHWC layout for the convolutions (measured: pose net 38 -> 30 ms, depth unchanged, at
+  /// 192x640 on 2 threads; bench/run_net_bench.sh).
+  bool channels_last = true;
 };
 
 class DepthPoseModel {

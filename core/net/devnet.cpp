@@ -61,6 +61,13 @@ PoseOutput DevNetImpl::PredictPose(const torch::Tensor& pair) {
   return pose_decoder->forward(pose_encoder->forward(pair).back());
 }
 
+void ToChannelsLast(torch::nn::Module& module) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : module.parameters()) {
+    if (p.dim() == 4) p.set_data(p.contiguous(torch::MemoryFormat::ChannelsLast));
+  }
+}
+
 int64_t CountParameters(const torch::nn::Module& module) {
   int64_t n = 0;
   for (const auto& p : module.parameters()) n += p.numel();

@@ -63,6 +63,10 @@ class DevNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(DevNet);
 
+/// Converts every 4-d parameter and buffer of `module` to channels-last memory layout
+/// (NHWC), which oneDNN runs faster for some networks; values are unchanged.
+void ToChannelsLast(torch::nn::Module& module);
+
 /// Parameter count of a module.
 int64_t CountParameters(const torch::nn::Module& module);
 

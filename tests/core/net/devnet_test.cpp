@@ -83,6 +83,20 @@ TEST(DevNet, PlaneEmbeddingConditionsTheDensities) {
   EXPECT_EQ(model->depth_decoder->Embed(a.disparity).size(1), 8 * 7);  // E = 1 + 2 * 3
 }
 
+TEST(DensityDecoder, FusedEmbeddingEqualsTheConcatenation) {
+  torch::manual_seed(9);
+  ResnetEncoder encoder(18, 1);
+  DecoderOptions fused{8, 3, false, true}, plain{8, 3, false, false};
+  DensityDecoder a(encoder->num_ch_enc(), fused), b(encoder->num_ch_enc(), plain);
+  torch::NoGradGuard no_grad;
+  for (auto& p : b->named_parameters()) p.value().copy_(a->named_parameters()[p.key()]);
+  const auto features = encoder->forward(torch::rand({2, 3, 64, 96}));
+  const Planes planes = MakePlanes(2, {8, 0.1, 100.0}, true);
+  const auto sa = a->forward(features, planes.disparity),
+             sb = b->forward(features, planes.disparity);
+  for (size_t s = 0; s < 4; ++s) EXPECT_TRUE(torch::allclose(sa[s], sb[s], 1e-4, 1e-5)) << s;
+}
+
 TEST(PoseNet, AxisAngleMatchesEigenAndInverts) {
   std::mt19937 rng(4);
   std::normal_distribution<double> n(0.0, 0.7);

@@ -1,0 +1,138 @@
+// DevNet CPU inference speed: milliseconds per frame for depth (encoder, density decoder,
+// rendering at scale 0) and pose, at 192x640 and 320x1024, ResNet-18 and -50, K = 24, on the
+// thread count asked for (default 2); the FLOPs of each network (convolutions, counted from
+// the shapes LibTorch reports) and the achieved GFLOP/s, beside the GFLOP/s of one plain large
+// 3x3 convolution on this machine (the practical limit). tools/bench_devnet_pytorch.py runs
+// the same architecture in PyTorch eager for the side-by-side ratio.
+//
+//   net_bench [--threads N] [--repeat N] [--json FILE] [--channels-last 0|1]
+#include <ATen/record_function.h>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "core/net/devnet.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MedianMs(const std::function<void()>& fn, int repeat) {
+  for (int i = 0; i < 2; ++i) fn();  // warm-up (allocator, oneDNN primitive caches)
+  std::vector<double> ms;
+  for (int i = 0; i < repeat; ++i) {
+    const auto t0 = Clock::now();
+    fn();
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  return ms[ms.size() / 2];
+}
+
+// Convolution FLOPs (2 x multiply-adds) of one call of `fn`, from aten::conv2d's shapes.
+double CountConvFlops(const std::function<void()>& fn) {
+  static thread_local double flops = 0.0;
+  flops = 0.0;
+  auto handle = at::addThreadLocalCallback(
+      at::RecordFunctionCallback(
+          nullptr,
+          [](const at::RecordFunction& f, at::ObserverContext*) {
+            if (std::strcmp(f.name(), "aten::conv2d") != 0) return;
+            const auto inputs = f.inputs();
+            const auto outputs = f.outputs();
+            if (inputs.size() < 2 || outputs.empty() || !outputs[0].isTensor()) return;
+            const at::Tensor w = inputs[1].toTensor();
+            flops += 2.0 * static_cast<double>(outputs[0].toTensor().numel()) *
+                     static_cast<double>(w.numel() / w.size(0));
+          })
+          .needsInputs(true)
+          .needsOutputs(true)
+          .scopes({at::RecordScope::FUNCTION}));
+  fn();
+  at::removeCallback(handle);
+  return flops;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int threads = 2, repeat = 10;
+  bool channels_last = false;
+  std::string json_path;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--repeat")) repeat = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--json")) json_path = argv[i + 1];
+    if (!std::strcmp(argv[i], "--channels-last")) channels_last = std::atoi(argv[i + 1]) != 0;
+  }
+  torch::set_num_threads(threads);
+  torch::InferenceMode guard;
+  std::string json = "{\n  \"threads\": " + std::to_string(threads) + ",\n  \"runs\": [\n";
+
+  // The practical limit: one large 3x3 convolution, 256 -> 256 channels at 48 x 160.
+  {
+    torch::nn::Conv2d conv(torch::nn::Conv2dOptions(256, 256, 3).padding(1));
+    const torch::Tensor x = torch::randn({1, 256, 48, 160});
+    auto run = [&] { conv(x); };
+    const double ms = MedianMs(run, repeat);
+    const double gflop = CountConvFlops(run) / 1e9;
+    std::printf("plain 3x3 conv 256->256 @48x160: %.2f ms, %.2f GFLOP, %.1f GFLOP/s\n", ms, gflop,
+                gflop / ms * 1e3);
+    json += "    {\"net\": \"conv3x3\", \"ms\": " + std::to_string(ms) +
+            ", \"gflop\": " + std::to_string(gflop) + "},\n";
+  }
+  std::printf("%-6s %-9s %-6s %10s %8s %9s %10s\n", "resnet", "size", "net", "ms/frame", "GFLOP",
+              "GFLOP/s", "params(M)");
+  bool first = true;
+  for (const int layers : {18, 50}) {
+    for (const auto& [h, w] : std::vector<std::pair<int, int>>{{192, 640}, {320, 1024}}) {
+      devo::net::DevNetConfig c;
+      c.depth_layers = layers;
+      c.pose_layers = 18;
+      c.planes = 24;
+      c.height = h;
+      c.width = w;
+      torch::manual_seed(0);
+      devo::net::DevNet model(c);
+      model->eval();
+      torch::Tensor image = torch::rand({1, 3, h, w});
+      torch::Tensor pair = torch::rand({1, 6, h, w});
+      if (channels_last) {
+        devo::net::ToChannelsLast(*model);
+        image = image.contiguous(torch::MemoryFormat::ChannelsLast);
+        pair = pair.contiguous(torch::MemoryFormat::ChannelsLast);
+      }
+      const devo::net::Planes planes = devo::net::MakePlanes(1, c.plane_options(), false);
+      const double fx = 0.58 * w, fy = 1.92 * h, cx = 0.5 * w - 0.5, cy = 0.5 * h - 0.5;
+      auto depth = [&] { model->PredictDepth(image, planes, fx, fy, cx, cy, false); };
+      auto pose = [&] { model->PredictPose(pair); };
+      const int64_t depth_params = devo::net::CountParameters(*model->depth_encoder) +
+                                   devo::net::CountParameters(*model->depth_decoder);
+      const int64_t pose_params = devo::net::CountParameters(*model->pose_encoder) +
+                                  devo::net::CountParameters(*model->pose_decoder);
+      for (const auto& [name, fn, params] :
+           {std::make_tuple("depth", std::function<void()>(depth), depth_params),
+            std::make_tuple("pose", std::function<void()>(pose), pose_params)}) {
+        const double ms = MedianMs(fn, repeat);
+        const double gflop = CountConvFlops(fn) / 1e9;
+        std::printf("R%-5d %4dx%-4d %-6s %10.1f %8.2f %9.1f %10.2f\n", layers, w, h, name, ms,
+                    gflop, gflop / ms * 1e3, params / 1e6);
+        json += std::string(first ? "" : ",\n") + "    {\"net\": \"" + name +
+                "\", \"resnet\": " + std::to_string(layers) + ", \"height\": " + std::to_string(h) +
+                ", \"width\": " + std::to_string(w) + ", \"ms\": " + std::to_string(ms) +
+                ", \"gflop\": " + std::to_string(gflop) +
+                ", \"params\": " + std::to_string(params) + "}";
+        first = false;
+      }
+    }
+  }
+  json += "\n  ]\n}\n";
+  if (!json_path.empty()) std::ofstream(json_path) << json;
+  return 0;
+}
