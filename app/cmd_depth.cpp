@@ -103,4 +103,30 @@ void RegisterInitModel(CLI::App& app) {
   });
 }
 
+void RegisterImportWeights(CLI::App& app) {
+  auto spec = std::make_shared<ModelSpec>();
+  auto from = std::make_shared<fs::path>();
+  auto out = std::make_shared<fs::path>();
+  CLI::App* cmd = app.add_subcommand("import-weights",
+                                     "Make a model folder from Monodepth2-style PyTorch weights "
+                                     "(run tools/convert_pth.py on the .pth files first)");
+  cmd->add_option("--from", *from, "Folder of converted encoder/depth/pose_encoder/pose .pt files")
+      ->required();
+  cmd->add_option("--out", *out, "Model folder to write")->required();
+  cmd->add_option("--layers", spec->depth_layers, "Depth encoder of the weights: 18 or 50")
+      ->check(CLI::IsMember({18, 50}))
+      ->capture_default_str();
+  cmd->add_option("--planes", spec->planes, "K of the new density heads")->capture_default_str();
+  cmd->add_option("--height", spec->height, "Network input height")->capture_default_str();
+  cmd->add_option("--width", spec->width, "Network input width")->capture_default_str();
+  cmd->callback([=] {
+    const auto summary = DepthPoseModel::ImportMonodepth2(*from, *out, *spec, 1);
+    std::printf(
+        "import-weights: %d tensors copied, %d copied into the leading part (rest zeroed), %zu "
+        "skipped -> %s\n",
+        summary.copied, summary.partial, summary.skipped.size(), out->c_str());
+    for (const auto& s : summary.skipped) std::printf("  skipped %s\n", s.c_str());
+  });
+}
+
 }  // namespace devo::app

@@ -13,5 +13,6 @@ void RegisterDemo(CLI::App& app);
 void RegisterSynth(CLI::App& app);
 void RegisterDepth(CLI::App& app);
 void RegisterInitModel(CLI::App& app);
+void RegisterImportWeights(CLI::App& app);
 
 }  // namespace devo::app

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   devo::app::RegisterSynth(app);
   devo::app::RegisterDepth(app);
   devo::app::RegisterInitModel(app);
+  devo::app::RegisterImportWeights(app);
   app.parse_complete_callback(
       [&] { devo::log::SetLevel(verbose ? devo::log::Level::kDebug : devo::log::Level::kInfo); });
 

@@ -38,5 +38,5 @@ devo_test(synth_test
   SOURCES core/synth/synthetic_sequence_test.cpp
   LIBS devo_synth devo_io opencv_imgproc opencv_imgcodecs)
 devo_test(net_test
-  SOURCES core/net/volume_renderer_test.cpp core/net/devnet_test.cpp
-  LIBS devo_net_torch devo_common)
+  SOURCES core/net/volume_renderer_test.cpp core/net/devnet_test.cpp core/net/weight_import_test.cpp
+  LIBS devo_net_torch devo_common nlohmann_json::nlohmann_json)

@@ -6,6 +6,7 @@
 
 #include "core/common/error.h"
 #include "core/net/checkpoint.h"
+#include "core/net/weight_import.h"
 
 namespace devo {
 
@@ -75,6 +76,25 @@ void DepthPoseModel::CreateUntrained(const std::filesystem::path& dir, const Mod
   }
   net::DevNet model(config);
   net::SaveModel(dir, model, spec);
+}
+
+DepthPoseModel::ImportSummary DepthPoseModel::ImportMonodepth2(
+    const std::filesystem::path& converted_dir, const std::filesystem::path& out_dir,
+    const ModelSpec& spec, uint64_t seed) {
+  torch::manual_seed(seed);
+  net::DevNetConfig config = net::ConfigFromSpec(spec);
+  try {
+    config.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("model", 0, e.what());
+  }
+  net::DevNet model(config);
+  const net::ImportReport report = net::ImportMonodepth2Weights(converted_dir, model);
+  ModelSpec saved = spec;
+  saved.note = "imported from Monodepth2-style weights in " + converted_dir.string();
+  net::SaveModel(out_dir, model, saved);
+  return {static_cast<int>(report.copied.size()), static_cast<int>(report.partial.size()),
+          report.skipped};
 }
 
 const ModelSpec& DepthPoseModel::spec() const { return impl_->spec; }

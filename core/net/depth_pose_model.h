@@ -6,6 +6,8 @@
 
 #include <filesystem>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <opencv2/core/mat.hpp>
 
@@ -40,6 +42,17 @@ class DepthPoseModel {
   /// Writes a freshly initialised (untrained, seeded) model folder.
   static void CreateUntrained(const std::filesystem::path& dir, const ModelSpec& spec,
                               uint64_t seed);
+
+  struct ImportSummary {
+    int copied = 0, partial = 0;
+    std::vector<std::string> skipped;
+  };
+  /// Builds a model of `spec` (seeded), imports the Monodepth2-style weights converted by
+  /// tools/convert_pth.py from `converted_dir` (see core/net/weight_import.h for the key
+  /// mapping) and writes the model folder `out_dir`.
+  static ImportSummary ImportMonodepth2(const std::filesystem::path& converted_dir,
+                                        const std::filesystem::path& out_dir, const ModelSpec& spec,
+                                        uint64_t seed);
 
   DepthPoseModel(DepthPoseModel&&) noexcept;
   DepthPoseModel& operator=(DepthPoseModel&&) noexcept;
