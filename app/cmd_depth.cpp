@@ -95,6 +95,10 @@ void RegisterInitModel(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--width", spec->width, "Network input width (multiple of 32)")
       ->capture_default_str();
+  cmd->add_option("--decoder", spec->decoder,
+                  "paper (Monodepth2-based, default) or released (the authors' code)")
+      ->check(CLI::IsMember({"paper", "released"}))
+      ->capture_default_str();
   cmd->add_option("--seed", *seed, "Initialisation seed")->capture_default_str();
   cmd->callback([=] {
     DepthPoseModel::CreateUntrained(*out, *spec, *seed);

@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
       auto depth = [&] { model->PredictDepth(image, planes, fx, fy, cx, cy, false); };
       auto pose = [&] { model->PredictPose(pair); };
       const int64_t depth_params = devo::net::CountParameters(*model->depth_encoder) +
-                                   devo::net::CountParameters(*model->depth_decoder);
+                                   devo::net::CountParameters(model->decoder_module());
       const int64_t pose_params = devo::net::CountParameters(*model->pose_encoder) +
                                   devo::net::CountParameters(*model->pose_decoder);
       for (const auto& [name, fn, params] :

@@ -24,6 +24,7 @@ DevNetConfig ConfigFromSpec(const ModelSpec& s) {
   c.min_depth_m = s.min_depth_m;
   c.max_depth_m = s.max_depth_m;
   c.embedding_frequencies = s.embedding_frequencies;
+  c.decoder = s.decoder;
   c.softplus_density = s.softplus_density;
   c.render.normalize_weights = s.normalize_weights;
   c.render.last_interval_m = s.last_interval_m;
@@ -44,6 +45,7 @@ ModelSpec SpecFromConfig(const DevNetConfig& c) {
   s.min_depth_m = c.min_depth_m;
   s.max_depth_m = c.max_depth_m;
   s.embedding_frequencies = static_cast<int>(c.embedding_frequencies);
+  s.decoder = c.decoder;
   s.softplus_density = c.softplus_density;
   s.normalize_weights = c.render.normalize_weights;
   s.last_interval_m = c.render.last_interval_m;
@@ -66,6 +68,7 @@ json ToJson(const ModelSpec& s) {
               {"min_depth_m", s.min_depth_m},
               {"max_depth_m", s.max_depth_m},
               {"embedding_frequencies", s.embedding_frequencies},
+              {"decoder", s.decoder},
               {"softplus_density", s.softplus_density},
               {"normalize_weights", s.normalize_weights},
               {"last_interval_m", s.last_interval_m},
@@ -105,6 +108,7 @@ ModelSpec ReadModelSpec(const fs::path& dir) {
                                 "min_depth_m",
                                 "max_depth_m",
                                 "embedding_frequencies",
+                                "decoder",
                                 "softplus_density",
                                 "normalize_weights",
                                 "last_interval_m",
@@ -130,6 +134,7 @@ ModelSpec ReadModelSpec(const fs::path& dir) {
     s.min_depth_m = j.at("min_depth_m").get<double>();
     s.max_depth_m = j.at("max_depth_m").get<double>();
     s.embedding_frequencies = j.at("embedding_frequencies").get<int>();
+    s.decoder = j.value("decoder", std::string("paper"));
     s.softplus_density = j.at("softplus_density").get<bool>();
     s.normalize_weights = j.at("normalize_weights").get<bool>();
     s.last_interval_m = j.at("last_interval_m").get<double>();

@@ -15,15 +15,21 @@ void DevNetConfig::Validate() const {
   if (!(min_depth_m > 0.0 && max_depth_m > min_depth_m)) bad("need 0 < min_depth_m < max_depth_m");
   if (embedding_frequencies < 0 || embedding_frequencies > 10)
     bad("embedding_frequencies must be 0..10");
+  if (decoder != "paper" && decoder != "released") bad("decoder must be paper or released");
 }
 
 DevNetImpl::DevNetImpl(const DevNetConfig& config) : config_(config) {
   config.Validate();
   depth_encoder = register_module("depth_encoder", ResnetEncoder(config.depth_layers, 1));
-  depth_decoder = register_module(
-      "depth_decoder", DensityDecoder(depth_encoder->num_ch_enc(),
-                                      DecoderOptions{config.planes, config.embedding_frequencies,
-                                                     config.softplus_density}));
+  if (config.decoder == "released") {
+    released_decoder = register_module("depth_decoder",
+                                       ReleasedDecoder(depth_encoder->num_ch_enc(), config.planes));
+  } else {
+    depth_decoder = register_module(
+        "depth_decoder", DensityDecoder(depth_encoder->num_ch_enc(),
+                                        DecoderOptions{config.planes, config.embedding_frequencies,
+                                                       config.softplus_density}));
+  }
   pose_encoder = register_module("pose_encoder", ResnetEncoder(config.pose_layers, 2));
   pose_decoder = register_module("pose_decoder", PoseDecoder(pose_encoder->num_ch_enc().back()));
   ray_cache_.resize(4);
@@ -48,13 +54,20 @@ DepthOutputs DevNetImpl::PredictDepth(const torch::Tensor& images, const Planes&
                                       double fy, double cx, double cy, bool all_scales) {
   DepthOutputs out;
   out.planes = planes;
-  out.sigma = depth_decoder->forward(depth_encoder->forward(images), planes.disparity);
+  const auto features = depth_encoder->forward(images);
+  out.sigma = released_decoder ? released_decoder->forward(features)
+                               : depth_decoder->forward(features, planes.disparity);
   const int scales = all_scales ? 4 : 1;
   for (int s = 0; s < scales; ++s) {
     out.render.push_back(RenderDepth(out.sigma[static_cast<size_t>(s)], planes.depth,
                                      RayFactors(s, fx, fy, cx, cy), config_.render));
   }
   return out;
+}
+
+torch::nn::Module& DevNetImpl::decoder_module() {
+  if (released_decoder) return *released_decoder;
+  return *depth_decoder;
 }
 
 PoseOutput DevNetImpl::PredictPose(const torch::Tensor& pair) {

@@ -8,6 +8,7 @@
 
 #include "core/net/depth_decoder.h"
 #include "core/net/pose_net.h"
+#include "core/net/released_decoder.h"
 #include "core/net/resnet_encoder.h"
 #include "core/net/volume_renderer.h"
 
@@ -20,6 +21,9 @@ struct DevNetConfig {
   int64_t height = 192, width = 640;              ///< network input resolution (multiples of 32)
   double min_depth_m = 0.1, max_depth_m = 100.0;  ///< plane range (inverse-depth bins)
   int64_t embedding_frequencies = 3;
+  /// "paper" (Monodepth2 decoder with K-density heads and plane embedding, the default) or
+  /// "released" (the authors' heavier attention decoder, no embedding).
+  std::string decoder = "paper";
   bool softplus_density = false;
   RenderOptions render;
   /// Normalised intrinsics of the training data (Monodepth2's KITTI K): row 0 times the width,
@@ -50,7 +54,10 @@ class DevNetImpl : public torch::nn::Module {
 
   const DevNetConfig& config() const { return config_; }
   ResnetEncoder depth_encoder{nullptr};
-  DensityDecoder depth_decoder{nullptr};
+  DensityDecoder depth_decoder{nullptr};      ///< set for decoder "paper"
+  ReleasedDecoder released_decoder{nullptr};  ///< set for decoder "released"
+  /// Whichever decoder the config chose (registered as "depth_decoder").
+  torch::nn::Module& decoder_module();
   ResnetEncoder pose_encoder{nullptr};
   PoseDecoder pose_decoder{nullptr};
 

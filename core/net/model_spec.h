@@ -14,6 +14,7 @@ struct ModelSpec {
   int height = 192, width = 640;
   double min_depth_m = 0.1, max_depth_m = 100.0;
   int embedding_frequencies = 3;
+  std::string decoder = "paper";  ///< "paper" or "released" (see core/net/devnet.h)
   bool softplus_density = false;
   bool normalize_weights = true;
   double last_interval_m = 1e3;

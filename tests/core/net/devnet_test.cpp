@@ -69,6 +69,29 @@ TEST(DevNet, OutputShapesAndRangesAtEveryScale) {
   EXPECT_TRUE(torch::equal(again.render[0].depth, out.render[0].depth));
 }
 
+TEST(DevNet, ReleasedDecoderOptionGivesTheSameOutputs) {
+  torch::manual_seed(3);
+  DevNetConfig c = Tiny();
+  c.decoder = "released";
+  DevNet model(c);
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const Planes planes = MakePlanes(1, c.plane_options(), false);
+  const DepthOutputs out =
+      model->PredictDepth(torch::rand({1, 3, 64, 128}), planes, 74, 123, 63.5, 31.5, true);
+  for (int s = 0; s < 4; ++s) {
+    EXPECT_EQ(out.sigma[s].sizes(), (std::vector<int64_t>{1, 8, 64 >> s, 128 >> s}));
+    EXPECT_GE(out.sigma[s].min().item<float>(), 0.0f);
+  }
+  EXPECT_TRUE(model->named_parameters().contains("depth_decoder.merge.0.ca.fc.0.weight"));
+  EXPECT_TRUE(model->named_parameters().contains("depth_decoder.disp.4.0.conv.weight"));
+  // The spec's arithmetic for the released decoder: ~8.20 M parameters for R18 and S = 32.
+  ReleasedDecoder r18_s32(std::vector<int64_t>{64, 64, 128, 256, 512}, 32);
+  EXPECT_NEAR(CountParameters(*r18_s32) / 1e6, 8.20, 0.1);
+  c.decoder = "unet";
+  EXPECT_THROW(c.Validate(), std::invalid_argument);
+}
+
 TEST(DevNet, PlaneEmbeddingConditionsTheDensities) {
   torch::manual_seed(2);
   DevNet model(Tiny());
