@@ -1,11 +1,24 @@
 #!/usr/bin/env bash
 # clang-format (must leave every file unchanged) and clang-tidy (.clang-tidy, warnings are
-# errors) on the project's C++ files: those changed since REF when given (scripts/lint.sh
-# origin/main), otherwise all of them. Needs build/compile_commands.json (scripts/build.sh).
+# errors) on the project's C++ files that changed:
+#   scripts/lint.sh            files changed by the recent work: since the last commit made
+#                              more than 6 hours before HEAD (a session's submission), or all
+#                              files when the whole history is younger
+#   scripts/lint.sh REF        files changed since REF
+#   scripts/lint.sh --all      every file
+# Needs build/compile_commands.json (scripts/build.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if [ $# -gt 0 ]; then
-  mapfile -t files < <(git diff --name-only --diff-filter=d "$1" -- '*.cpp' '*.h')
+base=""
+if [ $# -gt 0 ] && [ "$1" != "--all" ]; then
+  base=$1
+elif [ $# -eq 0 ]; then
+  head_date=$(git log -1 --format=%cI HEAD)
+  base=$(git rev-list -1 --before="$(date -d "$head_date - 6 hours" --iso-8601=seconds)" HEAD || true)
+fi
+if [ -n "$base" ]; then
+  echo "lint: files changed since $(git log -1 --format='%h %cI' "$base")"
+  mapfile -t files < <(git diff --name-only --diff-filter=d "$base" -- '*.cpp' '*.h')
 else
   mapfile -t files < <(git ls-files '*.cpp' '*.h')
 fi
