@@ -40,3 +40,6 @@ devo_test(synth_test
 devo_test(net_test
   SOURCES core/net/volume_renderer_test.cpp core/net/devnet_test.cpp core/net/weight_import_test.cpp
   LIBS devo_net_torch devo_common nlohmann_json::nlohmann_json)
+devo_test(train_test
+  SOURCES core/train/losses_test.cpp
+  LIBS devo_train_torch devo_synth)
