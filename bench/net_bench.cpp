@@ -44,12 +44,12 @@ double CountConvFlops(const std::function<void()>& fn) {
           nullptr,
           [](const at::RecordFunction& f, at::ObserverContext*) {
             if (std::strcmp(f.name(), "aten::conv2d") != 0) return;
-            const auto inputs = f.inputs();
-            const auto outputs = f.outputs();
+            const auto& inputs = f.inputs();
+            const auto& outputs = f.outputs();
             if (inputs.size() < 2 || outputs.empty() || !outputs[0].isTensor()) return;
             const at::Tensor w = inputs[1].toTensor();
             flops += 2.0 * static_cast<double>(outputs[0].toTensor().numel()) *
-                     static_cast<double>(w.numel() / w.size(0));
+                     static_cast<double>(w.numel()) / static_cast<double>(w.size(0));
           })
           .needsInputs(true)
           .needsOutputs(true)

@@ -99,23 +99,23 @@ ModelSpec ReadModelSpec(const fs::path& dir) {
   } catch (const json::parse_error& e) {
     throw IoError(path, 0, fmt::format("not valid JSON ({})", e.what()));
   }
-  static const char* kKeys[] = {"format",
-                                "depth_layers",
-                                "pose_layers",
-                                "planes",
-                                "height",
-                                "width",
-                                "min_depth_m",
-                                "max_depth_m",
-                                "embedding_frequencies",
-                                "decoder",
-                                "softplus_density",
-                                "normalize_weights",
-                                "last_interval_m",
-                                "intrinsics_normalised",
-                                "normalisation",
-                                "step",
-                                "note"};
+  static constexpr const char* kKeys[] = {"format",
+                                          "depth_layers",
+                                          "pose_layers",
+                                          "planes",
+                                          "height",
+                                          "width",
+                                          "min_depth_m",
+                                          "max_depth_m",
+                                          "embedding_frequencies",
+                                          "decoder",
+                                          "softplus_density",
+                                          "normalize_weights",
+                                          "last_interval_m",
+                                          "intrinsics_normalised",
+                                          "normalisation",
+                                          "step",
+                                          "note"};
   for (const auto& item : j.items()) {
     if (std::find(std::begin(kKeys), std::end(kKeys), item.key()) == std::end(kKeys)) {
       throw ConfigError(path, 0, fmt::format("unknown key '{}'", item.key()));

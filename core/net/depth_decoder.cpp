@@ -1,5 +1,7 @@
 #include "core/net/depth_decoder.h"
 
+#include "core/net/layers.h"
+
 #include <cmath>
 
 namespace devo::net {
@@ -7,32 +9,6 @@ namespace nn = torch::nn;
 namespace {
 
 const std::vector<int64_t> kDecoderChannels = {16, 32, 64, 128, 256};
-
-// Monodepth2's Conv3x3: reflection pad 1, 3x3 convolution ("conv").
-class Conv3x3Impl : public nn::Module {
- public:
-  Conv3x3Impl(int64_t in, int64_t out)
-      : conv_(register_module("conv", nn::Conv2d(nn::Conv2dOptions(in, out, 3)))) {}
-  torch::Tensor forward(const torch::Tensor& x) {
-    return conv_(torch::reflection_pad2d(x, {1, 1, 1, 1}));
-  }
-  // The same convolution of [x, c] where c is `constant` ([B, C_c]) tiled over the image:
-  // with reflection padding a constant channel stays constant, so its contribution is the
-  // per-output bias (sum over the 3x3 taps of its weights) . c. Exact, and it saves the
-  // convolution over the tiled channels.
-  torch::Tensor ForwardWithConstant(const torch::Tensor& x, const torch::Tensor& constant) {
-    const int64_t c = x.size(1);
-    const torch::Tensor w = conv_->weight;
-    const torch::Tensor y =
-        torch::conv2d(torch::reflection_pad2d(x, {1, 1, 1, 1}), w.narrow(1, 0, c), conv_->bias);
-    const torch::Tensor tap_sum = w.narrow(1, c, w.size(1) - c).sum({2, 3});  // [out, C_c]
-    return y + torch::matmul(constant, tap_sum.t()).unsqueeze(2).unsqueeze(3);
-  }
-
- private:
-  nn::Conv2d conv_;
-};
-TORCH_MODULE(Conv3x3);
 
 // Monodepth2's ConvBlock: Conv3x3 ("conv") then ELU.
 class ConvBlockImpl : public nn::Module {
@@ -59,7 +35,7 @@ DensityDecoderImpl::DensityDecoderImpl(const std::vector<int64_t>& num_ch_enc,
   // Order as Monodepth2's OrderedDict: (upconv 4 0), (upconv 4 1), ..., (upconv 0 1), then
   // the heads (dispconv 0..3).
   for (int i = 4; i >= 0; --i) {
-    const int64_t in0 = i == 4 ? num_ch_enc.back() : kDecoderChannels[static_cast<size_t>(i + 1)];
+    const int64_t in0 = i == 4 ? num_ch_enc.back() : kDecoderChannels[static_cast<size_t>(i) + 1];
     decoder_->push_back(ConvBlock(in0, kDecoderChannels[static_cast<size_t>(i)]));
     int64_t in1 = kDecoderChannels[static_cast<size_t>(i)];
     if (i > 0) in1 += num_ch_enc[static_cast<size_t>(i - 1)] + embed;

@@ -27,7 +27,7 @@ namespace {
 
 // CV_8UC3 BGR (any size) -> RGB float in [0, 1], resized (area when shrinking), written into
 // `dst` ([1, 3, H, W] slice) without allocating a new tensor.
-void FillInput(const cv::Mat& bgr, int width, int height, torch::Tensor dst) {
+void FillInput(const cv::Mat& bgr, int width, int height, const torch::Tensor& dst) {
   cv::Mat resized;
   if (bgr.cols == width && bgr.rows == height) {
     resized = bgr;
@@ -41,6 +41,18 @@ void FillInput(const cv::Mat& bgr, int width, int height, torch::Tensor dst) {
   rgb.convertTo(f, CV_32FC3, 1.0 / 255.0);
   const torch::Tensor hwc = torch::from_blob(f.data, {height, width, 3}, torch::kFloat32);
   dst.copy_(hwc.permute({2, 0, 1}));
+}
+
+// A freshly initialised model of `spec` (seeded); a bad spec is a ConfigError.
+net::DevNet NewModel(const ModelSpec& spec, uint64_t seed) {
+  const net::DevNetConfig config = net::ConfigFromSpec(spec);
+  try {
+    config.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("model", 0, e.what());
+  }
+  torch::manual_seed(seed);
+  return net::DevNet(config);
 }
 
 }  // namespace
@@ -67,28 +79,14 @@ DepthPoseModel DepthPoseModel::Load(const std::filesystem::path& dir,
 
 void DepthPoseModel::CreateUntrained(const std::filesystem::path& dir, const ModelSpec& spec,
                                      uint64_t seed) {
-  torch::manual_seed(seed);
-  net::DevNetConfig config = net::ConfigFromSpec(spec);
-  try {
-    config.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError("model", 0, e.what());
-  }
-  net::DevNet model(config);
+  net::DevNet model = NewModel(spec, seed);
   net::SaveModel(dir, model, spec);
 }
 
 DepthPoseModel::ImportSummary DepthPoseModel::ImportMonodepth2(
     const std::filesystem::path& converted_dir, const std::filesystem::path& out_dir,
     const ModelSpec& spec, uint64_t seed) {
-  torch::manual_seed(seed);
-  net::DevNetConfig config = net::ConfigFromSpec(spec);
-  try {
-    config.Validate();
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError("model", 0, e.what());
-  }
-  net::DevNet model(config);
+  net::DevNet model = NewModel(spec, seed);
   const net::ImportReport report = net::ImportMonodepth2Weights(converted_dir, model);
   ModelSpec saved = spec;
   saved.note = "imported from Monodepth2-style weights in " + converted_dir.string();

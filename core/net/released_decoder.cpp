@@ -1,24 +1,12 @@
 #include "core/net/released_decoder.h"
 
+#include "core/net/layers.h"
+
 namespace devo::net {
 namespace nn = torch::nn;
 namespace {
 
 torch::Tensor Lrelu(const torch::Tensor& x) { return torch::leaky_relu(x, 0.01); }
-
-// Reflection pad 1, 3x3 conv with bias ("conv").
-class PadConvImpl : public nn::Module {
- public:
-  PadConvImpl(int64_t in, int64_t out)
-      : conv_(register_module("conv", nn::Conv2d(nn::Conv2dOptions(in, out, 3)))) {}
-  torch::Tensor forward(const torch::Tensor& x) {
-    return conv_(torch::reflection_pad2d(x, {1, 1, 1, 1}));
-  }
-
- private:
-  nn::Conv2d conv_;
-};
-TORCH_MODULE(PadConv);
 
 // Channel attention (squeeze-excitation: GAP, fc c -> c/16, ReLU, fc -> c, sigmoid) then a
 // 3x3 zero-padded conv with ReLU ("ca.fc.0", "ca.fc.2", "conv_se").
@@ -44,8 +32,8 @@ class AttentionMergeImpl : public nn::Module {
 };
 TORCH_MODULE(AttentionMerge);
 
-// Density head: "0.conv" (a PadConv inside a one-element sequence), ReLU.
-nn::Sequential Head(int64_t in, int64_t out) { return nn::Sequential(PadConv(in, out)); }
+// Density head: "0.conv" (a Conv3x3 inside a one-element sequence), ReLU.
+nn::Sequential Head(int64_t in, int64_t out) { return nn::Sequential(Conv3x3(in, out)); }
 
 }  // namespace
 
@@ -58,7 +46,7 @@ ReleasedDecoderImpl::ReleasedDecoderImpl(const std::vector<int64_t>& num_ch_enc,
         nn::Conv2d(nn::Conv2dOptions(num_ch_enc[static_cast<size_t>(i)], red, 1).bias(false)));
     const int64_t in = i == 4 ? 512 : 256 + 256 + planes;
     const int64_t out = i == 0 ? planes : 256;
-    iconv_->push_back(PadConv(in, out));
+    iconv_->push_back(Conv3x3(in, out));
     merge_->push_back(AttentionMerge(out, out));
     disp_->push_back(Head(out, planes));
   }
@@ -83,7 +71,7 @@ std::vector<torch::Tensor> ReleasedDecoderImpl::forward(
     torch::Tensor in =
         reduce_[static_cast<size_t>(n)]->as<nn::Conv2d>()->forward(f[static_cast<size_t>(i)]);
     if (n > 0) in = torch::cat({in, 0.5 * x, 0.1 * prev_sigma}, 1);
-    x = Lrelu(iconv_[static_cast<size_t>(n)]->as<PadConv>()->forward(in));
+    x = Lrelu(iconv_[static_cast<size_t>(n)]->as<Conv3x3>()->forward(in));
     x = Lrelu(merge_[static_cast<size_t>(n)]->as<AttentionMerge>()->forward(x));
     x = torch::upsample_nearest2d(x, {x.size(2) * 2, x.size(3) * 2});
     prev_sigma =

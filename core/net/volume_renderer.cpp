@@ -50,7 +50,7 @@ Planes MakePlanes(int64_t batch, const PlaneOptions& o, bool random,
   const double width = (near_disp - far_disp) / static_cast<double>(o.planes);
   const auto opts = torch::TensorOptions().dtype(torch::kFloat32);
   // Bin k spans disparities [near - (k+1) width, near - k width]: k = 0 is the nearest.
-  torch::Tensor offset = random ? torch::rand({batch, o.planes}, generator, opts)
+  torch::Tensor offset = random ? torch::rand({batch, o.planes}, std::move(generator), opts)
                                 : torch::full({batch, o.planes}, 0.5, opts);
   const torch::Tensor k = torch::arange(o.planes, opts).view({1, o.planes});
   const torch::Tensor disparity = near_disp - (k + offset) * width;

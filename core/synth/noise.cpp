@@ -46,7 +46,9 @@ float FractalNoise(double x_m, double y_m, double coarsest_m, int octaves, doubl
   for (int k = 0; k < octaves; ++k) {
     const float w = DetailWeight(period, footprint_m);
     if (w <= 0.0f) break;  // finer octaves are weaker still
-    sum += amplitude * w * (ValueNoise(x_m / period, y_m / period, seed + 7919 * k) - 0.5);
+    sum +=
+        amplitude * w *
+        (ValueNoise(x_m / period, y_m / period, seed + 7919ULL * static_cast<uint64_t>(k)) - 0.5);
     amplitude *= 0.5;
     period *= 0.5;
   }

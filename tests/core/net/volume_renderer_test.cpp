@@ -80,7 +80,7 @@ TEST(VolumeRenderer, GradientsMatchFiniteDifferences) {
     };
     torch::Tensor sigma = base.clone().requires_grad_(true);
     objective(sigma).backward();
-    const torch::Tensor analytic = sigma.grad();
+    const torch::Tensor& analytic = sigma.grad();
     const double h = 1e-6;
     for (int64_t i = 0; i < base.numel(); ++i) {
       torch::Tensor plus = base.clone(), minus = base.clone();
