@@ -4,6 +4,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <memory>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -84,6 +86,21 @@ struct SyntheticSequence::Impl {
         world(path, o.seed, o.moving_objects),
         exposure(MakeExposure(o)) {}
 
+  // The primitives near the camera of one frame, kept for the last frame asked for: Cast is
+  // called once per pixel by checks and would otherwise rebuild the list every ray.
+  std::shared_ptr<const StreetWorld::View> ViewOf(size_t frame) const {
+    const std::lock_guard<std::mutex> lock(view_mutex);
+    if (!view || view_frame != frame) {
+      view =
+          std::make_shared<const StreetWorld::View>(world.ViewAt(path.WorldFromCam(frame), frame));
+      view_frame = frame;
+    }
+    return view;
+  }
+  mutable std::mutex view_mutex;
+  mutable size_t view_frame = 0;
+  mutable std::shared_ptr<const StreetWorld::View> view;
+
   Eigen::Vector3d RayDirection(const Pose& world_from_cam, double u, double v) const {
     // Unnormalised, with camera z = 1: the hit's ray parameter is its depth.
     return world_from_cam.topLeftCorner<3, 3>() *
@@ -129,9 +146,9 @@ Trajectory SyntheticSequence::GroundTruth() const {
 SynthRay SyntheticSequence::Cast(size_t frame, double u, double v) const {
   DEVO_CHECK(frame < size(), "frame out of range");
   const Pose& pose = WorldFromCam(frame);
-  const auto view = impl_->world.ViewAt(pose, frame);
+  const auto view = impl_->ViewOf(frame);
   const synth::RayHit hit =
-      impl_->world.Trace(view, impl_->RayDirection(pose, u, v), 1.0 / impl_->camera.fx);
+      impl_->world.Trace(*view, impl_->RayDirection(pose, u, v), 1.0 / impl_->camera.fx);
   return {hit.sky ? 0.0 : hit.t, hit.moving};
 }
 
@@ -147,7 +164,7 @@ SynthFrame SyntheticSequence::Render(size_t frame) const {
   out.image.create(h, w, CV_8UC3);
   out.depth_m.create(h, w, CV_32FC1);
   out.moving.create(h, w, CV_8UC1);
-  const auto view = m.world.ViewAt(out.world_from_cam, frame);
+  const auto view = m.ViewOf(frame);
   const double footprint_per_t = 1.0 / m.camera.fx;
 
   cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& rows) {
@@ -161,7 +178,7 @@ SynthFrame SyntheticSequence::Render(size_t frame) const {
       auto* moving = out.moving.ptr<uint8_t>(r);
       for (int c = 0; c < w; ++c) {
         const synth::RayHit centre =
-            m.world.Trace(view, m.RayDirection(out.world_from_cam, c, r), footprint_per_t);
+            m.world.Trace(*view, m.RayDirection(out.world_from_cam, c, r), footprint_per_t);
         depth[c] = centre.sky ? 0.0f : static_cast<float>(centre.t);
         moving[c] = centre.moving ? 255 : 0;
         Eigen::Vector3f sum = Eigen::Vector3f::Zero();
@@ -172,7 +189,7 @@ SynthFrame SyntheticSequence::Render(size_t frame) const {
             for (int j = 0; j < k; ++j) {
               const double du = (j + 0.5) / k - 0.5, dv = (i + 0.5) / k - 0.5;
               sum += m.world
-                         .Trace(view, m.RayDirection(out.world_from_cam, c + du, r + dv),
+                         .Trace(*view, m.RayDirection(out.world_from_cam, c + du, r + dv),
                                 footprint_per_t)
                          .colour;
             }
