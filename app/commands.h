@@ -14,5 +14,7 @@ void RegisterSynth(CLI::App& app);
 void RegisterDepth(CLI::App& app);
 void RegisterInitModel(CLI::App& app);
 void RegisterImportWeights(CLI::App& app);
+void RegisterTrain(CLI::App& app);
+void RegisterEvalDepth(CLI::App& app);
 
 }  // namespace devo::app

@@ -74,8 +74,23 @@ json ToJson(const ModelSpec& s) {
               {"last_interval_m", s.last_interval_m},
               {"intrinsics_normalised", {s.fx_norm, s.fy_norm, s.cx_norm, s.cy_norm}},
               {"normalisation", s.normalisation},
+              {"storage", s.storage},
               {"step", s.step},
               {"note", s.note}};
+}
+
+void ConvertFloating(torch::nn::Module& module, torch::ScalarType from, torch::ScalarType to) {
+  torch::NoGradGuard no_grad;
+  for (auto& p : module.parameters()) {
+    if (p.scalar_type() == from) p.set_data(p.to(to));
+  }
+  for (auto& b : module.buffers()) {
+    if (b.scalar_type() == from) b.set_data(b.to(to));
+  }
+}
+
+void HalveFloatingTensors(torch::nn::Module& module) {
+  ConvertFloating(module, torch::kFloat32, torch::kFloat16);
 }
 
 }  // namespace
@@ -84,9 +99,25 @@ void SaveModel(const fs::path& dir, DevNet& model, const ModelSpec& spec_in) {
   ModelSpec spec = SpecFromConfig(model->config());
   spec.step = spec_in.step;
   spec.note = spec_in.note;
+  spec.storage = spec_in.storage;
   fs::create_directories(dir);
-  WriteThroughTemporary(dir / "model.pt",
-                        [&](const fs::path& tmp) { torch::save(model, tmp.string()); });
+  if (spec.storage == "float16") {
+    // A half-precision copy: every floating tensor halved, the model itself untouched.
+    DevNet copy(model->config());
+    {
+      torch::NoGradGuard no_grad;
+      auto dst_p = copy->named_parameters();
+      for (const auto& p : model->named_parameters()) dst_p[p.key()].copy_(p.value());
+      auto dst_b = copy->named_buffers();
+      for (const auto& b : model->named_buffers()) dst_b[b.key()].copy_(b.value());
+    }
+    HalveFloatingTensors(*copy);
+    WriteThroughTemporary(dir / "model.pt",
+                          [&](const fs::path& tmp) { torch::save(copy, tmp.string()); });
+  } else {
+    WriteThroughTemporary(dir / "model.pt",
+                          [&](const fs::path& tmp) { torch::save(model, tmp.string()); });
+  }
   WriteFileAtomically(dir / "meta.json", ToJson(spec).dump(2) + "\n");
 }
 
@@ -114,6 +145,7 @@ ModelSpec ReadModelSpec(const fs::path& dir) {
                                           "last_interval_m",
                                           "intrinsics_normalised",
                                           "normalisation",
+                                          "storage",
                                           "step",
                                           "note"};
   for (const auto& item : j.items()) {
@@ -146,6 +178,10 @@ ModelSpec ReadModelSpec(const fs::path& dir) {
     s.cy_norm = k[3];
     s.normalisation = j.value("normalisation", s.normalisation);
     s.step = j.value("step", int64_t{0});
+    s.storage = j.value("storage", std::string("float32"));
+    if (s.storage != "float32" && s.storage != "float16") {
+      throw IoError(path, 0, fmt::format("storage must be float32 or float16, got '{}'", s.storage));
+    }
     s.note = j.value("note", std::string());
   } catch (const json::exception& e) {
     throw IoError(path, 0, fmt::format("malformed model description: {}", e.what()));
@@ -170,6 +206,7 @@ DevNet LoadModel(const fs::path& dir, ModelSpec* spec_out) {
     expected.emplace_back(p.key(), p.value().sizes().vec());
   for (const auto& b : model->named_buffers())
     expected.emplace_back(b.key(), b.value().sizes().vec());
+  if (spec.storage == "float16") HalveFloatingTensors(*model);
   try {
     torch::load(model, weights.string());
   } catch (const c10::Error& e) {
@@ -195,6 +232,7 @@ DevNet LoadModel(const fs::path& dir, ModelSpec* spec_out) {
                       fmt::format("{}", fmt::join(sizes, "x"))));
     }
   }
+  if (spec.storage == "float16") ConvertFloating(*model, torch::kFloat16, torch::kFloat32);
   model->eval();
   if (spec_out != nullptr) *spec_out = spec;
   return model;

@@ -1,0 +1,62 @@
+// `devo train`: self-supervised DevNet training (core/train/trainer.h).
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "app/commands.h"
+#include "core/common/error.h"
+#include "core/config/config_reader.h"
+#include "core/config/train_config.h"
+#include "core/train/trainer.h"
+
+namespace devo::app {
+namespace fs = std::filesystem;
+
+void RegisterTrain(CLI::App& app) {
+  struct Args {
+    fs::path data, out, config;
+    std::string split;
+    std::vector<std::string> seqs;
+    int64_t steps = -1;
+    bool resume = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* cmd = app.add_subcommand(
+      "train", "Self-supervised DevNet training (paper losses) with checkpoints and --resume");
+  cmd->add_option("--data", a->data, "Dataset root (KITTI odometry layout, as devo synth writes, "
+                                     "or KITTI raw)")
+      ->required();
+  cmd->add_option("--split", a->split,
+                  "A Monodepth2/Eigen split file (KITTI raw), or 'odometry' for a KITTI odometry "
+                  "root (default: data.kind of the config)");
+  cmd->add_option("--seqs", a->seqs, "Odometry sequences to train on (default: all)")
+      ->delimiter(',');
+  cmd->add_option("--out", a->out, "Output folder (checkpoints, log, final model)")->required();
+  cmd->add_option("--config", a->config, "YAML training config (see configs/)");
+  cmd->add_option("--steps", a->steps, "Stop after this many steps (overrides optim.max_steps)");
+  cmd->add_flag("--resume", a->resume, "Continue from the newest checkpoint in --out");
+  cmd->callback([a] {
+    ConfigReader reader;
+    if (!a->config.empty()) reader = ConfigReader::FromFile(a->config);
+    TrainConfig config = ReadTrainConfig(reader);
+    config.data.root = a->data.string();
+    if (!a->split.empty()) {
+      if (a->split == "odometry") {
+        config.data.kind = "odometry";
+      } else {
+        config.data.kind = "kitti_raw";
+        config.data.split = a->split;
+      }
+    }
+    if (!a->seqs.empty()) config.data.sequences = a->seqs;
+    if (a->steps >= 0) config.optim.max_steps = a->steps;
+    const train::TrainSummary s = train::RunTraining(config, a->out, a->resume);
+    std::printf("trained %lld steps (%lld skipped as non-finite) in %.1f s, %.2f samples/s; "
+                "final loss %.4f\nmodel: %s\n",
+                static_cast<long long>(s.steps), static_cast<long long>(s.bad_steps), s.seconds,
+                s.samples_per_s, s.final_loss, s.model_dir.string().c_str());
+  });
+}
+
+}  // namespace devo::app

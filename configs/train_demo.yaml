@@ -1,0 +1,32 @@
+# Training config of the bundled demo model (models/devnet_r18_k24_96x320): ResNet-18,
+# K = 24 planes, 96x320, trained from scratch on synthetic sequences of seeds 11-16 (see
+# models/README.md for the exact commands). Every key of a training config is listed in
+# configs/train_synthetic.yaml with its meaning.
+data:
+  kind: odometry
+model:
+  depth_layers: 18
+  pose_layers: 18
+  planes: 24
+  height: 96
+  width: 320
+  min_depth_m: 1.0
+  max_depth_m: 100.0
+  storage: float16   # the final model/ only (checkpoints keep float32)
+loss:
+  alpha: 0.001
+  beta: 0.001
+  eta: 0.01
+  gamma: 0.1
+optim:
+  batch_size: 4
+  max_steps: 2400
+  lr: 0.0002
+  lr_step_epochs: 4
+  lr_gamma: 0.1
+  seed: 256
+  threads: 2
+  workers: 2
+  prefetch: 2
+  checkpoint_every: 200
+  log_every: 20

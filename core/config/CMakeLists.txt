@@ -1,0 +1,5 @@
+# Option structs and the one YAML loader: yaml-cpp stays private here.
+devo_library(config
+  SOURCES config_reader.cpp train_config.cpp
+  PUBLIC devo_common
+  PRIVATE yaml-cpp fmt::fmt)

@@ -1,0 +1,150 @@
+#include "core/config/train_config.h"
+
+#include <fmt/format.h>
+
+#include "core/config/config_reader.h"
+
+namespace devo {
+
+TrainConfig ReadTrainConfig(ConfigReader& r) {
+  TrainConfig c;
+  r.Read("data.kind", &c.data.kind);
+  r.Read("data.root", &c.data.root);
+  r.Read("data.split", &c.data.split);
+  r.Read("data.sequences", &c.data.sequences);
+  r.Read("data.camera", &c.data.camera);
+  r.Read("data.frame_step", &c.data.frame_step);
+  if (c.data.kind != "odometry" && c.data.kind != "kitti_raw") {
+    r.Fail("data.kind", fmt::format("expected odometry or kitti_raw, got '{}'", c.data.kind));
+  }
+  if (c.data.frame_step < 1) r.Fail("data.frame_step", "must be at least 1");
+
+  ModelSpec& m = c.model;
+  r.Read("model.depth_layers", &m.depth_layers);
+  r.Read("model.pose_layers", &m.pose_layers);
+  r.Read("model.planes", &m.planes);
+  r.Read("model.height", &m.height);
+  r.Read("model.width", &m.width);
+  r.Read("model.min_depth_m", &m.min_depth_m);
+  r.Read("model.max_depth_m", &m.max_depth_m);
+  r.Read("model.embedding_frequencies", &m.embedding_frequencies);
+  r.Read("model.decoder", &m.decoder);
+  r.Read("model.softplus_density", &m.softplus_density);
+  r.Read("model.normalize_weights", &m.normalize_weights);
+  r.Read("model.fx_norm", &m.fx_norm);
+  r.Read("model.fy_norm", &m.fy_norm);
+  r.Read("model.cx_norm", &m.cx_norm);
+  r.Read("model.cy_norm", &m.cy_norm);
+  r.Read("model.storage", &c.final_storage);
+  if (c.final_storage != "float32" && c.final_storage != "float16") {
+    r.Fail("model.storage", "expected float32 or float16");
+  }
+  if (m.height % 32 != 0 || m.width % 32 != 0 || m.height <= 0 || m.width <= 0) {
+    r.Fail(r.Has("model.height") ? "model.height" : "model.width",
+           "height and width must be positive multiples of 32");
+  }
+  if (m.planes < 2) r.Fail("model.planes", "needs at least 2 planes");
+
+  TrainLossOptions& l = c.loss;
+  r.Read("loss.alpha", &l.alpha);
+  r.Read("loss.beta", &l.beta);
+  r.Read("loss.eta", &l.eta);
+  r.Read("loss.gamma", &l.gamma);
+  r.Read("loss.ssim_weight", &l.ssim_weight);
+  r.Read("loss.scales", &l.scales);
+  r.Read("loss.automask", &l.automask);
+  r.Read("loss.occlusion_mask", &l.occlusion_mask);
+  r.Read("loss.depth_consistency", &l.depth_consistency);
+  r.Read("loss.brightness", &l.brightness);
+  if (l.scales < 1 || l.scales > 4) r.Fail("loss.scales", "must be 1 to 4");
+  if (l.gamma <= 0) r.Fail("loss.gamma", "must be positive");
+  if (l.ssim_weight < 0 || l.ssim_weight > 1) r.Fail("loss.ssim_weight", "must be in [0, 1]");
+
+  TrainOptimOptions& o = c.optim;
+  r.Read("optim.batch_size", &o.batch_size);
+  r.Read("optim.epochs", &o.epochs);
+  r.Read("optim.max_steps", &o.max_steps);
+  r.Read("optim.lr", &o.lr);
+  r.Read("optim.lr_step_epochs", &o.lr_step_epochs);
+  r.Read("optim.lr_gamma", &o.lr_gamma);
+  r.Read("optim.seed", &o.seed);
+  r.Read("optim.threads", &o.threads);
+  r.Read("optim.workers", &o.workers);
+  r.Read("optim.prefetch", &o.prefetch);
+  r.Read("optim.checkpoint_every", &o.checkpoint_every);
+  r.Read("optim.log_every", &o.log_every);
+  r.Read("optim.max_bad_steps", &o.max_bad_steps);
+  if (o.batch_size < 1) r.Fail("optim.batch_size", "must be at least 1");
+  if (o.epochs < 1) r.Fail("optim.epochs", "must be at least 1");
+  if (o.max_steps < 0) r.Fail("optim.max_steps", "must not be negative");
+  if (o.lr <= 0) r.Fail("optim.lr", "must be positive");
+  if (o.lr_step_epochs < 1) r.Fail("optim.lr_step_epochs", "must be at least 1");
+  if (o.threads < 1) r.Fail("optim.threads", "must be at least 1");
+  if (o.workers < 1) r.Fail("optim.workers", "must be at least 1");
+  if (o.prefetch < 1) r.Fail("optim.prefetch", "must be at least 1");
+  if (o.checkpoint_every < 1) r.Fail("optim.checkpoint_every", "must be at least 1");
+  if (o.log_every < 1) r.Fail("optim.log_every", "must be at least 1");
+  if (o.max_bad_steps < 1) r.Fail("optim.max_bad_steps", "must be at least 1");
+
+  r.Read("augment.flip", &c.augment.flip);
+  r.Read("augment.colour_jitter", &c.augment.colour_jitter);
+  r.Read("init_model", &c.init_model);
+  r.Finish();
+  return c;
+}
+
+void WriteTrainConfig(const TrainConfig& c, ConfigWriter* w) {
+  w->Add("data.kind", c.data.kind);
+  w->Add("data.root", c.data.root);
+  w->Add("data.split", c.data.split);
+  w->Add("data.sequences", c.data.sequences);
+  w->Add("data.camera", c.data.camera);
+  w->Add("data.frame_step", c.data.frame_step);
+  const ModelSpec& m = c.model;
+  w->Add("model.depth_layers", m.depth_layers);
+  w->Add("model.pose_layers", m.pose_layers);
+  w->Add("model.planes", m.planes);
+  w->Add("model.height", m.height);
+  w->Add("model.width", m.width);
+  w->Add("model.min_depth_m", m.min_depth_m);
+  w->Add("model.max_depth_m", m.max_depth_m);
+  w->Add("model.embedding_frequencies", m.embedding_frequencies);
+  w->Add("model.decoder", m.decoder);
+  w->Add("model.softplus_density", m.softplus_density);
+  w->Add("model.normalize_weights", m.normalize_weights);
+  w->Add("model.fx_norm", m.fx_norm);
+  w->Add("model.fy_norm", m.fy_norm);
+  w->Add("model.cx_norm", m.cx_norm);
+  w->Add("model.cy_norm", m.cy_norm);
+  w->Add("model.storage", c.final_storage);
+  const TrainLossOptions& l = c.loss;
+  w->Add("loss.alpha", l.alpha);
+  w->Add("loss.beta", l.beta);
+  w->Add("loss.eta", l.eta);
+  w->Add("loss.gamma", l.gamma);
+  w->Add("loss.ssim_weight", l.ssim_weight);
+  w->Add("loss.scales", l.scales);
+  w->Add("loss.automask", l.automask);
+  w->Add("loss.occlusion_mask", l.occlusion_mask);
+  w->Add("loss.depth_consistency", l.depth_consistency);
+  w->Add("loss.brightness", l.brightness);
+  const TrainOptimOptions& o = c.optim;
+  w->Add("optim.batch_size", o.batch_size);
+  w->Add("optim.epochs", o.epochs);
+  w->Add("optim.max_steps", o.max_steps);
+  w->Add("optim.lr", o.lr);
+  w->Add("optim.lr_step_epochs", o.lr_step_epochs);
+  w->Add("optim.lr_gamma", o.lr_gamma);
+  w->Add("optim.seed", o.seed);
+  w->Add("optim.threads", o.threads);
+  w->Add("optim.workers", o.workers);
+  w->Add("optim.prefetch", o.prefetch);
+  w->Add("optim.checkpoint_every", o.checkpoint_every);
+  w->Add("optim.log_every", o.log_every);
+  w->Add("optim.max_bad_steps", o.max_bad_steps);
+  w->Add("augment.flip", c.augment.flip);
+  w->Add("augment.colour_jitter", c.augment.colour_jitter);
+  w->Add("init_model", c.init_model);
+}
+
+}  // namespace devo

@@ -1,0 +1,78 @@
+// Options of `devo train` (self-supervised DevNet training), read from YAML by the one config
+// loader; every key is listed in configs/train_synthetic.yaml with its meaning.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/net/model_spec.h"
+
+namespace devo {
+
+class ConfigReader;
+class ConfigWriter;
+
+struct TrainDataOptions {
+  /// "odometry" (KITTI odometry layout, also what `devo synth` writes) or "kitti_raw" (a
+  /// Monodepth2/Eigen split file under `split`).
+  std::string kind = "odometry";
+  std::string root;                    ///< dataset root
+  std::string split;                   ///< split file (kitti_raw)
+  std::vector<std::string> sequences;  ///< odometry sequences ("00" ...); empty: all found
+  int camera = 2;                      ///< odometry camera (2 colour left)
+  int frame_step = 1;                  ///< source frames at -step and +step
+};
+
+struct TrainLossOptions {
+  double alpha = 1e-3;  ///< smoothness weight (divided by 2^scale)
+  double beta = 1e-3;   ///< depth-consistency weight L_d
+  double eta = 1e-2;    ///< brightness regulariser weight L_r
+  double gamma = 0.1;   ///< occlusion threshold of M_o (relative depth difference)
+  double ssim_weight = 0.85;
+  int scales = 4;  ///< scales used in the loss (1..4)
+  bool automask = true;
+  bool occlusion_mask = true;
+  bool depth_consistency = true;
+  bool brightness = true;
+};
+
+struct TrainOptimOptions {
+  int batch_size = 4;
+  int epochs = 20;
+  int64_t max_steps = 0;  ///< stop after this many steps (0: epochs decide)
+  double lr = 1e-4;
+  int lr_step_epochs = 15;  ///< StepLR: multiply by lr_gamma every this many epochs
+  double lr_gamma = 0.1;
+  uint64_t seed = 256;
+  int threads = 2;   ///< LibTorch intra-op threads
+  int workers = 2;   ///< data loading threads
+  int prefetch = 2;  ///< batches loaded ahead
+  int64_t checkpoint_every = 500;
+  int64_t log_every = 10;  ///< steps between flushes of the JSON-lines log
+  int max_bad_steps = 20;  ///< consecutive non-finite steps before the run stops
+};
+
+struct TrainAugmentOptions {
+  bool flip = true;
+  bool colour_jitter = true;
+};
+
+struct TrainConfig {
+  TrainDataOptions data;
+  ModelSpec model;  ///< architecture (step/note ignored)
+  TrainLossOptions loss;
+  TrainOptimOptions optim;
+  TrainAugmentOptions augment;
+  std::string init_model;  ///< optional model folder to start from
+  /// Storage of the final model/ folder: "float32" or "float16" (half the size; the demo
+  /// model). Checkpoints always keep float32.
+  std::string final_storage = "float32";
+};
+
+/// Reads every key of a training config (see configs/), then Finish() (unknown keys are
+/// errors). Range checks name the key and line.
+TrainConfig ReadTrainConfig(ConfigReader& reader);
+void WriteTrainConfig(const TrainConfig& config, ConfigWriter* writer);
+
+}  // namespace devo

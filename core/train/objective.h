@@ -1,0 +1,59 @@
+// DevNet's training objective (paper eqn 10) on one batch:
+//   L = (1/S) sum_s [ L_p,s + alpha L_s,s / 2^s + beta L_d,s ] + eta L_r
+// with L_p the minimum over sources of pe(I_t, a I_st + b) under the identity automask M_i
+// and the occlusion mask M_o, L_s edge-aware smoothness, L_d the depth-consistency loss
+// rendered from the source density volume, and L_r the brightness regulariser. Each term can
+// be switched off for an ablation (TrainLossOptions).
+//
+// Geometry: frames are (target, prev, next); the pose network sees (prev, target) and
+// (target, next) and gives second_from_first; its (a, b) map the second image onto the first
+// (a I_second + b ~ I_first), so the warped prev source is (I - b) / a and the warped next
+// source a I + b. Warping happens at full resolution for every scale (Monodepth2).
+// Source depths and volumes (for M_o and L_d) are computed without gradient, as the released
+// code does: L_d pulls the target depth towards what the source volume renders.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "core/config/train_config.h"
+#include "core/net/devnet.h"
+#include "core/train/batch_loader.h"
+
+namespace devo::train {
+
+struct LossTerms {
+  torch::Tensor total;  ///< scalar, differentiable
+  double photometric = 0, smoothness = 0, depth_consistency = 0, brightness = 0;
+  double automask_kept = 0;    ///< fraction of pixels where a reprojection beat the identity
+  double occlusion_kept = 0;   ///< fraction of (pixel, source) pairs M_o keeps, scale 0
+};
+
+/// The relative pose of each source: [B, 4, 4] source_from_target for prev and next, and the
+/// brightness parameters [B] of each pair.
+struct PairMotion {
+  torch::Tensor prev_from_target, next_from_target;
+  torch::Tensor a_prev, b_prev, a_next, b_next;
+};
+
+/// Runs the pose network on both pairs of `colour_aug` frames.
+PairMotion PredictPairMotion(net::DevNet& model, const torch::Tensor& colour_aug);
+
+/// L_d's core: renders the target depth from `source_sigma` [B, K, h, w] (planes
+/// `plane_depth` [B, K], shared by target and source) sampled at the target rays' plane
+/// points moved by `source_from_target` [B, 4, 4]; `k` [B, 3, 3] are the intrinsics at h x w.
+/// `valid_out` receives where at least half the ray's weight came from inside the source
+/// volume.
+torch::Tensor RenderFromSourceVolume(const torch::Tensor& source_sigma,
+                                     const torch::Tensor& plane_depth, const torch::Tensor& k,
+                                     const torch::Tensor& source_from_target,
+                                     const net::RenderOptions& render,
+                                     torch::Tensor* valid_out = nullptr);
+
+/// Intrinsics [B, 3, 3] of the scale-s grid (pixel centres u_s = (u + 0.5) / 2^s - 0.5).
+torch::Tensor ScaleIntrinsics(const torch::Tensor& k, int scale);
+
+/// The whole objective of one batch. `planes` are the (training: stratified random) planes.
+LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes& planes,
+                      const TrainLossOptions& options);
+
+}  // namespace devo::train

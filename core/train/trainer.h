@@ -1,0 +1,45 @@
+// The training loop of `devo train`: Adam with a step schedule, checkpoints that a killed run
+// resumes from exactly, a JSON-lines log of every step's loss terms, progress with rate and
+// ETA, and a guard against non-finite steps. Torch-free interface.
+//
+// Output folder:
+//   config.yaml                  the effective config
+//   train_log.jsonl              one JSON object a step (rewritten whole, through a rename)
+//   checkpoints/step_NNNNNNNN/   model folder (meta.json, model.pt) + optimizer.pt + state.json
+//   checkpoints/latest           name of the newest complete checkpoint (written last)
+//   model/                       the final model folder
+//   summary.json                 steps, bad steps, seconds, samples per second, final terms
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include "core/config/train_config.h"
+
+namespace devo::train {
+
+struct TrainSummary {
+  int64_t steps = 0;          ///< steps done in total (including those before a resume)
+  int64_t bad_steps = 0;      ///< non-finite steps skipped
+  int64_t resumed_from = 0;   ///< step the run continued from (0: fresh)
+  double seconds = 0;         ///< wall time of this invocation
+  double samples_per_s = 0;   ///< of this invocation
+  double final_loss = 0;      ///< mean total loss over the last logged steps
+  std::filesystem::path model_dir;
+};
+
+struct TrainHooks {
+  /// Called after every step with (step, total loss); tests use it.
+  std::function<void(int64_t, double)> on_step;
+  bool show_progress = true;
+};
+
+/// Trains as `config` says into `out`. With `resume`, continues from the newest checkpoint in
+/// `out` (exactly: same batches, planes, optimiser state). Throws ConfigError/IoError on bad
+/// input, DataError when non-finite steps persist.
+TrainSummary RunTraining(const TrainConfig& config, const std::filesystem::path& out, bool resume,
+                         const TrainHooks& hooks = {});
+
+}  // namespace devo::train

@@ -1,0 +1,135 @@
+#include "core/train/triplet_dataset.h"
+
+#include <algorithm>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "core/common/error.h"
+#include "core/io/kitti_odometry.h"
+#include "core/io/kitti_raw.h"
+
+namespace devo::train {
+namespace fs = std::filesystem;
+namespace {
+
+class OdometryTriplets final : public TripletDataset {
+ public:
+  explicit OdometryTriplets(const TrainDataOptions& options) : step_(options.frame_step) {
+    const fs::path root = options.root;
+    if (!fs::is_directory(root / "sequences")) {
+      throw IoError(root, 0, "not a KITTI odometry root (no sequences/ folder)");
+    }
+    std::vector<std::string> ids = options.sequences;
+    if (ids.empty()) {
+      for (const auto& entry : fs::directory_iterator(root / "sequences")) {
+        if (entry.is_directory()) ids.push_back(entry.path().filename().string());
+      }
+      std::sort(ids.begin(), ids.end());
+    }
+    KittiOdometryOptions open;
+    open.camera = options.camera;
+    for (const auto& id : ids) {
+      sequences_.push_back(KittiOdometrySequence::Open(root, id, open));
+      const auto& seq = sequences_.back();
+      for (size_t f = step_; f + step_ < seq.size(); ++f) {
+        samples_.emplace_back(sequences_.size() - 1, f);
+      }
+    }
+    if (samples_.empty()) {
+      throw ConfigError(root, 0, "no training triplets: every sequence is shorter than 3 frames");
+    }
+  }
+  size_t size() const override { return samples_.size(); }
+  Triplet Load(size_t index) const override {
+    const auto [s, f] = samples_.at(index);
+    const KittiOdometrySequence& seq = sequences_[s];
+    Triplet t;
+    t.bgr[0] = seq.LoadImage(f);
+    t.bgr[1] = seq.LoadImage(f - step_);
+    t.bgr[2] = seq.LoadImage(f + step_);
+    t.camera = seq.camera();
+    t.id = fmt::format("sequence {} frame {}", seq.id(), f);
+    return t;
+  }
+  std::string Describe() const override {
+    return fmt::format("odometry: {} sequence(s), {} triplets", sequences_.size(), samples_.size());
+  }
+
+ private:
+  size_t step_;
+  std::vector<KittiOdometrySequence> sequences_;
+  std::vector<std::pair<size_t, size_t>> samples_;
+};
+
+class RawTriplets final : public TripletDataset {
+ public:
+  explicit RawTriplets(const TrainDataOptions& options) : step_(options.frame_step) {
+    const fs::path root = options.root;
+    if (options.split.empty()) {
+      throw ConfigError("data.split", 0, "kitti_raw training needs a split file (data.split)");
+    }
+    const auto refs = ReadSplitFile(options.split);
+    std::map<std::pair<std::string, int>, size_t> drive_index;
+    for (const auto& ref : refs) {
+      const auto key = std::make_pair(ref.folder, ref.camera);
+      auto it = drive_index.find(key);
+      if (it == drive_index.end()) {
+        drives_.push_back(KittiRawDrive::Open(root / ref.folder, ref.camera));
+        it = drive_index.emplace(key, drives_.size() - 1).first;
+      }
+      const auto& frames = drives_[it->second].frames();
+      const auto has = [&](int f) { return std::binary_search(frames.begin(), frames.end(), f); };
+      if (has(ref.frame) && has(ref.frame - step_) && has(ref.frame + step_)) {
+        samples_.emplace_back(it->second, ref.frame);
+      } else {
+        ++skipped_;
+      }
+    }
+    if (samples_.empty()) {
+      throw ConfigError(options.split, 0, "no split entry has its frame and both neighbours");
+    }
+  }
+  size_t size() const override { return samples_.size(); }
+  Triplet Load(size_t index) const override {
+    const auto [d, f] = samples_.at(index);
+    const KittiRawDrive& drive = drives_[d];
+    Triplet t;
+    t.bgr[0] = drive.LoadImage(f);
+    t.bgr[1] = drive.LoadImage(f - step_);
+    t.bgr[2] = drive.LoadImage(f + step_);
+    t.camera = drive.camera();
+    if (t.bgr[0].cols != t.camera.width || t.bgr[0].rows != t.camera.height) {
+      t.camera = t.camera.Resized(t.bgr[0].cols, t.bgr[0].rows);
+    }
+    t.id = fmt::format("{} frame {}", drive.drive_dir().string(), f);
+    return t;
+  }
+  std::string Describe() const override {
+    return fmt::format("kitti_raw: {} drive(s), {} triplets ({} split lines without neighbours)",
+                       drives_.size(), samples_.size(), skipped_);
+  }
+
+ private:
+  int step_;
+  std::vector<KittiRawDrive> drives_;
+  std::vector<std::pair<size_t, int>> samples_;
+  size_t skipped_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<TripletDataset> OpenOdometryTriplets(const TrainDataOptions& options) {
+  return std::make_unique<OdometryTriplets>(options);
+}
+
+std::unique_ptr<TripletDataset> OpenKittiRawTriplets(const TrainDataOptions& options) {
+  return std::make_unique<RawTriplets>(options);
+}
+
+std::unique_ptr<TripletDataset> OpenTriplets(const TrainDataOptions& options) {
+  if (options.kind == "kitti_raw") return OpenKittiRawTriplets(options);
+  return OpenOdometryTriplets(options);
+}
+
+}  // namespace devo::train

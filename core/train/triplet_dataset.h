@@ -1,0 +1,47 @@
+// Training samples of self-supervised DevNet: a target frame with its neighbours at -step and
+// +step (the paper's frames (0, -1, +1)), from KITTI odometry sequences (also what `devo
+// synth` writes) or from KITTI raw drives indexed by a Monodepth2/Eigen split file.
+// Torch-free: frames are decoded lazily as OpenCV images with their camera.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "core/config/train_config.h"
+#include "core/geometry/pinhole_camera.h"
+
+namespace devo::train {
+
+struct Triplet {
+  std::array<cv::Mat, 3> bgr;  ///< target, previous, next (CV_8UC3, one size)
+  PinholeCamera camera;        ///< intrinsics of these images
+  std::string id;              ///< "seq 00 frame 12" style, for messages
+};
+
+class TripletDataset {
+ public:
+  virtual ~TripletDataset() = default;
+  virtual size_t size() const = 0;
+  /// Decodes sample `index`; throws IoError naming the frame on a bad file.
+  virtual Triplet Load(size_t index) const = 0;
+  /// Short description ("odometry: 3 sequences, 597 triplets").
+  virtual std::string Describe() const = 0;
+};
+
+/// Every frame with both neighbours present in the given sequences of a KITTI odometry root
+/// (all sequences under ROOT/sequences when the list is empty). Throws IoError when a
+/// sequence is missing or malformed, ConfigError when no triplet is left.
+std::unique_ptr<TripletDataset> OpenOdometryTriplets(const TrainDataOptions& options);
+
+/// The split file's frames whose neighbours exist in their drive (ROOT/<date>/<drive>_sync).
+std::unique_ptr<TripletDataset> OpenKittiRawTriplets(const TrainDataOptions& options);
+
+/// Either of the above, as `options.kind` says.
+std::unique_ptr<TripletDataset> OpenTriplets(const TrainDataOptions& options);
+
+}  // namespace devo::train
