@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(devo VERSION 0.1.0 LANGUAGES CXX)
+project(devo VERSION 0.1.0 LANGUAGES C CXX)
 
 option(DEVO_BUILD_TESTS "Build the GoogleTest suite" OFF)
 option(DEVO_BUILD_BENCHMARKS "Build the Google Benchmark binaries" OFF)
@@ -40,6 +40,12 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(fmt REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(Ceres REQUIRED)  # linked only by core/refine
+find_package(octomap REQUIRED)  # linked only by mapping/
+# PCL's config pulls VTK, whose targets name MPI::MPI_C: find MPI first, here at the top so
+# that every folder linking mapping/ (a static library) sees the imported targets.
+find_package(MPI REQUIRED COMPONENTS C)
+find_package(PCL REQUIRED COMPONENTS common io filters)  # linked only by mapping/
 find_package(PkgConfig REQUIRED)
 find_package(Torch REQUIRED)  # linked only by core/net (and its torch-facing consumers)
 pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
@@ -48,6 +54,7 @@ pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot-c++)
 set(DEVO_ROOT_INCLUDE "${CMAKE_CURRENT_SOURCE_DIR}")
 
 add_subdirectory(core)
+add_subdirectory(mapping)
 add_subdirectory(app)
 
 if(DEVO_BUILD_TESTS)

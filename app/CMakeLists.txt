@@ -1,8 +1,8 @@
-add_executable(devo main.cpp cmd_eval.cpp cmd_demo.cpp cmd_synth.cpp cmd_depth.cpp cmd_train.cpp cmd_eval_depth.cpp)
+add_executable(devo main.cpp cmd_eval.cpp cmd_demo.cpp cmd_synth.cpp cmd_depth.cpp cmd_train.cpp cmd_eval_depth.cpp cmd_run.cpp cmd_map.cpp run_pipeline.cpp)
 target_include_directories(devo PRIVATE ${DEVO_ROOT_INCLUDE})
 target_compile_definitions(devo PRIVATE DEVO_VERSION="${PROJECT_VERSION}"
   DEVO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-target_link_libraries(devo PRIVATE devo_eval devo_train devo_config devo_synth devo_net devo_io devo_common CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json opencv_imgproc)
+target_link_libraries(devo PRIVATE devo_eval devo_odometry devo_mapping devo_train devo_config devo_synth devo_net devo_io devo_common CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json opencv_imgproc)
 # tcmalloc: LibTorch's large per-frame intermediates otherwise page-fault in afresh with
 # glibc malloc (see performance notes); linked, not preloaded, so every run gets it.
 find_library(TCMALLOC_LIBRARY NAMES tcmalloc_minimal libtcmalloc_minimal.so.4)

@@ -15,6 +15,8 @@ void RegisterDepth(CLI::App& app);
 void RegisterInitModel(CLI::App& app);
 void RegisterImportWeights(CLI::App& app);
 void RegisterTrain(CLI::App& app);
+void RegisterRun(CLI::App& app);
+void RegisterMap(CLI::App& app);
 void RegisterEvalDepth(CLI::App& app);
 
 }  // namespace devo::app

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   devo::app::RegisterDepth(app);
   devo::app::RegisterInitModel(app);
   devo::app::RegisterImportWeights(app);
+  devo::app::RegisterRun(app);
+  devo::app::RegisterMap(app);
   devo::app::RegisterTrain(app);
   devo::app::RegisterEvalDepth(app);
   app.parse_complete_callback(

@@ -13,6 +13,7 @@ model:
   min_depth_m: 1.0
   max_depth_m: 100.0
   storage: float16   # the final model/ only (checkpoints keep float32)
+  softplus_density: true  # ReLU heads collapsed to a constant depth from scratch (see README)
 loss:
   alpha: 0.001
   beta: 0.001
@@ -20,9 +21,9 @@ loss:
   gamma: 0.1
 optim:
   batch_size: 4
-  max_steps: 2400
+  max_steps: 2000
   lr: 0.0002
-  lr_step_epochs: 4
+  lr_step_epochs: 3
   lr_gamma: 0.1
   seed: 256
   threads: 2

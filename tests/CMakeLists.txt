@@ -43,3 +43,12 @@ devo_test(net_test
 devo_test(train_test
   SOURCES core/train/losses_test.cpp
   LIBS devo_train_torch devo_synth)
+devo_test(refine_test
+  SOURCES core/refine/ceres_refiner_test.cpp
+  LIBS devo_refine devo_synth opencv_imgproc)
+devo_test(config_test
+  SOURCES core/config/config_reader_test.cpp
+  LIBS devo_config)
+devo_test(depth_metrics_test
+  SOURCES core/eval/depth_metrics_test.cpp
+  LIBS devo_eval)

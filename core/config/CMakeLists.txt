@@ -1,5 +1,5 @@
 # Option structs and the one YAML loader: yaml-cpp stays private here.
 devo_library(config
-  SOURCES config_reader.cpp train_config.cpp
-  PUBLIC devo_common
+  SOURCES config_reader.cpp train_config.cpp run_config.cpp
+  PUBLIC devo_common devo_refine
   PRIVATE yaml-cpp fmt::fmt)

@@ -1,0 +1,309 @@
+#include "app/run_pipeline.h"
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "app/eval_command.h"
+#include "core/common/atomic_file.h"
+#include "core/common/error.h"
+#include "core/common/log.h"
+#include "core/common/progress.h"
+#include "core/common/text_parse.h"
+#include "core/config/config_reader.h"
+#include "core/eval/evaluate.h"
+#include "core/eval/plots.h"
+#include "core/eval/report.h"
+#include "core/io/image_io.h"
+#include "core/io/kitti_odometry.h"
+#include "core/io/trajectory_io.h"
+#include "core/net/depth_pose_model.h"
+#include "core/odometry/odometry.h"
+#include "core/refine/window_refiner.h"
+#include "mapping/map_builder.h"
+
+namespace devo::app {
+namespace fs = std::filesystem;
+using nlohmann::json;
+namespace {
+
+Trajectory MakeTrajectory(const std::vector<Pose>& poses, const KittiOdometrySequence& seq) {
+  Trajectory t;
+  t.world_from_cam = poses;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    t.frame_indices.push_back(static_cast<int64_t>(i));
+    if (i < seq.timestamps_s().size()) t.timestamps_s.push_back(seq.timestamps_s()[i]);
+  }
+  if (t.timestamps_s.size() != poses.size()) t.timestamps_s.clear();
+  return t;
+}
+
+MapSettings ToMapSettings(const MapOptions& m) {
+  MapSettings s;
+  s.resolution_m = m.resolution_m;
+  s.max_range_m = m.max_range_m;
+  s.min_depth_m = m.min_depth_m;
+  s.pixel_step = m.pixel_step;
+  s.max_relative_uncertainty = m.max_relative_uncertainty;
+  s.prob_hit = m.prob_hit;
+  s.prob_miss = m.prob_miss;
+  s.clamp_min = m.clamp_min;
+  s.clamp_max = m.clamp_max;
+  s.cloud_voxel_m = m.cloud_voxel_m;
+  s.outlier_removal = m.outlier_removal;
+  return s;
+}
+
+MapKeyframe ToMapKeyframe(const FinalKeyframe& k) {
+  MapKeyframe m;
+  m.world_from_cam = k.world_from_cam;
+  m.bgr = k.bgr;
+  m.depth_m = k.depth_m;
+  m.uncertainty_m = k.uncertainty_m;
+  m.camera = k.camera;
+  return m;
+}
+
+std::string KeyframeName(size_t frame) { return fmt::format("{:06d}", frame); }
+
+void SaveKeyframe(const fs::path& dir, const FinalKeyframe& k) {
+  fs::create_directories(dir);
+  WriteImage(dir / (KeyframeName(k.frame) + ".png"), k.bgr);
+  WriteDepthPng(dir / (KeyframeName(k.frame) + "_depth.png"), k.depth_m);
+  if (!k.uncertainty_m.empty()) {
+    WriteDepthPng(dir / (KeyframeName(k.frame) + "_sigma.png"), k.uncertainty_m);
+  }
+}
+
+}  // namespace
+
+RunResult RunPipeline(const RunArgs& args) {
+  // Everything that can be refused is checked before the output folder is touched.
+  RunConfig config;
+  if (args.overrides_set) {
+    config = args.overrides;
+  } else {
+    ConfigReader reader;
+    if (!args.config.empty()) reader = ConfigReader::FromFile(args.config);
+    config = ReadRunConfig(reader);
+  }
+  const DepthPoseModel model = DepthPoseModel::Load(args.model, {config.threads});
+  const KittiOdometrySequence seq = KittiOdometrySequence::Open(args.sequence, args.seq);
+  fs::path gt_path = args.gt;
+  Trajectory gt;
+  if (!gt_path.empty()) gt = ReadTrajectory(gt_path);
+  const fs::path depth_dir = seq.sequence_dir() / "depth_2";
+  if (config.oracle_depth && !fs::is_directory(depth_dir)) {
+    throw IoError(depth_dir, 0, "oracle_depth needs the ground-truth depth of a synthetic sequence");
+  }
+  const size_t total =
+      args.max_frames > 0 ? std::min(seq.size(), static_cast<size_t>(args.max_frames)) : seq.size();
+  if (total < 2) throw IoError(seq.sequence_dir(), 0, "needs at least two frames");
+
+  const fs::path out = args.out;
+  const fs::path state_path = out / "state.json";
+  if (!args.resume && fs::exists(state_path)) {
+    throw ConfigError(out, 0, "holds a run already: pass --resume to continue it, or choose "
+                              "another --out");
+  }
+  fs::create_directories(out);
+  ConfigWriter writer;
+  WriteRunConfig(config, &writer);
+  WriteFileAtomically(out / "config.yaml", writer.Yaml());
+
+  auto load = [&](size_t i) {
+    FrameInput in;
+    in.index = i;
+    in.bgr = seq.LoadImage(i);
+    if (config.oracle_depth) in.oracle_depth_m = ReadDepthPng(depth_dir / fmt::format("{:06d}.png", i));
+    return in;
+  };
+
+  Odometry odometry(config, &model, seq.camera(), MakeCeresRefiner(config.refine_options));
+  std::unique_ptr<MapBuilder> map;
+  const fs::path keyframe_dir = out / "keyframes";
+  if (config.map.enabled) map = std::make_unique<MapBuilder>(ToMapSettings(config.map));
+  odometry.on_final_keyframe = [&](const FinalKeyframe& k) {
+    SaveKeyframe(keyframe_dir, k);
+    if (map) map->Insert(ToMapKeyframe(k));
+  };
+
+  size_t first = 0;
+  if (args.resume && fs::exists(state_path)) {
+    const json j = json::parse(ReadTextFile(state_path));
+    odometry.RestoreState(j.at("odometry").dump(), load);
+    first = odometry.frames();
+    if (map) {
+      // Re-fuse the keyframes that were final before the stop (their files are complete).
+      for (const auto& k : j.at("final_keyframes")) {
+        const size_t f = k.at("frame").get<size_t>();
+        FinalKeyframe fk;
+        fk.frame = f;
+        Pose p = Pose::Identity();
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 4; ++c) p(r, c) = k.at("pose").at(static_cast<size_t>(r * 4 + c)).get<double>();
+        fk.world_from_cam = p;
+        fk.bgr = ReadColourImage(keyframe_dir / (KeyframeName(f) + ".png"));
+        fk.depth_m = ReadDepthPng(keyframe_dir / (KeyframeName(f) + "_depth.png"));
+        const fs::path sigma = keyframe_dir / (KeyframeName(f) + "_sigma.png");
+        if (fs::exists(sigma)) fk.uncertainty_m = ReadDepthPng(sigma);
+        fk.camera = odometry.work_camera();
+        map->Insert(ToMapKeyframe(fk));
+      }
+    }
+    log::Info(fmt::format("resuming {} at frame {} of {}", out.string(), first, total));
+  }
+  // Final keyframes so far, for the state (a resumed run re-fuses them).
+  std::vector<std::pair<size_t, Pose>> finals;
+  if (args.resume && fs::exists(state_path)) {
+    const json j = json::parse(ReadTextFile(state_path));
+    for (const auto& k : j.at("final_keyframes")) {
+      Pose p = Pose::Identity();
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) p(r, c) = k.at("pose").at(static_cast<size_t>(r * 4 + c)).get<double>();
+      finals.emplace_back(k.at("frame").get<size_t>(), p);
+    }
+  }
+  auto inner = odometry.on_final_keyframe;
+  odometry.on_final_keyframe = [&](const FinalKeyframe& k) {
+    inner(k);
+    finals.emplace_back(k.frame, k.world_from_cam);
+  };
+  auto save_state = [&] {
+    json j;
+    j["odometry"] = json::parse(odometry.SaveState());
+    json f = json::array();
+    for (const auto& [frame, pose] : finals) {
+      json p = json::array();
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) p.push_back(pose(r, c));
+      f.push_back({{"frame", frame}, {"pose", p}});
+    }
+    j["final_keyframes"] = f;
+    j["total_frames"] = total;
+    WriteFileAtomically(state_path, j.dump() + "\n");
+  };
+
+  const auto start = std::chrono::steady_clock::now();
+  {
+    Progress progress("frames", total - first);
+    for (size_t i = first; i < total; ++i) {
+      odometry.Track(load(i));
+      progress.Advance();
+      if ((i + 1) % static_cast<size_t>(config.checkpoint_every) == 0 && i + 1 < total) save_state();
+    }
+  }
+  odometry.Finish();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  RunResult result;
+  result.frames = total;
+  result.seconds = seconds;
+  result.fps = seconds > 0 ? static_cast<double>(total - first) / seconds : 0;
+  const Trajectory refined = MakeTrajectory(odometry.RefinedPoses(), seq);
+  const Trajectory raw = MakeTrajectory(odometry.RawPoses(), seq);
+  WriteTrajectory(out / "trajectory.txt", refined, TrajectoryFormat::kKitti);
+  WriteTrajectory(out / "raw_trajectory.txt", raw, TrajectoryFormat::kKitti);
+  if (!refined.timestamps_s.empty()) {
+    WriteTrajectory(out / "trajectory_tum.txt", refined, TrajectoryFormat::kTum);
+  }
+  {
+    std::string text = fmt::format("# frame fx fy cx cy width height: {} {} {} {} {} {}\n",
+                                   odometry.work_camera().fx, odometry.work_camera().fy,
+                                   odometry.work_camera().cx, odometry.work_camera().cy,
+                                   odometry.work_camera().width, odometry.work_camera().height);
+    for (const auto& [frame, pose] : finals) {
+      text += fmt::format("{}", frame);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) text += fmt::format(" {:.9e}", pose(r, c));
+      text += "\n";
+    }
+    WriteFileAtomically(keyframe_dir / "keyframes.txt", text);
+  }
+  json map_json = nullptr;
+  if (map) {
+    const MapStats stats = map->Save(out / "map.bt", out / "map.ot", out / "cloud.pcd", out / "cloud.ply");
+    map_json = {{"occupied_voxels", stats.occupied_voxels},
+                {"nodes", stats.nodes},
+                {"points_inserted", stats.points_inserted},
+                {"cloud_points", stats.cloud_points},
+                {"resolution_m", stats.resolution_m},
+                {"memory_bytes", stats.memory_bytes}};
+  }
+
+  if (!gt_path.empty()) {
+    EvalOptions eo;
+    eo.align = AlignMode::kSim3;
+    const Trajectory gt_cut = [&] {
+      Trajectory g = gt;
+      if (g.world_from_cam.size() > total) {
+        g.world_from_cam.resize(total);
+        if (!g.timestamps_s.empty()) g.timestamps_s.resize(total);
+        if (!g.frame_indices.empty()) g.frame_indices.resize(total);
+      }
+      return g;
+    }();
+    const double path = gt_cut.PathLength();
+    if (path < 800) {
+      // Short sequence: the devkit's 100-800 m segments do not fit; use lengths that do,
+      // labelled non-standard in the report.
+      eo.kitti.lengths_m.clear();
+      const double step = std::max(1.0, std::floor(path / 8.0));
+      for (int i = 1; i <= 4; ++i) eo.kitti.lengths_m.push_back(step * i);
+    }
+    const SequenceEvaluation er = EvaluateSequence(gt_cut, refined, eo, "refined");
+    const SequenceEvaluation ew = EvaluateSequence(gt_cut, raw, eo, "raw");
+    WriteFileAtomically(out / "eval.json", SequenceReportJson(er));
+    WriteFileAtomically(out / "eval_raw.json", SequenceReportJson(ew));
+    WriteFileAtomically(out / "eval.txt", SequenceReportText(er));
+    WriteFileAtomically(out / "eval_raw.txt", SequenceReportText(ew));
+    WriteEvaluationPlots(out / "plots", er);
+    result.evaluated = true;
+    result.ate_refined_m = er.ate.rmse;
+    result.ate_raw_m = ew.ate.rmse;
+    result.rpe_t_refined_m = er.rpe_translation.rmse;
+    result.rpe_t_raw_m = ew.rpe_translation.rmse;
+    result.rpe_r_refined_deg = er.rpe_rotation.rmse;
+    result.rpe_r_raw_deg = ew.rpe_rotation.rmse;
+  }
+
+  const StageTimes& t = odometry.times();
+  auto per = [](double ms, int n) { return n > 0 ? ms / n : 0.0; };
+  int usable = 0;
+  for (const auto& s : odometry.refine_summaries()) usable += s.usable ? 1 : 0;
+  json summary{{"frames", total},
+               {"fps", result.fps},
+               {"seconds", seconds},
+               {"resumed_from", first},
+               {"stage_ms",
+                {{"depth", per(t.depth_ms, t.depth_calls)},
+                 {"pose", per(t.pose_ms, t.pose_calls)},
+                 {"refine", per(t.refine_ms, t.refine_calls)},
+                 {"map", per(t.map_ms, t.map_calls)}}},
+               {"stage_calls",
+                {{"depth", t.depth_calls},
+                 {"pose", t.pose_calls},
+                 {"refine", t.refine_calls},
+                 {"map", t.map_calls}}},
+               {"refine", {{"windows", odometry.refine_summaries().size()}, {"usable", usable}}},
+               {"keyframes", finals.size()},
+               {"model", args.model.string()},
+               {"sequence", seq.sequence_dir().string()},
+               {"map", map_json}};
+  if (result.evaluated) {
+    summary["eval"] = {{"ate_rmse_m", {{"refined", result.ate_refined_m}, {"raw", result.ate_raw_m}}},
+                       {"rpe_trans_rmse_m",
+                        {{"refined", result.rpe_t_refined_m}, {"raw", result.rpe_t_raw_m}}},
+                       {"rpe_rot_rmse_deg",
+                        {{"refined", result.rpe_r_refined_deg}, {"raw", result.rpe_r_raw_deg}}}};
+  }
+  WriteFileAtomically(out / "summary.json", summary.dump(2) + "\n");
+  save_state();
+  return result;
+}
+
+}  // namespace devo::app

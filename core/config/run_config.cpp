@@ -1,0 +1,106 @@
+#include "core/config/run_config.h"
+
+#include "core/config/config_reader.h"
+
+namespace devo {
+
+RunConfig ReadRunConfig(ConfigReader& r) {
+  RunConfig c;
+  r.Read("threads", &c.threads);
+  r.Read("work_width", &c.work_width);
+  r.Read("keyframe.max_gap", &c.keyframe.max_gap);
+  r.Read("keyframe.min_translation_m", &c.keyframe.min_translation_m);
+  r.Read("keyframe.min_rotation_deg", &c.keyframe.min_rotation_deg);
+  r.Read("window", &c.window);
+  r.Read("refine.enabled", &c.refine);
+  RefineOptions& o = c.refine_options;
+  r.Read("refine.max_iterations", &o.max_iterations);
+  r.Read("refine.threads", &o.threads);
+  r.Read("refine.optimize_depth", &o.optimize_depth);
+  r.Read("refine.cell_px", &o.cell_px);
+  r.Read("refine.pyramid_levels", &o.pyramid_levels);
+  r.Read("refine.gradient_threshold", &o.gradient_threshold);
+  r.Read("refine.huber", &o.huber);
+  r.Read("refine.depth_weight", &o.depth_weight);
+  r.Read("refine.depth_prior_weight", &o.depth_prior_weight);
+  r.Read("refine.prior_rotation_deg", &o.prior_rotation_deg);
+  r.Read("refine.prior_translation_m", &o.prior_translation_m);
+  r.Read("refine.occlusion_threshold", &o.occlusion_threshold);
+  r.Read("refine.max_depth_m", &o.max_depth_m);
+  r.Read("oracle_depth", &c.oracle_depth);
+  r.Read("checkpoint_every", &c.checkpoint_every);
+  MapOptions& m = c.map;
+  r.Read("map.enabled", &m.enabled);
+  r.Read("map.resolution_m", &m.resolution_m);
+  r.Read("map.max_range_m", &m.max_range_m);
+  r.Read("map.min_depth_m", &m.min_depth_m);
+  r.Read("map.pixel_step", &m.pixel_step);
+  r.Read("map.max_relative_uncertainty", &m.max_relative_uncertainty);
+  r.Read("map.prob_hit", &m.prob_hit);
+  r.Read("map.prob_miss", &m.prob_miss);
+  r.Read("map.clamp_min", &m.clamp_min);
+  r.Read("map.clamp_max", &m.clamp_max);
+  r.Read("map.cloud_voxel_m", &m.cloud_voxel_m);
+  r.Read("map.outlier_removal", &m.outlier_removal);
+  if (c.threads < 1) r.Fail("threads", "must be at least 1");
+  if (c.work_width < 64) r.Fail("work_width", "must be at least 64");
+  if (c.keyframe.max_gap < 1) r.Fail("keyframe.max_gap", "must be at least 1");
+  if (c.window < 2) r.Fail("window", "must be at least 2");
+  if (o.max_iterations < 1) r.Fail("refine.max_iterations", "must be at least 1");
+  if (o.threads < 1) r.Fail("refine.threads", "must be at least 1");
+  if (o.cell_px < 4) r.Fail("refine.cell_px", "must be at least 4");
+  if (o.pyramid_levels < 1 || o.pyramid_levels > 4) r.Fail("refine.pyramid_levels", "must be 1 to 4");
+  if (o.huber <= 0) r.Fail("refine.huber", "must be positive");
+  if (o.prior_rotation_deg <= 0) r.Fail("refine.prior_rotation_deg", "must be positive");
+  if (o.prior_translation_m <= 0) r.Fail("refine.prior_translation_m", "must be positive");
+  if (c.checkpoint_every < 1) r.Fail("checkpoint_every", "must be at least 1");
+  if (m.resolution_m <= 0) r.Fail("map.resolution_m", "must be positive");
+  if (m.max_range_m <= m.min_depth_m) r.Fail("map.max_range_m", "must exceed map.min_depth_m");
+  if (m.pixel_step < 1) r.Fail("map.pixel_step", "must be at least 1");
+  if (m.prob_hit <= 0.5 || m.prob_hit >= 1) r.Fail("map.prob_hit", "must be in (0.5, 1)");
+  if (m.prob_miss <= 0 || m.prob_miss >= 0.5) r.Fail("map.prob_miss", "must be in (0, 0.5)");
+  if (m.cloud_voxel_m <= 0) r.Fail("map.cloud_voxel_m", "must be positive");
+  r.Finish();
+  return c;
+}
+
+void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
+  w->Add("threads", c.threads);
+  w->Add("work_width", c.work_width);
+  w->Add("keyframe.max_gap", c.keyframe.max_gap);
+  w->Add("keyframe.min_translation_m", c.keyframe.min_translation_m);
+  w->Add("keyframe.min_rotation_deg", c.keyframe.min_rotation_deg);
+  w->Add("window", c.window);
+  const RefineOptions& o = c.refine_options;
+  w->Add("refine.enabled", c.refine);
+  w->Add("refine.max_iterations", o.max_iterations);
+  w->Add("refine.threads", o.threads);
+  w->Add("refine.optimize_depth", o.optimize_depth);
+  w->Add("refine.cell_px", o.cell_px);
+  w->Add("refine.pyramid_levels", o.pyramid_levels);
+  w->Add("refine.gradient_threshold", o.gradient_threshold);
+  w->Add("refine.huber", o.huber);
+  w->Add("refine.depth_weight", o.depth_weight);
+  w->Add("refine.depth_prior_weight", o.depth_prior_weight);
+  w->Add("refine.prior_rotation_deg", o.prior_rotation_deg);
+  w->Add("refine.prior_translation_m", o.prior_translation_m);
+  w->Add("refine.occlusion_threshold", o.occlusion_threshold);
+  w->Add("refine.max_depth_m", o.max_depth_m);
+  w->Add("oracle_depth", c.oracle_depth);
+  w->Add("checkpoint_every", c.checkpoint_every);
+  const MapOptions& m = c.map;
+  w->Add("map.enabled", m.enabled);
+  w->Add("map.resolution_m", m.resolution_m);
+  w->Add("map.max_range_m", m.max_range_m);
+  w->Add("map.min_depth_m", m.min_depth_m);
+  w->Add("map.pixel_step", m.pixel_step);
+  w->Add("map.max_relative_uncertainty", m.max_relative_uncertainty);
+  w->Add("map.prob_hit", m.prob_hit);
+  w->Add("map.prob_miss", m.prob_miss);
+  w->Add("map.clamp_min", m.clamp_min);
+  w->Add("map.clamp_max", m.clamp_max);
+  w->Add("map.cloud_voxel_m", m.cloud_voxel_m);
+  w->Add("map.outlier_removal", m.outlier_removal);
+}
+
+}  // namespace devo

@@ -1,0 +1,50 @@
+// Options of `devo run` (and `devo demo`), read from YAML by the one config loader; every key
+// is listed with its meaning in configs/kitti_odometry.yaml.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "core/refine/window_refiner.h"
+
+namespace devo {
+
+class ConfigReader;
+class ConfigWriter;
+
+struct KeyframeOptions {
+  int max_gap = 2;                ///< a keyframe at least every this many frames
+  double min_translation_m = 1.0; ///< or when the camera moved this far since the last one
+  double min_rotation_deg = 3.0;  ///< or turned this much
+};
+
+struct MapOptions {
+  bool enabled = true;
+  double resolution_m = 0.25;
+  double max_range_m = 30.0;
+  double min_depth_m = 1.0;
+  int pixel_step = 4;                  ///< every n-th pixel in both directions
+  double max_relative_uncertainty = 0.3;  ///< skip pixels with sigma / depth above this
+  double prob_hit = 0.7, prob_miss = 0.4;
+  double clamp_min = 0.12, clamp_max = 0.97;
+  double cloud_voxel_m = 0.1;     ///< voxel grid of the exported point cloud
+  bool outlier_removal = true;    ///< PCL statistical outlier removal on the cloud
+};
+
+struct RunConfig {
+  int threads = 2;                ///< LibTorch threads
+  int work_width = 640;           ///< images are processed at most this wide (aspect kept)
+  KeyframeOptions keyframe;
+  int window = 6;                 ///< keyframes in the sliding window
+  bool refine = true;             ///< false: the raw pose-network chain
+  RefineOptions refine_options;
+  bool oracle_depth = false;      ///< ground-truth depth (synthetic depth_2/) instead of the network's
+  int checkpoint_every = 50;      ///< frames between saved states (for --resume)
+  MapOptions map;
+};
+
+/// Reads every key (then Finish(): unknown keys are errors naming file and line).
+RunConfig ReadRunConfig(ConfigReader& reader);
+void WriteRunConfig(const RunConfig& config, ConfigWriter* writer);
+
+}  // namespace devo

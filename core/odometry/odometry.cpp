@@ -1,0 +1,291 @@
+#include "core/odometry/odometry.h"
+
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/common/error.h"
+#include "core/common/log.h"
+
+namespace devo {
+using nlohmann::json;
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+json PoseJson(const Pose& p) {
+  json a = json::array();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) a.push_back(p(r, c));
+  return a;
+}
+
+Pose PoseFromJson(const json& a) {
+  Pose p = Pose::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) p(r, c) = a.at(static_cast<size_t>(r * 4 + c)).get<double>();
+  return p;
+}
+
+}  // namespace
+
+Odometry::Odometry(const RunConfig& config, const DepthPoseModel* model,
+                   const PinholeCamera& camera, std::unique_ptr<WindowRefiner> refiner)
+    : config_(config), model_(model), camera_(camera), refiner_(std::move(refiner)) {
+  const int w = std::min(config.work_width, camera.width);
+  const int h = static_cast<int>(std::lround(camera.height * static_cast<double>(w) / camera.width));
+  work_camera_ = camera.Resized(w, h);
+  DEVO_CHECK(model_ != nullptr, "the odometry needs a model");
+}
+
+cv::Mat Odometry::ToWork(const cv::Mat& image) const {
+  if (image.cols == work_camera_.width && image.rows == work_camera_.height) return image;
+  cv::Mat out;
+  cv::resize(image, out, cv::Size(work_camera_.width, work_camera_.height), 0, 0,
+             image.type() == CV_32FC1 ? cv::INTER_NEAREST : cv::INTER_AREA);
+  return out;
+}
+
+void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
+  e->bgr = ToWork(in.bgr);
+  cv::Mat grey;
+  cv::cvtColor(e->bgr, grey, cv::COLOR_BGR2GRAY);
+  grey.convertTo(e->data.grey, CV_32F);
+  if (config_.oracle_depth) {
+    if (in.oracle_depth_m.empty()) {
+      throw IoError(fmt::format("frame {}", in.index), 0,
+                    "oracle depth asked for, but the sequence has no ground-truth depth (depth_2/)");
+    }
+    e->data.depth_m = ToWork(in.oracle_depth_m).clone();
+    e->data.uncertainty_m = cv::Mat();
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    const DepthPrediction d = model_->PredictDepth(e->bgr, work_camera_);
+    times_.depth_ms += MsSince(t0);
+    ++times_.depth_calls;
+    e->data.depth_m = d.depth_m;
+    e->data.uncertainty_m = d.uncertainty_m;
+  }
+}
+
+void Odometry::Track(const FrameInput& in) {
+  DEVO_CHECK(in.index == records_.size(), "frames must come in order");
+  FrameRecord rec;
+  bool keyframe = false;
+  double a = 1, b = 0;
+  if (records_.empty()) {
+    keyframe = true;
+  } else {
+    const auto t0 = std::chrono::steady_clock::now();
+    const MotionPrediction m = model_->PredictMotion(prev_bgr_, in.bgr);
+    times_.pose_ms += MsSince(t0);
+    ++times_.pose_calls;
+    const Pose prev_from_cur = InverseRigid(m.second_from_first);
+    const FrameRecord& prev = records_.back();
+    rec.raw_world_from_cam = prev.raw_world_from_cam * prev_from_cur;
+    rec.anchor = prev.anchor;
+    rec.anchor_from_frame = prev.anchor_from_frame * prev_from_cur;
+    // a I_cur + b ~ I_prev (intensities in [0, 1]) with I = a_i R + b_i (grey levels).
+    const double ma = std::max(m.a, 1e-3);
+    a = prev_a_ / ma;
+    b = (prev_b_ - 255.0 * m.b) / ma;
+    const double moved = rec.anchor_from_frame.topRightCorner<3, 1>().norm();
+    const double turned =
+        RotationAngleRad(rec.anchor_from_frame.topLeftCorner<3, 3>()) * 180.0 / M_PI;
+    keyframe = in.index - rec.anchor >= static_cast<size_t>(config_.keyframe.max_gap) ||
+               moved >= config_.keyframe.min_translation_m ||
+               turned >= config_.keyframe.min_rotation_deg;
+  }
+  if (keyframe) {
+    WindowEntry e;
+    e.frame = in.index;
+    PrepareKeyframeImages(in, &e);
+    Pose world_from_cam = Pose::Identity();
+    if (!records_.empty()) {
+      world_from_cam = keyframes_.at(rec.anchor).world_from_cam * rec.anchor_from_frame;
+      e.data.prior_prev_from_this = rec.anchor_from_frame;
+      e.data.has_prior = !window_.empty() && window_.back().frame == rec.anchor;
+    }
+    e.data.world_from_cam = world_from_cam;
+    e.data.a = a;
+    e.data.b = b;
+    window_.push_back(std::move(e));
+    keyframes_[in.index] = {world_from_cam, a, b};
+    rec.anchor = in.index;
+    rec.anchor_from_frame = Pose::Identity();
+    while (window_.size() > static_cast<size_t>(config_.window)) FinaliseFront();
+    if (config_.refine && window_.size() >= 2) RefineWindow();
+    a = keyframes_[in.index].a;
+    b = keyframes_[in.index].b;
+  }
+  records_.push_back(rec);
+  prev_bgr_ = in.bgr;
+  prev_a_ = a;
+  prev_b_ = b;
+}
+
+void Odometry::RefineWindow() {
+  const auto t0 = std::chrono::steady_clock::now();
+  RefineProblem problem;
+  problem.camera = work_camera_;
+  for (const auto& e : window_) problem.frames.push_back(e.data);  // shallow image headers
+  problem.frames.front().has_prior = false;
+  const RefineSummary s = refiner_->Refine(&problem);
+  if (s.usable) {
+    for (size_t i = 0; i < window_.size(); ++i) {
+      window_[i].data.world_from_cam = problem.frames[i].world_from_cam;
+      window_[i].data.a = problem.frames[i].a;
+      window_[i].data.b = problem.frames[i].b;
+      keyframes_[window_[i].frame] = {problem.frames[i].world_from_cam, problem.frames[i].a,
+                                      problem.frames[i].b};
+    }
+  }
+  log::Debug(fmt::format("window ending at frame {}: {} points, cost {:.4g} -> {:.4g}, {} "
+                         "iterations{}",
+                         window_.back().frame, s.points, s.initial_cost, s.final_cost,
+                         s.iterations, s.usable ? "" : " (not used: " + s.message + ")"));
+  summaries_.push_back(s);
+  times_.refine_ms += MsSince(t0);
+  ++times_.refine_calls;
+}
+
+void Odometry::FinaliseFront() {
+  WindowEntry& e = window_.front();
+  if (on_final_keyframe) {
+    const auto t0 = std::chrono::steady_clock::now();
+    FinalKeyframe f;
+    f.frame = e.frame;
+    f.world_from_cam = keyframes_.at(e.frame).world_from_cam;
+    f.bgr = e.bgr;
+    f.depth_m = e.data.depth_m;
+    f.uncertainty_m = e.data.uncertainty_m;
+    f.camera = work_camera_;
+    on_final_keyframe(f);
+    times_.map_ms += MsSince(t0);
+    ++times_.map_calls;
+  }
+  window_.erase(window_.begin());
+}
+
+void Odometry::Finish() {
+  while (!window_.empty()) FinaliseFront();
+}
+
+std::vector<Pose> Odometry::RefinedPoses() const {
+  std::vector<Pose> out;
+  out.reserve(records_.size());
+  for (const auto& r : records_) {
+    out.push_back(keyframes_.at(r.anchor).world_from_cam * r.anchor_from_frame);
+  }
+  return out;
+}
+
+std::vector<Pose> Odometry::RawPoses() const {
+  std::vector<Pose> out;
+  out.reserve(records_.size());
+  for (const auto& r : records_) out.push_back(r.raw_world_from_cam);
+  return out;
+}
+
+std::string Odometry::SaveState() const {
+  json j;
+  j["format"] = "devo-odometry-state-1";
+  json frames = json::array();
+  for (const auto& r : records_) {
+    frames.push_back({{"anchor", r.anchor},
+                      {"anchor_from_frame", PoseJson(r.anchor_from_frame)},
+                      {"raw", PoseJson(r.raw_world_from_cam)}});
+  }
+  j["frames"] = frames;
+  json kfs = json::array();
+  for (const auto& [frame, k] : keyframes_) {
+    kfs.push_back({{"frame", frame}, {"pose", PoseJson(k.world_from_cam)}, {"a", k.a}, {"b", k.b}});
+  }
+  j["keyframes"] = kfs;
+  json win = json::array();
+  for (const auto& e : window_) {
+    win.push_back({{"frame", e.frame},
+                   {"prior", PoseJson(e.data.prior_prev_from_this)},
+                   {"has_prior", e.data.has_prior}});
+  }
+  j["window"] = win;
+  j["prev_a"] = prev_a_;
+  j["prev_b"] = prev_b_;
+  j["times"] = {{"depth_ms", times_.depth_ms},     {"pose_ms", times_.pose_ms},
+                {"refine_ms", times_.refine_ms},   {"map_ms", times_.map_ms},
+                {"depth_calls", times_.depth_calls}, {"pose_calls", times_.pose_calls},
+                {"refine_calls", times_.refine_calls}, {"map_calls", times_.map_calls}};
+  json sums = json::array();
+  for (const auto& s : summaries_) {
+    sums.push_back({{"initial_cost", s.initial_cost},
+                    {"final_cost", s.final_cost},
+                    {"iterations", s.iterations},
+                    {"usable", s.usable},
+                    {"points", s.points}});
+  }
+  j["refine_summaries"] = sums;
+  return j.dump();
+}
+
+void Odometry::RestoreState(const std::string& text,
+                            const std::function<FrameInput(size_t)>& load) {
+  const json j = json::parse(text);
+  if (j.at("format").get<std::string>() != "devo-odometry-state-1") {
+    throw IoError("state.json", 0, "not a devo odometry state");
+  }
+  records_.clear();
+  for (const auto& f : j.at("frames")) {
+    FrameRecord r;
+    r.anchor = f.at("anchor").get<size_t>();
+    r.anchor_from_frame = PoseFromJson(f.at("anchor_from_frame"));
+    r.raw_world_from_cam = PoseFromJson(f.at("raw"));
+    records_.push_back(r);
+  }
+  keyframes_.clear();
+  for (const auto& k : j.at("keyframes")) {
+    keyframes_[k.at("frame").get<size_t>()] = {PoseFromJson(k.at("pose")), k.at("a").get<double>(),
+                                               k.at("b").get<double>()};
+  }
+  window_.clear();
+  const StageTimes saved_times{j.at("times").at("depth_ms").get<double>(),
+                               j.at("times").at("pose_ms").get<double>(),
+                               j.at("times").at("refine_ms").get<double>(),
+                               j.at("times").at("map_ms").get<double>(),
+                               j.at("times").at("depth_calls").get<int>(),
+                               j.at("times").at("pose_calls").get<int>(),
+                               j.at("times").at("refine_calls").get<int>(),
+                               j.at("times").at("map_calls").get<int>()};
+  for (const auto& w : j.at("window")) {
+    WindowEntry e;
+    e.frame = w.at("frame").get<size_t>();
+    PrepareKeyframeImages(load(e.frame), &e);
+    const KeyframeState& k = keyframes_.at(e.frame);
+    e.data.world_from_cam = k.world_from_cam;
+    e.data.a = k.a;
+    e.data.b = k.b;
+    e.data.prior_prev_from_this = PoseFromJson(w.at("prior"));
+    e.data.has_prior = w.at("has_prior").get<bool>();
+    window_.push_back(std::move(e));
+  }
+  times_ = saved_times;
+  prev_a_ = j.at("prev_a").get<double>();
+  prev_b_ = j.at("prev_b").get<double>();
+  summaries_.clear();
+  for (const auto& s : j.at("refine_summaries")) {
+    RefineSummary r;
+    r.initial_cost = s.at("initial_cost").get<double>();
+    r.final_cost = s.at("final_cost").get<double>();
+    r.iterations = s.at("iterations").get<int>();
+    r.usable = s.at("usable").get<bool>();
+    r.points = s.at("points").get<int>();
+    summaries_.push_back(r);
+  }
+  if (!records_.empty()) prev_bgr_ = load(records_.size() - 1).bgr;
+}
+
+}  // namespace devo

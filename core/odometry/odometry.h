@@ -1,0 +1,109 @@
+// The per-frame tracker of `devo run`: DevNet pose for every frame, DevNet depth for
+// keyframes, a sliding window of the last N keyframes refined by a WindowRefiner, and poses
+// for every frame (each anchored to its keyframe, so later refinement moves it along).
+// Frames are streamed: only the window's keyframes hold images. The state (everything but
+// the window's images and depths, which are recomputed from the sequence) serialises to JSON
+// for --resume.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "core/config/run_config.h"
+#include "core/geometry/pinhole_camera.h"
+#include "core/geometry/trajectory.h"
+#include "core/net/depth_pose_model.h"
+#include "core/refine/window_refiner.h"
+
+namespace devo {
+
+struct FrameInput {
+  size_t index = 0;
+  cv::Mat bgr;             ///< CV_8UC3 at the sequence's size
+  cv::Mat oracle_depth_m;  ///< ground-truth depth (oracle mode), else empty
+};
+
+/// A keyframe whose pose will not change any more (it left the window, or the run ended).
+struct FinalKeyframe {
+  size_t frame = 0;
+  Pose world_from_cam;
+  cv::Mat bgr;            ///< at the working size
+  cv::Mat depth_m;        ///< at the working size
+  cv::Mat uncertainty_m;  ///< at the working size (empty for oracle depth)
+  PinholeCamera camera;   ///< at the working size
+};
+
+struct StageTimes {
+  double depth_ms = 0, pose_ms = 0, refine_ms = 0, map_ms = 0;
+  int depth_calls = 0, pose_calls = 0, refine_calls = 0, map_calls = 0;
+};
+
+class Odometry {
+ public:
+  /// `model` may be null only in oracle mode with refinement (then the pose network is
+  /// replaced by `oracle_motion`). `camera` is the sequence's, at its image size.
+  Odometry(const RunConfig& config, const DepthPoseModel* model, const PinholeCamera& camera,
+           std::unique_ptr<WindowRefiner> refiner);
+
+  /// Processes the next frame (indices must follow each other).
+  void Track(const FrameInput& frame);
+  /// Ends the run: the window's keyframes become final.
+  void Finish();
+
+  /// Called for each keyframe when it becomes final (mapping hooks in here).
+  std::function<void(const FinalKeyframe&)> on_final_keyframe;
+
+  size_t frames() const { return records_.size(); }
+  /// world_from_cam of every frame so far: refined (anchored to refined keyframes) or raw.
+  std::vector<Pose> RefinedPoses() const;
+  std::vector<Pose> RawPoses() const;
+  const std::vector<RefineSummary>& refine_summaries() const { return summaries_; }
+  StageTimes& times() { return times_; }
+  const StageTimes& times() const { return times_; }
+  const PinholeCamera& work_camera() const { return work_camera_; }
+
+  /// JSON of the state after the last tracked frame.
+  std::string SaveState() const;
+  /// Restores a state written by SaveState; `load` gives the frames the window needs again.
+  void RestoreState(const std::string& json, const std::function<FrameInput(size_t)>& load);
+
+ private:
+  struct FrameRecord {
+    size_t anchor = 0;                 ///< frame index of the keyframe it hangs on
+    Pose anchor_from_frame = Pose::Identity();
+    Pose raw_world_from_cam = Pose::Identity();
+  };
+  struct KeyframeState {
+    Pose world_from_cam = Pose::Identity();
+    double a = 1, b = 0;
+  };
+  struct WindowEntry {
+    size_t frame = 0;
+    RefineFrame data;
+    cv::Mat bgr;
+  };
+
+  cv::Mat ToWork(const cv::Mat& bgr) const;
+  void PrepareKeyframeImages(const FrameInput& in, WindowEntry* entry);
+  void RefineWindow();
+  void FinaliseFront();
+
+  RunConfig config_;
+  const DepthPoseModel* model_;
+  PinholeCamera camera_, work_camera_;
+  std::unique_ptr<WindowRefiner> refiner_;
+  std::vector<FrameRecord> records_;
+  std::map<size_t, KeyframeState> keyframes_;
+  std::vector<WindowEntry> window_;
+  cv::Mat prev_bgr_;
+  double prev_a_ = 1, prev_b_ = 0;
+  std::vector<RefineSummary> summaries_;
+  StageTimes times_;
+};
+
+}  // namespace devo

@@ -1,0 +1,401 @@
+// The Ceres implementation of WindowRefiner (see core/refine/window_refiner.h for the model).
+// Poses are (Eigen quaternion, translation) blocks on EigenQuaternionManifold x R^3, exposures
+// (log a, b), inverse depths one scalar per point. Images and depth maps are interpolated with
+// Ceres' own BiCubicInterpolator; derivatives by automatic differentiation.
+#include <ceres/ceres.h>
+#include <ceres/cubic_interpolation.h>
+
+#include <Eigen/Geometry>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "core/common/error.h"
+#include "core/refine/window_refiner.h"
+
+namespace devo {
+namespace {
+
+using Grid = ceres::Grid2D<float, 1>;
+using Interpolator = ceres::BiCubicInterpolator<Grid>;
+
+// DSO's 8-pixel pattern around a point.
+constexpr std::array<std::array<int, 2>, 8> kPattern{
+    {{0, -2}, {-1, -1}, {1, -1}, {-2, 0}, {0, 0}, {2, 0}, {-1, 1}, {0, 2}}};
+
+struct Intrinsics {
+  double fx, fy, cx, cy;
+};
+
+// Points of host h moved into target t: X_t = R_t^T (R_h X_h + t_h - t_t).
+template <typename T>
+Eigen::Matrix<T, 3, 1> HostToTarget(const T* qh, const T* th, const T* qt, const T* tt,
+                                    const Eigen::Matrix<T, 3, 1>& x_host) {
+  const Eigen::Map<const Eigen::Quaternion<T>> q_h(qh), q_t(qt);
+  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t_h(th), t_t(tt);
+  return q_t.conjugate() * (q_h * x_host + t_h - t_t);
+}
+
+struct PhotometricCost {
+  PhotometricCost(const Interpolator* target, const Intrinsics& k, double u, double v,
+                  const std::array<double, 8>& host_values)
+      : target_(target), k_(k), u_(u), v_(v), host_(host_values) {}
+
+  template <typename T>
+  bool operator()(const T* qh, const T* th, const T* qt, const T* tt, const T* ab_h,
+                  const T* ab_t, const T* rho, T* residual) const {
+    const T ratio = ceres::exp(ab_t[0] - ab_h[0]);
+    for (size_t i = 0; i < kPattern.size(); ++i) {
+      const double u = u_ + kPattern[i][0], v = v_ + kPattern[i][1];
+      const Eigen::Matrix<T, 3, 1> ray(T((u - k_.cx) / k_.fx), T((v - k_.cy) / k_.fy), T(1.0));
+      const Eigen::Matrix<T, 3, 1> x = HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray / rho[0]));
+      const T z = x.z() < T(1e-3) ? T(1e-3) : x.z();
+      const T pu = T(k_.fx) * x.x() / z + T(k_.cx);
+      const T pv = T(k_.fy) * x.y() / z + T(k_.cy);
+      T value;
+      target_->Evaluate(pv, pu, &value);
+      residual[i] = value - ratio * (T(host_[i]) - ab_h[1]) - ab_t[1];
+    }
+    return true;
+  }
+
+  const Interpolator* target_;
+  Intrinsics k_;
+  double u_, v_;
+  std::array<double, 8> host_;
+};
+
+struct DepthConsistencyCost {
+  DepthConsistencyCost(const Interpolator* target_depth, const Intrinsics& k, double u, double v,
+                       double weight)
+      : depth_(target_depth), k_(k), u_(u), v_(v), w_(weight) {}
+
+  template <typename T>
+  bool operator()(const T* qh, const T* th, const T* qt, const T* tt, const T* rho,
+                  T* residual) const {
+    const Eigen::Matrix<T, 3, 1> ray(T((u_ - k_.cx) / k_.fx), T((v_ - k_.cy) / k_.fy), T(1.0));
+    const Eigen::Matrix<T, 3, 1> x = HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray / rho[0]));
+    const T z = x.z() < T(1e-3) ? T(1e-3) : x.z();
+    const T pu = T(k_.fx) * x.x() / z + T(k_.cx);
+    const T pv = T(k_.fy) * x.y() / z + T(k_.cy);
+    T d;
+    depth_->Evaluate(pv, pu, &d);
+    residual[0] = T(w_) * (z - d) / (z + d);
+    return true;
+  }
+
+  const Interpolator* depth_;
+  Intrinsics k_;
+  double u_, v_, w_;
+};
+
+struct InverseDepthPrior {
+  InverseDepthPrior(double rho0, double weight) : rho0_(rho0), w_(weight) {}
+  template <typename T>
+  bool operator()(const T* rho, T* residual) const {
+    residual[0] = T(w_) * (rho[0] - T(rho0_));
+    return true;
+  }
+  double rho0_, w_;
+};
+
+// Prior towards the measured prev_from_this: r = [2 vec(q_e) / sigma_r, t_e / sigma_t] with
+// T_e = T_meas^-1 (T_prev^-1 T_this).
+struct RelativePosePrior {
+  RelativePosePrior(const Pose& prev_from_this, double sigma_rot_rad, double sigma_t_m)
+      : q_meas_(Eigen::Matrix3d(prev_from_this.topLeftCorner<3, 3>())),
+        t_meas_(prev_from_this.topRightCorner<3, 1>()),
+        sr_(sigma_rot_rad),
+        st_(sigma_t_m) {
+    q_meas_.normalize();
+  }
+  template <typename T>
+  bool operator()(const T* qp, const T* tp, const T* qc, const T* tc, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> q_p(qp), q_c(qc);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t_p(tp), t_c(tc);
+    const Eigen::Quaternion<T> q_rel = q_p.conjugate() * q_c;
+    const Eigen::Matrix<T, 3, 1> t_rel = q_p.conjugate() * (t_c - t_p);
+    const Eigen::Quaternion<T> q_m = q_meas_.cast<T>();
+    const Eigen::Quaternion<T> q_e = q_m.conjugate() * q_rel;
+    const Eigen::Matrix<T, 3, 1> t_e = q_m.conjugate() * (t_rel - t_meas_.cast<T>());
+    const T sign = q_e.w() < T(0) ? T(-1) : T(1);
+    residual[0] = sign * T(2.0 / sr_) * q_e.x();
+    residual[1] = sign * T(2.0 / sr_) * q_e.y();
+    residual[2] = sign * T(2.0 / sr_) * q_e.z();
+    residual[3] = t_e.x() / T(st_);
+    residual[4] = t_e.y() / T(st_);
+    residual[5] = t_e.z() / T(st_);
+    return true;
+  }
+  Eigen::Quaterniond q_meas_;
+  Eigen::Vector3d t_meas_;
+  double sr_, st_;
+};
+
+struct FrameBlocks {
+  std::array<double, 4> q{};  // x, y, z, w (Eigen storage)
+  std::array<double, 3> t{};
+  std::array<double, 2> ab{};  // log a, b
+};
+
+struct Point {
+  size_t host;
+  double u, v;
+  double rho;
+  std::array<double, 8> values;
+};
+
+class CeresRefiner final : public WindowRefiner {
+ public:
+  explicit CeresRefiner(const RefineOptions& options) : o_(options) {}
+
+  RefineSummary Refine(RefineProblem* problem) override {
+    const auto start = std::chrono::steady_clock::now();
+    RefineSummary summary;
+    auto& frames = problem->frames;
+    const size_t n = frames.size();
+    if (n < 2) {
+      summary.message = "fewer than two keyframes";
+      return summary;
+    }
+    for (const auto& f : frames) {
+      DEVO_CHECK(f.grey.type() == CV_32FC1, "grey must be CV_32F");
+      DEVO_CHECK(f.depth_m.type() == CV_32FC1 && f.depth_m.size() == f.grey.size(),
+                 "depth must be CV_32F of the image size");
+    }
+    std::vector<FrameBlocks> blocks(n);
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Quaterniond q(Eigen::Matrix3d(frames[i].world_from_cam.topLeftCorner<3, 3>()));
+      const Eigen::Quaterniond qn = q.normalized();
+      blocks[i].q = {qn.x(), qn.y(), qn.z(), qn.w()};
+      const Eigen::Vector3d t = frames[i].world_from_cam.topRightCorner<3, 1>();
+      blocks[i].t = {t.x(), t.y(), t.z()};
+      blocks[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
+    }
+    const std::vector<FrameBlocks> initial = blocks;
+    // Coarse to fine: each level halves the images (area) and the intrinsics.
+    bool ok = true;
+    for (int level = std::max(o_.pyramid_levels, 1) - 1; level >= 0 && ok; --level) {
+      RefineProblem scaled;
+      const RefineProblem* current = problem;
+      if (level > 0) {
+        const double f = 1.0 / static_cast<double>(1 << level);
+        const int w = static_cast<int>(std::lround(problem->camera.width * f));
+        const int h = static_cast<int>(std::lround(problem->camera.height * f));
+        scaled.camera = problem->camera.Resized(w, h);
+        for (const auto& fr : frames) {
+          RefineFrame c = fr;
+          cv::resize(fr.grey, c.grey, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+          cv::resize(fr.depth_m, c.depth_m, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
+          if (!fr.uncertainty_m.empty()) {
+            cv::resize(fr.uncertainty_m, c.uncertainty_m, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
+          }
+          scaled.frames.push_back(c);
+        }
+        current = &scaled;
+      }
+      RefineSummary level_summary;
+      ok = SolveLevel(*current, &blocks, &level_summary);
+      if (summary.iterations == 0) summary.initial_cost = level_summary.initial_cost;
+      if (level == 0 || !ok) {
+        summary.initial_cost = level_summary.initial_cost;  // the finest level's, comparable
+        summary.final_cost = level_summary.final_cost;
+        summary.points = level_summary.points;
+        summary.photometric_residuals = level_summary.photometric_residuals;
+        summary.depth_residuals = level_summary.depth_residuals;
+        summary.message = level_summary.message;
+      }
+      summary.iterations += level_summary.iterations;
+      ok = ok && level_summary.usable;
+    }
+    summary.usable = ok;
+    if (summary.usable) {
+      for (size_t i = 1; i < n; ++i) {
+        const Eigen::Quaterniond q(blocks[i].q[3], blocks[i].q[0], blocks[i].q[1], blocks[i].q[2]);
+        Pose p = Pose::Identity();
+        p.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix();
+        p.topRightCorner<3, 1>() = Eigen::Vector3d(blocks[i].t[0], blocks[i].t[1], blocks[i].t[2]);
+        frames[i].world_from_cam = p;
+        frames[i].a = std::exp(blocks[i].ab[0]);
+        frames[i].b = blocks[i].ab[1];
+      }
+    }
+    summary.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return summary;
+  }
+
+ private:
+  // One Gauss-Newton/LM solve at one pyramid level; updates `blocks` when usable.
+  bool SolveLevel(const RefineProblem& problem, std::vector<FrameBlocks>* blocks_io,
+                  RefineSummary* summary_out) const {
+    RefineSummary& summary = *summary_out;
+    const auto& frames = problem.frames;
+    const size_t n = frames.size();
+    std::vector<FrameBlocks> blocks = *blocks_io;
+    const PinholeCamera& cam = problem.camera;
+    const Intrinsics k{cam.fx, cam.fy, cam.cx, cam.cy};
+    std::vector<cv::Mat> grey(n), depth(n);
+    std::vector<Grid> image_grids, depth_grids;
+    image_grids.reserve(n);
+    depth_grids.reserve(n);
+    for (size_t i = 0; i < n; ++i) {
+      grey[i] = frames[i].grey.isContinuous() ? frames[i].grey : frames[i].grey.clone();
+      depth[i] = frames[i].depth_m.isContinuous() ? frames[i].depth_m : frames[i].depth_m.clone();
+      image_grids.emplace_back(grey[i].ptr<float>(), 0, grey[i].rows, 0, grey[i].cols);
+      depth_grids.emplace_back(depth[i].ptr<float>(), 0, depth[i].rows, 0, depth[i].cols);
+    }
+    std::vector<std::unique_ptr<Interpolator>> images, depths;
+    for (size_t i = 0; i < n; ++i) {
+      images.push_back(std::make_unique<Interpolator>(image_grids[i]));
+      depths.push_back(std::make_unique<Interpolator>(depth_grids[i]));
+    }
+    std::vector<Point> points = SelectPoints(problem);
+    summary.points = static_cast<int>(points.size());
+    ceres::Problem::Options problem_options;
+    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem pb(problem_options);
+    ceres::EigenQuaternionManifold quaternion_manifold;
+    for (auto& b : blocks) {
+      pb.AddParameterBlock(b.q.data(), 4, &quaternion_manifold);
+      pb.AddParameterBlock(b.t.data(), 3);
+      pb.AddParameterBlock(b.ab.data(), 2);
+    }
+    ceres::HuberLoss* huber = new ceres::HuberLoss(o_.huber);  // owned by the problem
+    const int rows = frames[0].grey.rows, cols = frames[0].grey.cols;
+    for (auto& p : points) {
+      pb.AddParameterBlock(&p.rho, 1);
+      const FrameBlocks& h = blocks[p.host];
+      for (size_t t = 0; t < n; ++t) {
+        if (t == p.host) continue;
+        // Visibility and occlusion at the initial poses.
+        const Eigen::Vector3d ray((p.u - k.cx) / k.fx, (p.v - k.cy) / k.fy, 1.0);
+        const Eigen::Vector3d x = HostToTarget(h.q.data(), h.t.data(), blocks[t].q.data(),
+                                               blocks[t].t.data(), Eigen::Vector3d(ray / p.rho));
+        if (x.z() < 0.1) continue;
+        const double pu = k.fx * x.x() / x.z() + k.cx, pv = k.fy * x.y() / x.z() + k.cy;
+        if (pu < 4 || pv < 4 || pu > cols - 5 || pv > rows - 5) continue;
+        const float d = frames[t].depth_m.at<float>(static_cast<int>(std::lround(pv)),
+                                                     static_cast<int>(std::lround(pu)));
+        if (d <= 0 || std::abs(x.z() - d) / (x.z() + d) > o_.occlusion_threshold) continue;
+        auto* photo = new ceres::AutoDiffCostFunction<PhotometricCost, 8, 4, 3, 4, 3, 2, 2, 1>(
+            new PhotometricCost(images[t].get(), k, p.u, p.v, p.values));
+        pb.AddResidualBlock(photo, huber, blocks[p.host].q.data(), blocks[p.host].t.data(),
+                            blocks[t].q.data(), blocks[t].t.data(), blocks[p.host].ab.data(),
+                            blocks[t].ab.data(), &p.rho);
+        ++summary.photometric_residuals;
+        if (o_.depth_weight > 0) {
+          auto* depth = new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 4, 3, 4, 3, 1>(
+              new DepthConsistencyCost(depths[t].get(), k, p.u, p.v, o_.depth_weight));
+          pb.AddResidualBlock(depth, nullptr, blocks[p.host].q.data(), blocks[p.host].t.data(),
+                              blocks[t].q.data(), blocks[t].t.data(), &p.rho);
+          ++summary.depth_residuals;
+        }
+      }
+      if (!pb.HasParameterBlock(&p.rho)) continue;
+      if (o_.optimize_depth) {
+        const auto& unc = frames[p.host].uncertainty_m;
+        const double z = 1.0 / p.rho;
+        double sigma_z = 0.05 * z;
+        if (!unc.empty()) {
+          sigma_z = std::max(static_cast<double>(unc.at<float>(static_cast<int>(p.v),
+                                                               static_cast<int>(p.u))),
+                             0.01 * z);
+        }
+        const double sigma_rho = sigma_z / (z * z);
+        pb.AddResidualBlock(new ceres::AutoDiffCostFunction<InverseDepthPrior, 1, 1>(
+                                new InverseDepthPrior(p.rho, o_.depth_prior_weight / sigma_rho)),
+                            nullptr, &p.rho);
+      } else {
+        pb.SetParameterBlockConstant(&p.rho);
+      }
+    }
+    for (size_t i = 1; i < n; ++i) {
+      if (!frames[i].has_prior) continue;
+      pb.AddResidualBlock(new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 4, 3, 4, 3>(
+                              new RelativePosePrior(frames[i].prior_prev_from_this,
+                                                    o_.prior_rotation_deg * M_PI / 180.0,
+                                                    o_.prior_translation_m)),
+                          nullptr, blocks[i - 1].q.data(), blocks[i - 1].t.data(),
+                          blocks[i].q.data(), blocks[i].t.data());
+    }
+    // The gauge: the oldest keyframe's pose and exposure stay as they are.
+    pb.SetParameterBlockConstant(blocks[0].q.data());
+    pb.SetParameterBlockConstant(blocks[0].t.data());
+    pb.SetParameterBlockConstant(blocks[0].ab.data());
+    int priors = 0;
+    for (size_t i = 1; i < n; ++i) priors += frames[i].has_prior ? 1 : 0;
+    if (summary.photometric_residuals == 0 && priors == 0) {
+      summary.message = "no point of the window is seen by another keyframe";
+      return false;
+    }
+
+    ceres::Solver::Options options;
+    options.max_num_iterations = o_.max_iterations;
+    options.num_threads = o_.threads;
+    options.linear_solver_type = o_.optimize_depth ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
+    options.minimizer_progress_to_stdout = false;
+    options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary s;
+    ceres::Solve(options, &pb, &s);
+    summary.initial_cost = s.initial_cost;
+    summary.final_cost = s.final_cost;
+    summary.iterations = static_cast<int>(s.iterations.size());
+    summary.usable = s.IsSolutionUsable() && std::isfinite(s.final_cost) &&
+                     s.final_cost <= s.initial_cost;
+    summary.message = s.BriefReport();
+    if (summary.usable) *blocks_io = blocks;
+    return true;
+  }
+
+ std::vector<Point> SelectPoints(const RefineProblem& problem) const {
+    std::vector<Point> points;
+    for (size_t h = 0; h < problem.frames.size(); ++h) {
+      const RefineFrame& f = problem.frames[h];
+      cv::Mat gx, gy, mag;
+      cv::Sobel(f.grey, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+      cv::Sobel(f.grey, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+      cv::magnitude(gx, gy, mag);
+      const int cell = std::max(o_.cell_px, 4);
+      for (int y0 = 4; y0 + 4 < f.grey.rows; y0 += cell) {
+        for (int x0 = 4; x0 + 4 < f.grey.cols; x0 += cell) {
+          float best = static_cast<float>(o_.gradient_threshold);
+          int bx = -1, by = -1;
+          for (int y = y0; y < std::min(y0 + cell, f.grey.rows - 4); ++y) {
+            for (int x = x0; x < std::min(x0 + cell, f.grey.cols - 4); ++x) {
+              const float d = f.depth_m.at<float>(y, x);
+              if (d <= 0 || d > o_.max_depth_m || !std::isfinite(d)) continue;
+              if (mag.at<float>(y, x) > best) {
+                best = mag.at<float>(y, x);
+                bx = x;
+                by = y;
+              }
+            }
+          }
+          if (bx < 0) continue;
+          Point p;
+          p.host = h;
+          p.u = bx;
+          p.v = by;
+          p.rho = 1.0 / f.depth_m.at<float>(by, bx);
+          for (size_t i = 0; i < kPattern.size(); ++i) {
+            p.values[i] = f.grey.at<float>(by + kPattern[i][1], bx + kPattern[i][0]);
+          }
+          points.push_back(p);
+        }
+      }
+    }
+    return points;
+  }
+
+  RefineOptions o_;
+};
+
+}  // namespace
+
+std::unique_ptr<WindowRefiner> MakeCeresRefiner(const RefineOptions& options) {
+  return std::make_unique<CeresRefiner>(options);
+}
+
+}  // namespace devo

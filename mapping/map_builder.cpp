@@ -1,0 +1,312 @@
+#include "mapping/map_builder.h"
+
+#include <octomap/ColorOcTree.h>
+#include <octomap/OcTree.h>
+#include <pcl/filters/statistical_outlier_removal.h>
+#include <pcl/common/common.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "core/common/atomic_file.h"
+#include "core/common/error.h"
+
+namespace devo {
+namespace fs = std::filesystem;
+using Cloud = pcl::PointCloud<pcl::PointXYZRGB>;
+
+struct MapBuilder::Impl {
+  explicit Impl(const MapSettings& s) : settings(s), tree(s.resolution_m), cloud(new Cloud) {
+    tree.setProbHit(s.prob_hit);
+    tree.setProbMiss(s.prob_miss);
+    tree.setClampingThresMin(s.clamp_min);
+    tree.setClampingThresMax(s.clamp_max);
+  }
+  void Thin() {
+    // Keeps the gathered cloud bounded on long runs: voxel-filter it in place.
+    pcl::VoxelGrid<pcl::PointXYZRGB> grid;
+    grid.setInputCloud(cloud);
+    const auto leaf = static_cast<float>(settings.cloud_voxel_m);
+    grid.setLeafSize(leaf, leaf, leaf);
+    Cloud::Ptr out(new Cloud);
+    grid.filter(*out);
+    cloud = out;
+  }
+  MapSettings settings;
+  octomap::ColorOcTree tree;
+  Cloud::Ptr cloud;
+  size_t inserted = 0;
+};
+
+MapBuilder::MapBuilder(const MapSettings& settings) : impl_(std::make_unique<Impl>(settings)) {
+  if (settings.resolution_m <= 0) throw ConfigError("map.resolution_m", 0, "must be positive");
+}
+MapBuilder::~MapBuilder() = default;
+
+void MapBuilder::Insert(const MapKeyframe& k) {
+  DEVO_CHECK(k.depth_m.type() == CV_32FC1, "depth must be CV_32F");
+  const MapSettings& s = impl_->settings;
+  const PinholeCamera& cam = k.camera;
+  const Eigen::Matrix3d r = k.world_from_cam.topLeftCorner<3, 3>();
+  const Eigen::Vector3d t = k.world_from_cam.topRightCorner<3, 1>();
+  octomap::Pointcloud scan;
+  struct Colour {
+    float x, y, z;
+    uint8_t r, g, b;
+  };
+  std::vector<Colour> colours;
+  const bool use_colour = s.weighting && !k.bgr.empty() && k.bgr.size() == k.depth_m.size();
+  const bool use_sigma = s.weighting && s.max_relative_uncertainty > 0 && !k.uncertainty_m.empty();
+  for (int v = 0; v < k.depth_m.rows; v += s.pixel_step) {
+    for (int u = 0; u < k.depth_m.cols; u += s.pixel_step) {
+      const float d = k.depth_m.at<float>(v, u);
+      if (!(d > 0) || !std::isfinite(d) || d < s.min_depth_m) continue;
+      if (use_sigma && k.uncertainty_m.at<float>(v, u) > s.max_relative_uncertainty * d) continue;
+      const Eigen::Vector3d pc((u - cam.cx) / cam.fx * d, (v - cam.cy) / cam.fy * d, d);
+      const Eigen::Vector3d pw = r * pc + t;
+      scan.push_back(static_cast<float>(pw.x()), static_cast<float>(pw.y()),
+                     static_cast<float>(pw.z()));
+      if (use_colour && d <= s.max_range_m) {
+        const cv::Vec3b c = k.bgr.at<cv::Vec3b>(v, u);
+        colours.push_back({static_cast<float>(pw.x()), static_cast<float>(pw.y()),
+                           static_cast<float>(pw.z()), c[2], c[1], c[0]});
+      }
+    }
+  }
+  const octomap::point3d origin(static_cast<float>(t.x()), static_cast<float>(t.y()),
+                                static_cast<float>(t.z()));
+  impl_->tree.insertPointCloud(scan, origin, s.max_range_m, false, true);
+  impl_->inserted += scan.size();
+  for (const auto& c : colours) {
+    impl_->tree.integrateNodeColor(c.x, c.y, c.z, c.r, c.g, c.b);
+    pcl::PointXYZRGB p;
+    p.x = c.x;
+    p.y = c.y;
+    p.z = c.z;
+    p.r = c.r;
+    p.g = c.g;
+    p.b = c.b;
+    impl_->cloud->push_back(p);
+  }
+  if (impl_->cloud->size() > 2000000) impl_->Thin();
+}
+
+MapStats MapBuilder::Stats() const {
+  MapStats st;
+  auto& tree = impl_->tree;
+  st.nodes = tree.size();
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    if (tree.isNodeOccupied(*it)) ++st.occupied_voxels;
+  }
+  st.points_inserted = impl_->inserted;
+  st.cloud_points = impl_->cloud->size();
+  st.memory_bytes = tree.memoryUsage() + impl_->cloud->size() * sizeof(pcl::PointXYZRGB);
+  st.resolution_m = tree.getResolution();
+  return st;
+}
+
+std::vector<Eigen::Vector3d> MapBuilder::OccupiedCentres() const {
+  std::vector<Eigen::Vector3d> out;
+  auto& tree = impl_->tree;
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    if (!tree.isNodeOccupied(*it)) continue;
+    // A pruned leaf may cover several voxels at the finest level: emit each of them.
+    const double size = it.getSize();
+    const octomap::point3d c = it.getCoordinate();
+    const int n = static_cast<int>(std::lround(size / tree.getResolution()));
+    const double res = tree.getResolution();
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        for (int l = 0; l < n; ++l)
+          out.emplace_back(c.x() - size / 2 + (i + 0.5) * res, c.y() - size / 2 + (j + 0.5) * res,
+                           c.z() - size / 2 + (l + 0.5) * res);
+  }
+  return out;
+}
+
+namespace {
+
+void SaveCloud(const fs::path& path, const Cloud& cloud) {
+  WriteThroughTemporary(path, [&](const fs::path& tmp) {
+    const int rc = path.extension() == ".ply" ? pcl::io::savePLYFileBinary(tmp.string(), cloud)
+                                              : pcl::io::savePCDFileBinary(tmp.string(), cloud);
+    if (rc != 0) throw IoError(path, 0, "cannot write the point cloud");
+  });
+}
+
+void SaveTree(const fs::path& path, octomap::AbstractOcTree& tree, bool binary) {
+  WriteThroughTemporary(path, [&](const fs::path& tmp) {
+    bool ok = false;
+    if (binary) {
+      auto* occ = dynamic_cast<octomap::AbstractOccupancyOcTree*>(&tree);
+      ok = occ != nullptr && occ->writeBinary(tmp.string());
+    } else {
+      ok = tree.write(tmp.string());
+    }
+    if (!ok) throw IoError(path, 0, "cannot write the octree");
+  });
+}
+
+Cloud::Ptr CentresCloud(const std::vector<Eigen::Vector3d>& centres) {
+  Cloud::Ptr c(new Cloud);
+  for (const auto& v : centres) {
+    pcl::PointXYZRGB p;
+    p.x = static_cast<float>(v.x());
+    p.y = static_cast<float>(v.y());
+    p.z = static_cast<float>(v.z());
+    p.r = p.g = p.b = 200;
+    c->push_back(p);
+  }
+  return c;
+}
+
+}  // namespace
+
+MapStats MapBuilder::Save(const fs::path& bt, const fs::path& ot, const fs::path& pcd,
+                          const fs::path& ply) {
+  impl_->tree.updateInnerOccupancy();
+  if (!bt.empty()) SaveTree(bt, impl_->tree, true);
+  if (!ot.empty()) SaveTree(ot, impl_->tree, false);
+  Cloud::Ptr cloud = impl_->cloud;
+  if (!cloud->empty()) {
+    impl_->Thin();
+    cloud = impl_->cloud;
+    if (impl_->settings.outlier_removal && cloud->size() > 50) {
+      pcl::StatisticalOutlierRemoval<pcl::PointXYZRGB> sor;
+      sor.setInputCloud(cloud);
+      sor.setMeanK(20);
+      sor.setStddevMulThresh(2.0);
+      Cloud::Ptr out(new Cloud);
+      sor.filter(*out);
+      cloud = out;
+    }
+  }
+  if (!pcd.empty()) SaveCloud(pcd, *cloud);
+  if (!ply.empty()) SaveCloud(ply, *cloud);
+  MapStats st = Stats();
+  st.cloud_points = cloud->size();
+  return st;
+}
+
+namespace {
+
+std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTree(const fs::path& path) {
+  if (!fs::exists(path)) throw IoError(path, 0, "map file not found");
+  if (path.extension() == ".bt") {
+    auto tree = std::make_unique<octomap::OcTree>(0.1);
+    std::ifstream in(path, std::ios::binary);
+    if (!tree->readBinary(in) || tree->size() == 0) {
+      throw IoError(path, 0, "not a readable OctoMap binary file (.bt): corrupt or truncated");
+    }
+    return tree;
+  }
+  std::ifstream in(path, std::ios::binary);
+  std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::read(in));
+  auto* occ = dynamic_cast<octomap::AbstractOccupancyOcTree*>(tree.get());
+  if (occ == nullptr || tree->size() == 0) {
+    throw IoError(path, 0, "not a readable OctoMap file (.ot): corrupt or truncated");
+  }
+  tree.release();
+  return std::unique_ptr<octomap::AbstractOccupancyOcTree>(occ);
+}
+
+Cloud::Ptr ReadCloud(const fs::path& path) {
+  if (!fs::exists(path)) throw IoError(path, 0, "point cloud not found");
+  Cloud::Ptr c(new Cloud);
+  int rc = -1;
+  try {
+    rc = path.extension() == ".ply" ? pcl::io::loadPLYFile(path.string(), *c)
+                                    : pcl::io::loadPCDFile(path.string(), *c);
+  } catch (const std::exception&) {
+    rc = -1;
+  }
+  if (rc < 0) throw IoError(path, 0, "not a readable point cloud: corrupt or truncated");
+  return c;
+}
+
+template <typename Tree>
+void OccupiedOf(const Tree& tree, std::vector<Eigen::Vector3d>* centres) {
+  for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+    if (tree.isNodeOccupied(*it)) {
+      const auto c = it.getCoordinate();
+      centres->emplace_back(c.x(), c.y(), c.z());
+    }
+  }
+}
+
+std::vector<Eigen::Vector3d> TreeOccupied(octomap::AbstractOccupancyOcTree* tree) {
+  std::vector<Eigen::Vector3d> out;
+  if (auto* c = dynamic_cast<octomap::ColorOcTree*>(tree)) {
+    OccupiedOf(*c, &out);
+  } else if (auto* o = dynamic_cast<octomap::OcTree*>(tree)) {
+    OccupiedOf(*o, &out);
+  }
+  return out;
+}
+
+bool IsTree(const fs::path& p) { return p.extension() == ".bt" || p.extension() == ".ot"; }
+bool IsCloud(const fs::path& p) { return p.extension() == ".pcd" || p.extension() == ".ply"; }
+
+}  // namespace
+
+MapFileInfo ReadMapFile(const fs::path& path) {
+  MapFileInfo info;
+  if (IsTree(path)) {
+    auto tree = ReadTree(path);
+    info.kind = "octree";
+    info.nodes = tree->size();
+    info.resolution_m = tree->getResolution();
+    const auto occ = TreeOccupied(tree.get());
+    info.occupied = occ.size();
+    double x0, y0, z0, x1, y1, z1;
+    tree->getMetricMin(x0, y0, z0);
+    tree->getMetricMax(x1, y1, z1);
+    info.min = {x0, y0, z0};
+    info.max = {x1, y1, z1};
+  } else if (IsCloud(path)) {
+    const Cloud::Ptr c = ReadCloud(path);
+    info.kind = "cloud";
+    info.points = c->size();
+    if (!c->empty()) {
+      pcl::PointXYZRGB lo, hi;
+      pcl::getMinMax3D(*c, lo, hi);
+      info.min = {lo.x, lo.y, lo.z};
+      info.max = {hi.x, hi.y, hi.z};
+    }
+  } else {
+    throw IoError(path, 0, "unknown map format (expected .bt, .ot, .pcd or .ply)");
+  }
+  return info;
+}
+
+void ConvertMapFile(const fs::path& in, const fs::path& out) {
+  if (!IsTree(out) && !IsCloud(out)) {
+    throw IoError(out, 0, "unknown map format (expected .bt, .ot, .pcd or .ply)");
+  }
+  if (IsTree(in)) {
+    auto tree = ReadTree(in);
+    if (IsTree(out)) {
+      if (out.extension() == ".ot") {
+        SaveTree(out, *tree, false);
+      } else {
+        SaveTree(out, *tree, true);
+      }
+    } else {
+      SaveCloud(out, *CentresCloud(TreeOccupied(tree.get())));
+    }
+  } else if (IsCloud(in)) {
+    if (!IsCloud(out)) throw IoError(out, 0, "a point cloud converts only to .pcd or .ply");
+    SaveCloud(out, *ReadCloud(in));
+  } else {
+    throw IoError(in, 0, "unknown map format (expected .bt, .ot, .pcd or .ply)");
+  }
+}
+
+}  // namespace devo

@@ -1,0 +1,96 @@
+#include "core/config/config_reader.h"
+
+#include <gtest/gtest.h>
+
+#include "core/config/run_config.h"
+#include "core/config/train_config.h"
+#include "tests/support/error_matchers.h"
+
+namespace devo {
+namespace {
+
+TEST(ConfigReader, ReadsNestedKeysAndRejectsUnknownOnesWithTheirLine) {
+  ConfigReader r = ConfigReader::FromText("a: 1.5\nsection:\n  n: 3\n  flag: true\n  typo: 4\n",
+                                          "c.yaml");
+  double a = 0;
+  int n = 0;
+  bool flag = false;
+  r.Read("a", &a);
+  r.Read("section.n", &n);
+  r.Read("section.flag", &flag);
+  EXPECT_EQ(a, 1.5);
+  EXPECT_EQ(n, 3);
+  EXPECT_TRUE(flag);
+  EXPECT_INPUT_ERROR(r.Finish(), ConfigError, 5, "unknown key 'section.typo'");
+}
+
+TEST(ConfigReader, MalformedValuesNameKeyAndLine) {
+  {
+    ConfigReader r = ConfigReader::FromText("x: 1\ny: abc\n", "c.yaml");
+    double y = 0;
+    EXPECT_INPUT_ERROR(r.Read("y", &y), ConfigError, 2, "expected a number");
+  }
+  {
+    ConfigReader r = ConfigReader::FromText("y: nan\n", "c.yaml");
+    double y = 0;
+    EXPECT_INPUT_ERROR(r.Read("y", &y), ConfigError, 1, "finite");
+  }
+  {
+    ConfigReader r = ConfigReader::FromText("k: 2.5\n", "c.yaml");
+    int k = 0;
+    EXPECT_INPUT_ERROR(r.Read("k", &k), ConfigError, 1, "integer");
+  }
+  {
+    ConfigReader r = ConfigReader::FromText("b: maybe\n", "c.yaml");
+    bool b = false;
+    EXPECT_INPUT_ERROR(r.Read("b", &b), ConfigError, 1, "true or false");
+  }
+  EXPECT_INPUT_ERROR(ConfigReader::FromText("a: [1, 2\n", "c.yaml"), ConfigError, 2, "YAML");
+  EXPECT_INPUT_ERROR(ConfigReader::FromText("a: 1\na: 2\n", "c.yaml"), ConfigError, 2, "twice");
+  EXPECT_INPUT_ERROR(ConfigReader::FromText("- 1\n- 2\n", "c.yaml"), ConfigError, 1, "map");
+}
+
+TEST(ConfigReader, AbsentKeysKeepDefaultsAndListsRead) {
+  ConfigReader r = ConfigReader::FromText("seqs: [\"00\", \"01\"]\n", "c.yaml");
+  std::vector<std::string> seqs;
+  double untouched = 7;
+  r.Read("seqs", &seqs);
+  r.Read("missing", &untouched);
+  EXPECT_EQ(seqs, (std::vector<std::string>{"00", "01"}));
+  EXPECT_EQ(untouched, 7);
+  r.Finish();
+}
+
+TEST(ConfigWriter, RoundTripsTrainAndRunConfigs) {
+  TrainConfig t;
+  t.optim.lr = 3e-4;
+  t.data.sequences = {"11", "12"};
+  t.loss.occlusion_mask = false;
+  ConfigWriter w;
+  WriteTrainConfig(t, &w);
+  ConfigReader r = ConfigReader::FromText(w.Yaml(), "dump.yaml");
+  const TrainConfig back = ReadTrainConfig(r);
+  EXPECT_EQ(back.optim.lr, 3e-4);
+  EXPECT_EQ(back.data.sequences, t.data.sequences);
+  EXPECT_FALSE(back.loss.occlusion_mask);
+
+  RunConfig c;
+  c.window = 7;
+  c.refine_options.huber = 5.5;
+  ConfigWriter w2;
+  WriteRunConfig(c, &w2);
+  ConfigReader r2 = ConfigReader::FromText(w2.Yaml(), "run.yaml");
+  const RunConfig back2 = ReadRunConfig(r2);
+  EXPECT_EQ(back2.window, 7);
+  EXPECT_EQ(back2.refine_options.huber, 5.5);
+}
+
+TEST(RunConfig, RangeChecksNameTheKey) {
+  ConfigReader r = ConfigReader::FromText("window: 1\n", "run.yaml");
+  EXPECT_INPUT_ERROR(ReadRunConfig(r), ConfigError, 1, "'window'");
+  ConfigReader r2 = ConfigReader::FromText("refine:\n  huber: -1\n", "run.yaml");
+  EXPECT_INPUT_ERROR(ReadRunConfig(r2), ConfigError, 2, "refine.huber");
+}
+
+}  // namespace
+}  // namespace devo

@@ -1,0 +1,139 @@
+// The Ceres window refiner against exact geometry: synthetic frames with their true depth,
+// poses perturbed, and the refinement must bring the relative motion back.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "core/refine/window_refiner.h"
+#include "core/synth/synthetic_sequence.h"
+
+namespace devo {
+namespace {
+
+struct Window {
+  RefineProblem problem;
+  std::vector<Pose> truth;
+};
+
+Window MakeWindow(int frames, uint64_t seed, double perturb_m, double perturb_deg) {
+  SynthOptions o;
+  o.frames = frames;
+  o.seed = seed;
+  o.width = 640;
+  o.height = 192;
+  o.supersample = 2;
+  o.moving_objects = 0;  // a static world: what the photometric model assumes
+  const SyntheticSequence seq(o);
+  Window w;
+  w.problem.camera = seq.camera();
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  for (int i = 0; i < frames; ++i) {
+    const SynthFrame f = seq.Render(static_cast<size_t>(i));
+    RefineFrame r;
+    cv::Mat grey;
+    cv::cvtColor(f.image, grey, cv::COLOR_BGR2GRAY);
+    grey.convertTo(r.grey, CV_32F);
+    r.depth_m = f.depth_m;
+    w.truth.push_back(f.world_from_cam);
+    Pose p = f.world_from_cam;
+    if (i > 0) {
+      const Eigen::Vector3d axis = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+      const Eigen::Vector3d dir = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+      Pose delta = Pose::Identity();
+      delta.topLeftCorner<3, 3>() =
+          Eigen::AngleAxisd(perturb_deg * M_PI / 180.0, axis).toRotationMatrix();
+      delta.topRightCorner<3, 1>() = perturb_m * dir;
+      p = p * delta;
+    }
+    r.world_from_cam = p;
+    w.problem.frames.push_back(r);
+  }
+  return w;
+}
+
+struct RelativeError {
+  double translation_m = 0, rotation_deg = 0, step_m = 0;
+};
+
+std::vector<RelativeError> Errors(const Window& w) {
+  std::vector<RelativeError> out;
+  for (size_t i = 1; i < w.truth.size(); ++i) {
+    const Pose rel_true = InverseRigid(w.truth[i - 1]) * w.truth[i];
+    const Pose rel_est =
+        InverseRigid(w.problem.frames[i - 1].world_from_cam) * w.problem.frames[i].world_from_cam;
+    const Pose e = InverseRigid(rel_true) * rel_est;
+    RelativeError r;
+    r.translation_m = e.topRightCorner<3, 1>().norm();
+    r.rotation_deg = RotationAngleRad(e.topLeftCorner<3, 3>()) * 180.0 / M_PI;
+    r.step_m = rel_true.topRightCorner<3, 1>().norm();
+    out.push_back(r);
+  }
+  return out;
+}
+
+TEST(CeresRefiner, RecoversTrueMotionWithOracleDepth) {
+  Window w = MakeWindow(5, 21, 0.05, 0.3);
+  const auto before = Errors(w);
+  // The perturbation is well above the bar, so passing means the refinement did the work.
+  for (const auto& e : before) {
+    ASSERT_GT(e.translation_m, 0.01 * e.step_m);
+    ASSERT_GT(e.rotation_deg, 0.05);
+  }
+  const Pose gauge = w.problem.frames[0].world_from_cam;
+  RefineOptions o;
+  o.max_iterations = 30;
+  const RefineSummary s = MakeCeresRefiner(o)->Refine(&w.problem);
+  ASSERT_TRUE(s.usable) << s.message;
+  EXPECT_LT(s.final_cost, s.initial_cost);
+  EXPECT_GT(s.points, 100);
+  EXPECT_GT(s.photometric_residuals, 400);
+  EXPECT_TRUE(w.problem.frames[0].world_from_cam.isApprox(gauge, 0.0)) << "gauge moved";
+  for (const auto& e : Errors(w)) {
+    EXPECT_LT(e.translation_m, 0.01 * e.step_m) << "step " << e.step_m;
+    EXPECT_LT(e.rotation_deg, 0.05);
+  }
+}
+
+TEST(CeresRefiner, ExactPosesStayAndCostIsSmall) {
+  Window w = MakeWindow(3, 22, 0.0, 0.0);
+  RefineOptions o;
+  const RefineSummary s = MakeCeresRefiner(o)->Refine(&w.problem);
+  ASSERT_TRUE(s.usable) << s.message;
+  for (const auto& e : Errors(w)) {
+    EXPECT_LT(e.translation_m, 0.005 * e.step_m);
+    EXPECT_LT(e.rotation_deg, 0.02);
+  }
+}
+
+TEST(CeresRefiner, PriorAloneGivesThePriorMotion) {
+  // With no image texture (constant images), only the relative-pose prior acts: the result
+  // is the measured relative pose.
+  RefineProblem p;
+  p.camera = {500, 500, 320, 96, 640, 192};
+  Pose measured = Pose::Identity();
+  measured.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  measured.topRightCorner<3, 1>() = Eigen::Vector3d(0.1, 0.0, 1.0);
+  for (int i = 0; i < 2; ++i) {
+    RefineFrame f;
+    f.grey = cv::Mat(192, 640, CV_32F, cv::Scalar(100));
+    f.grey.at<float>(96, 320) = 200;  // one bright pixel: gradient for one point
+    f.depth_m = cv::Mat(192, 640, CV_32F, cv::Scalar(10));
+    p.frames.push_back(f);
+  }
+  p.frames[1].prior_prev_from_this = measured;
+  p.frames[1].has_prior = true;
+  RefineOptions o;
+  o.depth_weight = 0;
+  o.max_iterations = 50;
+  const RefineSummary s = MakeCeresRefiner(o)->Refine(&p);
+  ASSERT_TRUE(s.usable) << s.message;
+  EXPECT_TRUE(p.frames[1].world_from_cam.isApprox(measured, 1e-3))
+      << p.frames[1].world_from_cam;
+}
+
+}  // namespace
+}  // namespace devo
