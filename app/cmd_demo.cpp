@@ -1,39 +1,80 @@
+// `devo demo`: the whole pipeline on the embedded default. Makes (or reuses) a synthetic
+// sequence under sequences/, runs DevNet depth and pose with the bundled demo model, the Ceres
+// window refinement and the mapping, evaluates against the exact ground truth, and prints
+// where everything is.
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 
 #include "app/commands.h"
-#include "app/eval_command.h"
+#include "app/run_pipeline.h"
 #include "core/common/error.h"
+#include "core/common/log.h"
+#include "core/config/config_reader.h"
+#include "core/synth/synthetic_sequence.h"
 
 namespace devo::app {
 namespace fs = std::filesystem;
 
-// Until the odometry pipeline lands, the demo evaluates the bundled synthetic example: a
-// 1.3 km car-like ground truth and a drifting, scale-free estimate of it (examples/, made by
-// tools/make_example_trajectories.py).
 void RegisterDemo(CLI::App& app) {
-  auto example = std::make_shared<fs::path>(fs::path(DEVO_SOURCE_DIR) / "examples");
-  auto out = std::make_shared<fs::path>("runs/demo");
+  struct Args {
+    fs::path root = fs::path(DEVO_SOURCE_DIR);
+    fs::path out = "runs/demo";
+    fs::path model;
+    int frames = 80;
+    uint64_t seed = 101;
+  };
+  auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
       "demo",
-      "Run devo on its embedded default. For now: evaluate the bundled synthetic trajectory "
-      "example (sim3 alignment), with plots and JSON");
-  cmd->add_option("--example", *example, "Folder with the example gt.txt and est.txt")
+      "The whole pipeline on the embedded default: a synthetic street sequence (made once under "
+      "sequences/), the bundled DevNet demo model, Ceres refinement, OctoMap + point cloud, and "
+      "the error report against the exact ground truth");
+  cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
+  cmd->add_option("--model", a->model, "Model folder (default: models/devnet_r18_k24_96x320)");
+  cmd->add_option("--frames", a->frames, "Frames of the demo sequence")->capture_default_str();
+  cmd->add_option("--seed", a->seed,
+                  "Seed of the demo sequence (101: never used for training the demo model)")
       ->capture_default_str();
-  cmd->add_option("--out", *out, "Output folder")->capture_default_str();
-  cmd->callback([=] {
-    EvalCommandOptions o;
-    o.gt = *example / "synthetic_gt.txt";
-    o.est = *example / "synthetic_est.txt";
-    o.name = "synthetic";
-    o.eval.align = AlignMode::kSim3;
-    o.plot_dir = *out / "plots";
-    o.json_path = *out / "eval.json";
-    o.text_path = *out / "eval.txt";
-    RunEvalCommand(o);
-    std::printf("\ndemo: results in %s (eval.txt, eval.json, plots/)\n", out->c_str());
+  cmd->callback([a] {
+    const fs::path model =
+        a->model.empty() ? a->root / "models" / "devnet_r18_k24_96x320" : a->model;
+    const fs::path data = a->root / "sequences" / fmt::format("synthetic_s{}_{}", a->seed, a->frames);
+    const fs::path seq_dir = data / "sequences" / "00";
+    if (!fs::exists(data / "poses" / "00.txt")) {
+      SynthOptions o = SynthPreset("small");
+      o.frames = a->frames;
+      o.seed = a->seed;
+      o.sequence = "00";
+      log::Info(fmt::format("demo: making the synthetic sequence {} (once)", data.string()));
+      WriteKittiSequence(SyntheticSequence(o), data);
+    } else {
+      log::Info(fmt::format("demo: reusing {}", data.string()));
+    }
+    RunArgs args;
+    args.sequence = seq_dir;
+    args.model = model;
+    args.out = a->out;
+    args.gt = data / "poses" / "00.txt";
+    args.config = a->root / "configs" / "synthetic.yaml";
+    args.resume = fs::exists(a->out / "state.json");
+    if (args.resume) {
+      // A finished or interrupted earlier demo: start afresh so numbers match this build.
+      fs::remove(a->out / "state.json");
+      args.resume = false;
+    }
+    const RunResult r = RunPipeline(args);
+    std::printf(
+        "\ndemo: %zu frames at %.2f frames/s (%.1f s)\n"
+        "  ATE (sim3)     refined %.3f m   raw pose-network chain %.3f m\n"
+        "  RPE(1) trans   refined %.4f m   raw %.4f m\n"
+        "  RPE(1) rot     refined %.4f deg raw %.4f deg\n"
+        "  outputs in %s: trajectory.txt (KITTI), trajectory_tum.txt, eval.txt, plots/,\n"
+        "  map.bt / map.ot (octovis), cloud.pcd / cloud.ply (pcl_viewer, CloudCompare), "
+        "summary.json\n",
+        r.frames, r.fps, r.seconds, r.ate_refined_m, r.ate_raw_m, r.rpe_t_refined_m,
+        r.rpe_t_raw_m, r.rpe_r_refined_deg, r.rpe_r_raw_deg, a->out.c_str());
   });
 }
 

@@ -103,7 +103,7 @@ void RegisterEvalDepth(CLI::App& app) {
     std::vector<std::string> seqs;
     int every = 1, threads = 2;
     DepthEvalOptions eval;
-    bool no_median = false, no_crop = false;
+    bool no_median = false, no_crop = false, constant = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -122,6 +122,9 @@ void RegisterEvalDepth(CLI::App& app) {
   cmd->add_flag("--no-crop", a->no_crop, "Evaluate the whole image (no Garg crop)");
   cmd->add_option("--threads", a->threads, "LibTorch threads")->capture_default_str();
   cmd->add_option("--json", a->json, "Write the errors as JSON");
+  cmd->add_flag("--constant-baseline", a->constant,
+                "Evaluate a constant-depth prediction instead of the model (with median scaling: "
+                "each image's median ground-truth depth everywhere), the baseline to beat");
   cmd->callback([a] {
     if (a->every < 1) throw ConfigError("--every", 0, "must be at least 1");
     DepthEvalOptions options = a->eval;
@@ -141,8 +144,13 @@ void RegisterEvalDepth(CLI::App& app) {
       if (gt.size() != image.size()) {
         throw IoError(a->data, 0, "a ground-truth depth map differs in size from its image");
       }
-      const DepthPrediction p = model.PredictDepth(image, item.camera);
-      per_image.push_back(ComputeDepthErrors(gt, p.depth_m, options));
+      if (a->constant) {
+        per_image.push_back(
+            ComputeDepthErrors(gt, cv::Mat(gt.size(), CV_32F, cv::Scalar(10.0)), options));
+      } else {
+        const DepthPrediction p = model.PredictDepth(image, item.camera);
+        per_image.push_back(ComputeDepthErrors(gt, p.depth_m, options));
+      }
       progress.Advance();
     }
     progress.Finish();
@@ -163,7 +171,7 @@ void RegisterEvalDepth(CLI::App& app) {
                              {"median_scale_std", e.median_scale_std},
                              {"garg_crop", options.garg_crop},
                              {"max_depth_m", options.max_depth_m},
-                             {"model", a->model.string()},
+                             {"model", a->constant ? std::string("constant") : a->model.string()},
                              {"data", a->data.string()}};
       WriteFileAtomically(a->json, j.dump(2) + "\n");
     }

@@ -17,3 +17,10 @@ find_library(TCMALLOC_BENCH_LIBRARY NAMES tcmalloc_minimal libtcmalloc_minimal.s
 if(TCMALLOC_BENCH_LIBRARY AND NOT DEVO_SANITIZE)
   target_link_libraries(net_bench PRIVATE ${TCMALLOC_BENCH_LIBRARY})
 endif()
+
+add_executable(train_bench train_bench.cpp)
+target_include_directories(train_bench PRIVATE ${DEVO_ROOT_INCLUDE})
+target_link_libraries(train_bench PRIVATE devo_train_torch)
+if(TCMALLOC_BENCH_LIBRARY AND NOT DEVO_SANITIZE)
+  target_link_libraries(train_bench PRIVATE ${TCMALLOC_BENCH_LIBRARY})
+endif()

@@ -41,8 +41,8 @@ devo_test(net_test
   SOURCES core/net/volume_renderer_test.cpp core/net/devnet_test.cpp core/net/weight_import_test.cpp
   LIBS devo_net_torch devo_common nlohmann_json::nlohmann_json)
 devo_test(train_test
-  SOURCES core/train/losses_test.cpp
-  LIBS devo_train_torch devo_synth)
+  SOURCES core/train/losses_test.cpp core/train/objective_test.cpp
+  LIBS devo_train_torch devo_synth devo_common nlohmann_json::nlohmann_json opencv_imgproc)
 devo_test(refine_test
   SOURCES core/refine/ceres_refiner_test.cpp
   LIBS devo_refine devo_synth opencv_imgproc)
@@ -52,3 +52,10 @@ devo_test(config_test
 devo_test(depth_metrics_test
   SOURCES core/eval/depth_metrics_test.cpp
   LIBS devo_eval)
+devo_test(crash_resume_test
+  SOURCES app/crash_resume_test.cpp
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(crash_resume_test devo)
+devo_test(mapping_test
+  SOURCES mapping/map_builder_test.cpp
+  LIBS devo_mapping devo_synth)

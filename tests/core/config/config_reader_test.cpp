@@ -94,3 +94,25 @@ TEST(RunConfig, RangeChecksNameTheKey) {
 
 }  // namespace
 }  // namespace devo
+
+namespace devo {
+namespace {
+
+TEST(ShippedConfigs, EveryConfigUnderConfigsLoads) {
+  const std::filesystem::path dir = std::filesystem::path(DEVO_SOURCE_DIR) / "configs";
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (e.path().extension() != ".yaml") continue;
+    ConfigReader r = ConfigReader::FromFile(e.path());
+    if (e.path().filename().string().rfind("train", 0) == 0) {
+      EXPECT_NO_THROW(ReadTrainConfig(r)) << e.path();
+    } else {
+      EXPECT_NO_THROW(ReadRunConfig(r)) << e.path();
+    }
+    ++n;
+  }
+  EXPECT_GE(n, 4);
+}
+
+}  // namespace
+}  // namespace devo

@@ -1,0 +1,180 @@
+// Crash safety: `devo run` and `devo train` killed with SIGKILL mid-way leave every output
+// either absent or complete, and --resume then finishes with exactly the result of an
+// uninterrupted run.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "tests/support/temp_dir.h"
+
+extern char** environ;
+
+namespace devo {
+namespace {
+namespace fs = std::filesystem;
+
+int Devo(const std::string& args) {
+  const std::string cmd = std::string("'") + DEVO_BINARY + "' " + args + " >/dev/null 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Starts devo with `args`, waits until `marker` exists (and `extra_s` more), then SIGKILLs it.
+// Returns false when the process ended before the marker appeared.
+bool KillWhen(const std::vector<std::string>& args, const fs::path& marker, double extra_s) {
+  std::vector<std::string> argv_s{DEVO_BINARY};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& s : argv_s) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, DEVO_BINARY, &actions, nullptr, argv.data(), environ) != 0) return false;
+  posix_spawn_file_actions_destroy(&actions);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
+  bool seen = false;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return false;  // finished first
+    if (fs::exists(marker)) {
+      seen = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (seen) std::this_thread::sleep_for(std::chrono::duration<double>(extra_s));
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return seen && WIFSIGNALED(status);
+}
+
+// No file under `dir` is a temporary left behind or a half-written JSON.
+void ExpectNoHalfFiles(const fs::path& dir) {
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const std::string name = e.path().filename().string();
+    if (e.path().extension() == ".json" || e.path().extension() == ".jsonl") {
+      std::istringstream in(Slurp(e.path()));
+      std::string line;
+      if (e.path().extension() == ".json") {
+        EXPECT_NO_THROW((void)nlohmann::json::parse(Slurp(e.path()))) << e.path();
+      } else {
+        while (std::getline(in, line)) {
+          EXPECT_NO_THROW((void)nlohmann::json::parse(line)) << e.path();
+        }
+      }
+    }
+    if (e.path().filename() == "trajectory.txt") {
+      std::istringstream in(Slurp(e.path()));
+      std::string line;
+      while (std::getline(in, line)) {
+        std::istringstream ls(line);
+        double v;
+        int n = 0;
+        while (ls >> v) ++n;
+        EXPECT_EQ(n, 12) << "truncated line in " << e.path();
+      }
+    }
+  }
+}
+
+TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
+  devo::testing::TempDir dir;
+  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
+                 " --frames 30 --seed 3 --width 320 --height 96 --supersample 1"),
+            0);
+  ASSERT_EQ(Devo("init-model --out " + (dir / "model").string() +
+                 " --height 64 --width 192 --planes 8 --seed 2"),
+            0);
+  std::ofstream(dir / "run.yaml") << "checkpoint_every: 3\nwindow: 4\nwork_width: 320\n"
+                                     "refine:\n  max_iterations: 3\n  pyramid_levels: 1\n"
+                                     "map:\n  pixel_step: 8\n";
+  const std::string common = "--sequence " + (dir / "data" / "sequences" / "00").string() +
+                             " --model " + (dir / "model").string() + " --config " +
+                             (dir / "run.yaml").string();
+  ASSERT_EQ(Devo("run " + common + " --out " + (dir / "whole").string()), 0);
+  const std::string whole = Slurp(dir / "whole" / "trajectory.txt");
+  ASSERT_FALSE(whole.empty());
+
+  std::vector<std::string> args{"run",
+                                "--sequence",
+                                (dir / "data" / "sequences" / "00").string(),
+                                "--model",
+                                (dir / "model").string(),
+                                "--config",
+                                (dir / "run.yaml").string(),
+                                "--out",
+                                (dir / "killed").string()};
+  ASSERT_TRUE(KillWhen(args, dir / "killed" / "state.json", 0.3))
+      << "the run ended before it could be killed";
+  EXPECT_FALSE(fs::exists(dir / "killed" / "trajectory.txt"));  // only written at the end
+  ExpectNoHalfFiles(dir / "killed");
+  EXPECT_EQ(Devo("run " + common + " --out " + (dir / "killed").string()), 2)
+      << "an existing run needs --resume";
+  ASSERT_EQ(Devo("run " + common + " --out " + (dir / "killed").string() + " --resume"), 0);
+  EXPECT_EQ(Slurp(dir / "killed" / "trajectory.txt"), whole);
+  const auto summary = nlohmann::json::parse(Slurp(dir / "killed" / "summary.json"));
+  EXPECT_GT(summary.at("resumed_from").get<int>(), 0);
+}
+
+TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
+  devo::testing::TempDir dir;
+  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
+                 " --frames 10 --seed 4 --width 96 --height 64 --supersample 1"),
+            0);
+  std::ofstream(dir / "train.yaml")
+      << "model:\n  height: 64\n  width: 96\n  planes: 8\n  min_depth_m: 1.0\n"
+         "  softplus_density: true\noptim:\n  batch_size: 2\n  max_steps: 6\n"
+         "  checkpoint_every: 2\n  prefetch: 1\n";
+  const std::string common = "train --data " + (dir / "data").string() + " --split odometry --config " +
+                             (dir / "train.yaml").string();
+  ASSERT_EQ(Devo(common + " --out " + (dir / "whole").string()), 0);
+  std::vector<std::string> args{"train", "--data", (dir / "data").string(), "--split", "odometry",
+                                "--config", (dir / "train.yaml").string(), "--out",
+                                (dir / "killed").string()};
+  ASSERT_TRUE(KillWhen(args, dir / "killed" / "checkpoints" / "latest", 0.2));
+  ExpectNoHalfFiles(dir / "killed");
+  // The pointer names a complete checkpoint.
+  std::string name = Slurp(dir / "killed" / "checkpoints" / "latest");
+  while (!name.empty() && name.back() == '\n') name.pop_back();
+  for (const char* f : {"meta.json", "model.pt", "optimizer.pt", "state.json"}) {
+    EXPECT_TRUE(fs::exists(dir / "killed" / "checkpoints" / name / f)) << f;
+  }
+  ASSERT_EQ(Devo(common + " --out " + (dir / "killed").string() + " --resume"), 0);
+  auto losses = [&](const fs::path& log) {
+    std::vector<double> out;
+    std::istringstream in(Slurp(log));
+    std::string line;
+    while (std::getline(in, line)) out.push_back(nlohmann::json::parse(line).at("loss").get<double>());
+    return out;
+  };
+  EXPECT_EQ(losses(dir / "killed" / "train_log.jsonl"), losses(dir / "whole" / "train_log.jsonl"));
+  EXPECT_EQ(losses(dir / "whole" / "train_log.jsonl").size(), 6u);
+  EXPECT_EQ(Slurp(dir / "killed" / "checkpoints" / "step_00000006" / "state.json"),
+            Slurp(dir / "whole" / "checkpoints" / "step_00000006" / "state.json"));
+  EXPECT_EQ(Slurp(dir / "killed" / "model" / "model.pt"), Slurp(dir / "whole" / "model" / "model.pt"));
+}
+
+}  // namespace
+}  // namespace devo

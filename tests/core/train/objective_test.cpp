@@ -1,0 +1,265 @@
+// The training objective beyond the single loss terms: L_d rendered from the source volume,
+// M_o against the generator's known occlusions, finite gradients, one triplet overfitted,
+// and the trainer's exact resume.
+#include "core/train/objective.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/common/error.h"
+#include "core/common/text_parse.h"
+#include "core/net/checkpoint.h"
+#include "core/synth/synthetic_sequence.h"
+#include "core/train/batch_loader.h"
+#include "core/train/losses.h"
+#include "core/train/trainer.h"
+#include "tests/support/temp_dir.h"
+
+namespace devo::train {
+namespace {
+
+// A wall at depth `wall_m` as a density volume over `planes`: opaque from the wall on.
+torch::Tensor WallVolume(const torch::Tensor& plane_depth, double wall_m, int64_t h, int64_t w) {
+  const torch::Tensor z = plane_depth.view({1, -1, 1, 1});
+  return (z >= wall_m).to(torch::kFloat32).expand({1, plane_depth.size(1), h, w}) * 50.0;
+}
+
+TEST(DepthConsistency, NearZeroForConsistentVolumesLargeOtherwise) {
+  const int64_t h = 16, w = 24;
+  net::PlaneOptions po{64, 5.0, 20.0};  // dense planes around the wall: little discretisation
+  const net::Planes planes = net::MakePlanes(1, po, false);
+  torch::Tensor k = torch::tensor({20.0, 0.0, 11.5, 0.0, 20.0, 7.5, 0.0, 0.0, 1.0},
+                                  torch::kFloat32)
+                        .view({1, 3, 3});
+  // The source camera is 1 m ahead: a point at target depth z is at z - 1 in the source.
+  torch::Tensor source_from_target = torch::eye(4).unsqueeze(0);
+  source_from_target[0][2][3] = -1.0;
+  const net::RenderOptions render;
+  const torch::Tensor rays = net::RayLengthFactors(20, 20, 11.5, 7.5, h, w);
+  const torch::Tensor z_t = net::RenderDepth(WallVolume(planes.depth, 10.0, h, w), planes.depth,
+                                             rays, render)
+                                .depth;
+  torch::Tensor valid;
+  const torch::Tensor consistent = RenderFromSourceVolume(
+      WallVolume(planes.depth, 9.0, h, w), planes.depth, k, source_from_target, render, &valid);
+  const torch::Tensor inconsistent = RenderFromSourceVolume(
+      WallVolume(planes.depth, 6.0, h, w), planes.depth, k, source_from_target, render);
+  auto ld = [&](const torch::Tensor& z_st) {
+    return ((z_st - z_t).abs() / (z_st + z_t) * valid).sum().item<double>() /
+           valid.sum().item<double>();
+  };
+  EXPECT_GT(valid.mean().item<double>(), 0.5);
+  EXPECT_LT(ld(consistent), 0.03);
+  EXPECT_GT(ld(inconsistent), 0.08);
+  EXPECT_NEAR(z_t.mean().item<double>(), 10.0, 0.8);
+}
+
+// Target-frame depth of frame a's pixels seen from frame b, with the generator's exact rays.
+TEST(OcclusionMask, FindsTheGeneratorsOcclusions) {
+  SynthOptions o;
+  o.frames = 6;
+  o.seed = 4;
+  o.width = 320;
+  o.height = 96;
+  o.supersample = 1;
+  o.moving_objects = 0;
+  const SyntheticSequence seq(o);
+  const SynthFrame ft = seq.Render(3), fs = seq.Render(0);  // a wide baseline: more occlusion
+  const PinholeCamera& cam = seq.camera();
+  const Pose source_from_target = InverseRigid(fs.world_from_cam) * ft.world_from_cam;
+  auto to_tensor = [](const cv::Mat& m) {
+    return torch::from_blob(const_cast<float*>(m.ptr<float>()), {1, 1, m.rows, m.cols},
+                            torch::kFloat32)
+        .clone();
+  };
+  const torch::Tensor dt = to_tensor(ft.depth_m), ds = to_tensor(fs.depth_m);
+  torch::Tensor k = torch::tensor({cam.fx, 0.0, cam.cx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 1.0},
+                                  torch::kFloat32)
+                        .view({1, 3, 3});
+  torch::Tensor t = torch::from_blob(const_cast<double*>(source_from_target.data()), {4, 4},
+                                     torch::kFloat64)
+                        .t()
+                        .contiguous()
+                        .to(torch::kFloat32)
+                        .unsqueeze(0);
+  const Projection proj = ProjectIntoSource(dt, k, t);
+  const torch::Tensor zs = torch::nn::functional::grid_sample(
+      ds, proj.grid,
+      torch::nn::functional::GridSampleFuncOptions().mode(torch::kNearest).align_corners(true));
+  const torch::Tensor keep = OcclusionMask(proj.depth, zs, 0.1);
+  // Truth: cast the exact source ray through the projection; occluded when it stops well
+  // before the point.
+  int tp = 0, fp = 0, fn = 0, considered = 0;
+  for (int v = 0; v < o.height; ++v) {
+    for (int u = 0; u < o.width; ++u) {
+      const float z = ft.depth_m.at<float>(v, u);
+      if (z <= 0 || z > 60) continue;
+      if (proj.valid[0][0][v][u].item<float>() < 0.5) continue;
+      const Eigen::Vector3d pt((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z);
+      const Eigen::Vector3d ps = source_from_target.topLeftCorner<3, 3>() * pt +
+                                 source_from_target.topRightCorner<3, 1>();
+      const double su = cam.fx * ps.x() / ps.z() + cam.cx, sv = cam.fy * ps.y() / ps.z() + cam.cy;
+      const SynthRay ray = seq.Cast(0, su, sv);
+      const bool occluded = ray.depth_m > 0 && ray.depth_m < ps.z() * 0.85;
+      const bool marked = keep[0][0][v][u].item<float>() < 0.5;
+      ++considered;
+      tp += occluded && marked;
+      fp += !occluded && marked;
+      fn += occluded && !marked;
+    }
+  }
+  const double precision = tp + fp > 0 ? static_cast<double>(tp) / (tp + fp) : 0;
+  const double recall = tp + fn > 0 ? static_cast<double>(tp) / (tp + fn) : 0;
+  std::printf("M_o on a 3-frame baseline: %d pixels, %d truly occluded; precision %.3f recall %.3f\n",
+              considered, tp + fn, precision, recall);
+  ASSERT_GT(tp + fn, 50) << "the pair should have occlusions";
+  EXPECT_GT(precision, 0.6);
+  EXPECT_GT(recall, 0.6);
+}
+
+// One in-memory triplet of a synthetic sequence.
+class OneTriplet final : public TripletDataset {
+ public:
+  OneTriplet() {
+    SynthOptions o;
+    o.frames = 3;
+    o.seed = 8;
+    o.width = 96;
+    o.height = 64;
+    o.supersample = 2;
+    o.moving_objects = 0;
+    const SyntheticSequence seq(o);
+    for (int i = 0; i < 3; ++i) frames_[static_cast<size_t>(i)] = seq.Render(static_cast<size_t>(i)).image;
+    camera_ = seq.camera();
+  }
+  size_t size() const override { return 1; }
+  Triplet Load(size_t) const override {
+    Triplet t;
+    t.bgr = {frames_[1], frames_[0], frames_[2]};
+    t.camera = camera_;
+    t.id = "synthetic";
+    return t;
+  }
+  std::string Describe() const override { return "one triplet"; }
+
+ private:
+  std::array<cv::Mat, 3> frames_;
+  PinholeCamera camera_;
+};
+
+net::DevNetConfig TinyConfig() {
+  net::DevNetConfig c;
+  c.height = 64;
+  c.width = 96;
+  c.planes = 16;
+  c.min_depth_m = 1.0;
+  c.softplus_density = true;
+  return c;
+}
+
+TEST(Objective, GradientsFiniteAndOneTripletOverfits) {
+  torch::manual_seed(3);
+  net::DevNet model(TinyConfig());
+  model->train();
+  const OneTriplet data;
+  TrainAugmentOptions no_aug{false, false};
+  const Batch batch = MakeBatch(data, {0}, 64, 96, no_aug, 1, 0);
+  torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(1e-3));
+  TrainLossOptions o;
+  double first = 0, last = 0;
+  const int steps = 40;
+  for (int s = 0; s < steps; ++s) {
+    auto gen = at::detail::createCPUGenerator(100 + s);
+    const net::Planes planes = net::MakePlanes(1, model->config().plane_options(), true, gen);
+    LossTerms terms = ComputeLoss(model, batch, planes, o);
+    adam.zero_grad();
+    terms.total.backward();
+    if (s == 0) {
+      first = terms.total.item<double>();
+      int with_grad = 0;
+      for (const auto& p : model->parameters()) {
+        if (!p.grad().defined()) continue;
+        ASSERT_TRUE(torch::isfinite(p.grad()).all().item<bool>());
+        with_grad += p.grad().abs().sum().item<double>() > 0 ? 1 : 0;
+      }
+      EXPECT_GT(with_grad, 50) << "most parameters should get a gradient";
+      EXPECT_GT(terms.depth_consistency, 0.0);
+    }
+    adam.step();
+    last = terms.total.item<double>();
+  }
+  std::printf("overfitting one triplet: loss %.4f -> %.4f in %d steps\n", first, last, steps);
+  EXPECT_LT(last, first / 1.5);
+}
+
+TEST(Trainer, ResumeContinuesExactly) {
+  devo::testing::TempDir dir;
+  SynthOptions o;
+  o.frames = 8;
+  o.seed = 2;
+  o.width = 96;
+  o.height = 64;
+  o.supersample = 1;
+  WriteKittiSequence(SyntheticSequence(o), dir / "data");
+  TrainConfig c;
+  c.data.root = (dir / "data").string();
+  c.model.height = 64;
+  c.model.width = 96;
+  c.model.planes = 8;
+  c.model.min_depth_m = 1.0;
+  c.model.softplus_density = true;
+  c.optim.batch_size = 2;
+  c.optim.max_steps = 4;
+  c.optim.checkpoint_every = 2;
+  c.optim.prefetch = 1;
+  TrainHooks quiet;
+  quiet.show_progress = false;
+  const TrainSummary whole = RunTraining(c, dir / "whole", false, quiet);
+  EXPECT_EQ(whole.steps, 4);
+  TrainConfig half = c;
+  half.optim.max_steps = 2;
+  RunTraining(half, dir / "split", false, quiet);
+  EXPECT_THROW(RunTraining(c, dir / "split", false, quiet), ConfigError);  // needs --resume
+  const TrainSummary resumed = RunTraining(c, dir / "split", true, quiet);
+  EXPECT_EQ(resumed.resumed_from, 2);
+  EXPECT_EQ(resumed.steps, 4);
+  net::DevNet a = net::LoadModel(dir / "whole" / "model");
+  net::DevNet b = net::LoadModel(dir / "split" / "model");
+  const auto pa = a->named_parameters(), pb = b->named_parameters();
+  for (const auto& p : pa) {
+    ASSERT_TRUE(torch::equal(p.value(), pb[p.key()])) << p.key();
+  }
+  // The logs agree step by step (apart from wall time).
+  auto losses = [](const std::filesystem::path& log) {
+    std::vector<double> out;
+    for (const auto& line : ReadTextLines(log)) {
+      if (!line.text.empty()) out.push_back(nlohmann::json::parse(line.text).at("loss").get<double>());
+    }
+    return out;
+  };
+  EXPECT_EQ(losses(dir / "whole" / "train_log.jsonl"), losses(dir / "split" / "train_log.jsonl"));
+  EXPECT_EQ(losses(dir / "whole" / "train_log.jsonl").size(), 4u);
+}
+
+TEST(Trainer, HalfPrecisionModelRoundTrip) {
+  devo::testing::TempDir dir;
+  torch::manual_seed(5);
+  net::DevNet model(TinyConfig());
+  ModelSpec spec = net::SpecFromConfig(model->config());
+  spec.storage = "float16";
+  net::SaveModel(dir / "m", model, spec);
+  ModelSpec read;
+  net::DevNet back = net::LoadModel(dir / "m", &read);
+  EXPECT_EQ(read.storage, "float16");
+  const auto p = back->named_parameters();
+  for (const auto& q : model->named_parameters()) {
+    ASSERT_EQ(p[q.key()].scalar_type(), torch::kFloat32);
+    ASSERT_TRUE(torch::allclose(p[q.key()], q.value(), 1e-3, 1e-3)) << q.key();
+  }
+}
+
+}  // namespace
+}  // namespace devo::train
