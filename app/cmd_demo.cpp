@@ -20,6 +20,7 @@ namespace fs = std::filesystem;
 void RegisterDemo(CLI::App& app) {
   struct Args {
     fs::path root = fs::path(DEVO_SOURCE_DIR);
+    fs::path sequences;
     fs::path out = "runs/demo";
     fs::path model;
     int frames = 80;
@@ -33,6 +34,8 @@ void RegisterDemo(CLI::App& app) {
       "the error report against the exact ground truth");
   cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--model", a->model, "Model folder (default: models/devnet_r18_k24_96x320)");
+  cmd->add_option("--sequences", a->sequences,
+                  "Where the demo sequence is made and kept (default: sequences/ of the source tree)");
   cmd->add_option("--frames", a->frames, "Frames of the demo sequence")->capture_default_str();
   cmd->add_option("--seed", a->seed,
                   "Seed of the demo sequence (101: never used for training the demo model)")
@@ -40,7 +43,8 @@ void RegisterDemo(CLI::App& app) {
   cmd->callback([a] {
     const fs::path model =
         a->model.empty() ? a->root / "models" / "devnet_r18_k24_96x320" : a->model;
-    const fs::path data = a->root / "sequences" / fmt::format("synthetic_s{}_{}", a->seed, a->frames);
+    const fs::path seq_root = a->sequences.empty() ? a->root / "sequences" : a->sequences;
+    const fs::path data = seq_root / fmt::format("synthetic_s{}_{}", a->seed, a->frames);
     const fs::path seq_dir = data / "sequences" / "00";
     if (!fs::exists(data / "poses" / "00.txt")) {
       SynthOptions o = SynthPreset("small");

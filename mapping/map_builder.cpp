@@ -6,6 +6,7 @@
 #include <pcl/common/common.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
+#include <pcl/conversions.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -197,8 +198,37 @@ MapStats MapBuilder::Save(const fs::path& bt, const fs::path& ot, const fs::path
 
 namespace {
 
+// The node count an OctoMap file's header declares ("size N" before "data").
+size_t DeclaredSize(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  for (int i = 0; i < 20 && std::getline(in, line); ++i) {
+    if (line.rfind("size ", 0) == 0) return std::stoull(line.substr(5));
+    if (line == "data") break;
+  }
+  throw IoError(path, 0, "not an OctoMap file (no 'size' in its header)");
+}
+
+std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTreeUnchecked(const fs::path& path);
+
 std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTree(const fs::path& path) {
   if (!fs::exists(path)) throw IoError(path, 0, "map file not found");
+  size_t declared = 0;
+  try {
+    declared = DeclaredSize(path);
+  } catch (const std::logic_error&) {
+    throw IoError(path, 0, "malformed OctoMap header");
+  }
+  auto tree = ReadTreeUnchecked(path);
+  if (tree->size() != declared) {
+    throw IoError(path, 0,
+                  fmt::format("truncated OctoMap file: {} of the {} nodes its header declares",
+                              tree->size(), declared));
+  }
+  return tree;
+}
+
+std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTreeUnchecked(const fs::path& path) {
   if (path.extension() == ".bt") {
     auto tree = std::make_unique<octomap::OcTree>(0.1);
     std::ifstream in(path, std::ios::binary);
@@ -219,15 +249,25 @@ std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTree(const fs::path& path)
 
 Cloud::Ptr ReadCloud(const fs::path& path) {
   if (!fs::exists(path)) throw IoError(path, 0, "point cloud not found");
-  Cloud::Ptr c(new Cloud);
+  pcl::PCLPointCloud2 blob;
   int rc = -1;
   try {
-    rc = path.extension() == ".ply" ? pcl::io::loadPLYFile(path.string(), *c)
-                                    : pcl::io::loadPCDFile(path.string(), *c);
+    rc = path.extension() == ".ply" ? pcl::io::loadPLYFile(path.string(), blob)
+                                    : pcl::io::loadPCDFile(path.string(), blob);
   } catch (const std::exception&) {
     rc = -1;
   }
   if (rc < 0) throw IoError(path, 0, "not a readable point cloud: corrupt or truncated");
+  for (const char* field : {"x", "y", "z"}) {
+    bool found = false;
+    for (const auto& f : blob.fields) found = found || f.name == field;
+    if (!found) throw IoError(path, 0, fmt::format("point cloud without a '{}' field", field));
+  }
+  if (blob.data.size() < static_cast<size_t>(blob.row_step) * blob.height) {
+    throw IoError(path, 0, "truncated point cloud");
+  }
+  Cloud::Ptr c(new Cloud);
+  pcl::fromPCLPointCloud2(blob, *c);
   return c;
 }
 

@@ -4,6 +4,7 @@
 #include <fmt/ranges.h>
 
 #include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "core/common/atomic_file.h"
@@ -89,6 +90,14 @@ void ConvertFloating(torch::nn::Module& module, torch::ScalarType from, torch::S
   }
 }
 
+// Serialises into memory first: torch::save to a file names the archive's root folder after
+// the (temporary) file, which would make identical weights differ byte for byte.
+void WriteModuleFile(const fs::path& path, DevNet& model) {
+  std::ostringstream bytes;
+  torch::save(model, bytes);
+  WriteFileAtomically(path, bytes.str());
+}
+
 void HalveFloatingTensors(torch::nn::Module& module) {
   ConvertFloating(module, torch::kFloat32, torch::kFloat16);
 }
@@ -112,11 +121,9 @@ void SaveModel(const fs::path& dir, DevNet& model, const ModelSpec& spec_in) {
       for (const auto& b : model->named_buffers()) dst_b[b.key()].copy_(b.value());
     }
     HalveFloatingTensors(*copy);
-    WriteThroughTemporary(dir / "model.pt",
-                          [&](const fs::path& tmp) { torch::save(copy, tmp.string()); });
+    WriteModuleFile(dir / "model.pt", copy);
   } else {
-    WriteThroughTemporary(dir / "model.pt",
-                          [&](const fs::path& tmp) { torch::save(model, tmp.string()); });
+    WriteModuleFile(dir / "model.pt", model);
   }
   WriteFileAtomically(dir / "meta.json", ToJson(spec).dump(2) + "\n");
 }

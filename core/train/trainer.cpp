@@ -68,7 +68,11 @@ void SaveCheckpoint(const fs::path& out, net::DevNet& model, torch::optim::Adam&
   ModelSpec s = spec;
   s.step = step;
   net::SaveModel(tmp, model, s);
-  torch::save(optimizer, (tmp / "optimizer.pt").string());
+  {
+    std::ostringstream bytes;  // in memory: deterministic archive names (see checkpoint.cpp)
+    torch::save(optimizer, bytes);
+    WriteFileAtomically(tmp / "optimizer.pt", bytes.str());
+  }
   WriteFileAtomically(tmp / "state.json",
                       json{{"step", step}, {"bad_steps", bad_steps}}.dump(2) + "\n");
   fs::remove_all(dir);

@@ -157,12 +157,31 @@ TEST(Cli, SeveralSequencesGiveOnePooledFigure) {
   EXPECT_TRUE(std::filesystem::exists(dir / "plots/pooled_tl.png"));
 }
 
-TEST(Cli, DemoRunsOnTheBundledExample) {
+TEST(Cli, DemoRunsTheWholePipeline) {
   testing::TempDir dir;
-  const Result r = Devo("demo --out " + (dir / "demo").string());
+  const Result r = Devo("demo --frames 12 --sequences " + (dir / "seqs").string() + " --out " +
+                        (dir / "demo").string());
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_TRUE(std::filesystem::exists(dir / "demo/eval.json"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "demo/plots/synthetic_path.png"));
+  EXPECT_NE(r.output.find("ATE (sim3)"), std::string::npos) << r.output;
+  for (const char* f : {"trajectory.txt", "trajectory_tum.txt", "raw_trajectory.txt", "eval.json",
+                        "config.yaml", "map.bt", "map.ot", "cloud.pcd", "cloud.ply",
+                        "keyframes/keyframes.txt"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "demo" / f)) << f;
+  }
+  std::ifstream in(dir / "demo" / "summary.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j.at("frames").get<int>(), 12);
+  for (const char* stage : {"depth", "pose", "refine", "map"}) {
+    EXPECT_GE(j.at("stage_ms").at(stage).get<double>(), 0.0) << stage;
+  }
+  EXPECT_GT(j.at("refine").at("windows").get<int>(), 0);
+  EXPECT_GE(j.at("fps").get<double>(), 0.0);
+  EXPECT_GT(j.at("seconds").get<double>(), 0.0);
+  // The trajectory has a pose for every frame, not only keyframes.
+  std::ifstream t(dir / "demo" / "trajectory.txt");
+  int lines = 0;
+  for (std::string l; std::getline(t, l);) ++lines;
+  EXPECT_EQ(lines, 12);
 }
 
 }  // namespace

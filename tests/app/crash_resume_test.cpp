@@ -173,7 +173,10 @@ TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
   EXPECT_EQ(losses(dir / "whole" / "train_log.jsonl").size(), 6u);
   EXPECT_EQ(Slurp(dir / "killed" / "checkpoints" / "step_00000006" / "state.json"),
             Slurp(dir / "whole" / "checkpoints" / "step_00000006" / "state.json"));
-  EXPECT_EQ(Slurp(dir / "killed" / "model" / "model.pt"), Slurp(dir / "whole" / "model" / "model.pt"));
+  // (EXPECT_TRUE, not EXPECT_EQ: gtest would diff two 2 MB binaries.)
+  const bool same_weights =
+      Slurp(dir / "killed" / "model" / "model.pt") == Slurp(dir / "whole" / "model" / "model.pt");
+  EXPECT_TRUE(same_weights) << "final model.pt differs";
 }
 
 }  // namespace
