@@ -89,12 +89,14 @@ void RegisterMap(CLI::App& app) {
   auto in = std::make_shared<fs::path>();
   auto out = std::make_shared<fs::path>();
   auto config = std::make_shared<fs::path>();
+  auto render = std::make_shared<fs::path>();
   CLI::App* cmd = app.add_subcommand(
       "map", "Fuse a finished run's keyframes into a map (.bt/.ot/.pcd/.ply), or convert a map "
              "file (an octree's occupied voxel centres become a cloud)");
   cmd->add_option("--in", *in, "A run folder (devo run --out) or a map file")->required();
   cmd->add_option("--out", *out, "Output map file: .bt, .ot, .pcd or .ply")->required();
   cmd->add_option("--config", *config, "Run config whose map.* keys to use (default: the run's)");
+  cmd->add_option("--render", *render, "Also draw the written map as a PNG (a view from above)");
   cmd->callback([=] {
     const std::string ext = out->extension().string();
     if (ext != ".bt" && ext != ".ot" && ext != ".pcd" && ext != ".ply") {
@@ -108,6 +110,10 @@ void RegisterMap(CLI::App& app) {
       std::printf("map: wrote %s (%s, %zu %s)\n", out->c_str(), info.kind.c_str(),
                   info.kind == "octree" ? info.occupied : info.points,
                   info.kind == "octree" ? "occupied voxels" : "points");
+    }
+    if (!render->empty()) {
+      RenderMapView(*out, *render);
+      std::printf("map: drew %s\n", render->c_str());
     }
   });
 }

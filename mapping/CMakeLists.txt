@@ -5,4 +5,4 @@ target_include_directories(devo_mapping PUBLIC ${DEVO_ROOT_INCLUDE})
 target_include_directories(devo_mapping SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS} ${PCL_INCLUDE_DIRS})
 target_link_libraries(devo_mapping
   PUBLIC devo_geometry opencv_core
-  PRIVATE devo_common ${OCTOMAP_LIBRARIES} ${PCL_LIBRARIES} fmt::fmt)
+  PRIVATE devo_common opencv_imgproc opencv_imgcodecs ${OCTOMAP_LIBRARIES} ${PCL_LIBRARIES} fmt::fmt)

@@ -350,3 +350,81 @@ void ConvertMapFile(const fs::path& in, const fs::path& out) {
 }
 
 }  // namespace devo
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace devo {
+
+void RenderMapView(const fs::path& map_file, const fs::path& png, int width, int height) {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<cv::Vec3b> colours;
+  double voxel_m = 0.1;
+  if (IsTree(map_file)) {
+    auto tree = ReadTree(map_file);
+    points = TreeOccupied(tree.get());
+    voxel_m = tree->getResolution();
+  } else {
+    const Cloud::Ptr c = ReadCloud(map_file);
+    for (const auto& p : *c) {
+      points.emplace_back(p.x, p.y, p.z);
+      colours.emplace_back(p.b, p.g, p.r);
+    }
+  }
+  if (points.empty()) throw IoError(map_file, 0, "the map is empty");
+  // Camera frame of KITTI: x right, y down, z forward. View from 40 m behind and 30 m above
+  // the centroid of the map, looking down at it.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& p : points) centre += p;
+  centre /= static_cast<double>(points.size());
+  double ymin = 1e9, ymax = -1e9;
+  for (const auto& p : points) {
+    ymin = std::min(ymin, p.y());
+    ymax = std::max(ymax, p.y());
+  }
+  // Far enough back to see most of the map: 2.5 times the 90th-percentile distance.
+  std::vector<double> dist;
+  for (const auto& p : points) dist.push_back((p - centre).norm());
+  std::nth_element(dist.begin(), dist.begin() + static_cast<std::ptrdiff_t>(dist.size() * 9 / 10),
+                   dist.end());
+  const double radius = std::max(dist[dist.size() * 9 / 10], 1.0);
+  const double pitch = std::atan2(30.0, 45.0);  // the centroid at the centre of the view
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Vector3d eye = centre + 2.5 * radius * Eigen::Vector3d(0, -30, -45).normalized();
+  const double f = 0.9 * width;
+  cv::Mat image(height, width, CV_8UC3, cv::Scalar(30, 30, 30));
+  cv::Mat zbuf(height, width, CV_32F, cv::Scalar(1e9));
+  const bool voxels = colours.empty();
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d pc = r * (points[i] - eye);
+    if (pc.z() < 1) continue;
+    const int u = static_cast<int>(f * pc.x() / pc.z() + width / 2.0);
+    const int v = static_cast<int>(f * pc.y() / pc.z() + height / 2.0);
+    const int s = std::max(1, static_cast<int>(0.8 * voxel_m * f / pc.z()));
+    cv::Vec3b c;
+    if (voxels) {
+      const double t = (points[i].y() - ymin) / std::max(ymax - ymin, 1e-6);  // y down: t=0 high
+      cv::Mat one(1, 1, CV_8U, cv::Scalar(static_cast<int>(255 * (1 - t))));
+      cv::Mat col;
+      cv::applyColorMap(one, col, cv::COLORMAP_VIRIDIS);
+      c = col.at<cv::Vec3b>(0, 0);
+    } else {
+      c = colours[i];
+    }
+    for (int dv = 0; dv <= s; ++dv) {
+      for (int du = 0; du <= s; ++du) {
+        const int x = u + du, y = v + dv;
+        if (x < 0 || y < 0 || x >= width || y >= height) continue;
+        if (pc.z() < zbuf.at<float>(y, x)) {
+          zbuf.at<float>(y, x) = static_cast<float>(pc.z());
+          image.at<cv::Vec3b>(y, x) = c;
+        }
+      }
+    }
+  }
+  WriteThroughTemporary(png, [&](const fs::path& tmp) {
+    if (!cv::imwrite(tmp.string(), image)) throw IoError(png, 0, "cannot write the picture");
+  });
+}
+
+}  // namespace devo

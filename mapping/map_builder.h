@@ -92,3 +92,12 @@ MapFileInfo ReadMapFile(const std::filesystem::path& path);
 void ConvertMapFile(const std::filesystem::path& in, const std::filesystem::path& out);
 
 }  // namespace devo
+
+namespace devo {
+
+/// Draws a map file (cloud: its colours; octree: occupied voxel centres shaded by height) as
+/// seen from above and behind the start, with OpenCV, into a PNG of `width` x `height`.
+void RenderMapView(const std::filesystem::path& map_file, const std::filesystem::path& png,
+                   int width = 960, int height = 540);
+
+}  // namespace devo
