@@ -34,8 +34,9 @@ void RegisterDemo(CLI::App& app) {
       "the error report against the exact ground truth");
   cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--model", a->model, "Model folder (default: models/devnet_r18_k24_96x320)");
-  cmd->add_option("--sequences", a->sequences,
-                  "Where the demo sequence is made and kept (default: sequences/ of the source tree)");
+  cmd->add_option(
+      "--sequences", a->sequences,
+      "Where the demo sequence is made and kept (default: sequences/ of the source tree)");
   cmd->add_option("--frames", a->frames, "Frames of the demo sequence")->capture_default_str();
   cmd->add_option("--seed", a->seed,
                   "Seed of the demo sequence (101: never used for training the demo model)")
@@ -77,8 +78,8 @@ void RegisterDemo(CLI::App& app) {
         "  outputs in %s: trajectory.txt (KITTI), trajectory_tum.txt, eval.txt, plots/,\n"
         "  map.bt / map.ot (octovis), cloud.pcd / cloud.ply (pcl_viewer, CloudCompare), "
         "summary.json\n",
-        r.frames, r.fps, r.seconds, r.ate_refined_m, r.ate_raw_m, r.rpe_t_refined_m,
-        r.rpe_t_raw_m, r.rpe_r_refined_deg, r.rpe_r_raw_deg, a->out.c_str());
+        r.frames, r.fps, r.seconds, r.ate_refined_m, r.ate_raw_m, r.rpe_t_refined_m, r.rpe_t_raw_m,
+        r.rpe_r_refined_deg, r.rpe_r_raw_deg, a->out.c_str());
   });
 }
 

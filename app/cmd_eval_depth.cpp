@@ -34,7 +34,8 @@ std::vector<EvalItem> RawItems(const fs::path& root, const std::string& split) {
     for (const auto& date : fs::directory_iterator(root)) {
       if (!date.is_directory()) continue;
       for (const auto& drive : fs::directory_iterator(date.path())) {
-        if (!drive.is_directory() || drive.path().filename().string().find("_sync") == std::string::npos)
+        if (!drive.is_directory() ||
+            drive.path().filename().string().find("_sync") == std::string::npos)
           continue;
         const std::string folder =
             (date.path().filename() / drive.path().filename()).generic_string();
@@ -116,7 +117,8 @@ void RegisterEvalDepth(CLI::App& app) {
   cmd->add_option("--split", a->split,
                   "KITTI raw split file (default: every frame with a projected depth PNG)");
   cmd->add_option("--seqs", a->seqs, "Synthetic sequences (default: all)")->delimiter(',');
-  cmd->add_option("--every", a->every, "Evaluate every N-th synthetic frame")->capture_default_str();
+  cmd->add_option("--every", a->every, "Evaluate every N-th synthetic frame")
+      ->capture_default_str();
   cmd->add_option("--max-depth", a->eval.max_depth_m, "Depth cap (m)")->capture_default_str();
   cmd->add_flag("--no-median-scaling", a->no_median, "The model is metric: no per-image scaling");
   cmd->add_flag("--no-crop", a->no_crop, "Evaluate the whole image (no Garg crop)");

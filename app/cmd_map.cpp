@@ -67,7 +67,8 @@ void Refuse(const fs::path& run, const fs::path& out, const fs::path& config_pat
     const fs::path dir = run / "keyframes";
     k.bgr = ReadColourImage(dir / (name + ".png"));
     k.depth_m = ReadDepthPng(dir / (name + "_depth.png"));
-    if (fs::exists(dir / (name + "_sigma.png"))) k.uncertainty_m = ReadDepthPng(dir / (name + "_sigma.png"));
+    if (fs::exists(dir / (name + "_sigma.png")))
+      k.uncertainty_m = ReadDepthPng(dir / (name + "_sigma.png"));
     if (k.depth_m.cols != cam.width || k.depth_m.rows != cam.height) {
       throw IoError(dir / (name + "_depth.png"), 0, "size differs from keyframes.txt's camera");
     }
@@ -91,8 +92,9 @@ void RegisterMap(CLI::App& app) {
   auto config = std::make_shared<fs::path>();
   auto render = std::make_shared<fs::path>();
   CLI::App* cmd = app.add_subcommand(
-      "map", "Fuse a finished run's keyframes into a map (.bt/.ot/.pcd/.ply), or convert a map "
-             "file (an octree's occupied voxel centres become a cloud)");
+      "map",
+      "Fuse a finished run's keyframes into a map (.bt/.ot/.pcd/.ply), or convert a map "
+      "file (an octree's occupied voxel centres become a cloud)");
   cmd->add_option("--in", *in, "A run folder (devo run --out) or a map file")->required();
   cmd->add_option("--out", *out, "Output map file: .bt, .ot, .pcd or .ply")->required();
   cmd->add_option("--config", *config, "Run config whose map.* keys to use (default: the run's)");

@@ -11,8 +11,9 @@ namespace fs = std::filesystem;
 void RegisterRun(CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "run", "Visual odometry on a sequence: DevNet depth and pose, Ceres sliding-window "
-             "refinement, OctoMap/point-cloud map, KITTI trajectory and error report");
+      "run",
+      "Visual odometry on a sequence: DevNet depth and pose, Ceres sliding-window "
+      "refinement, OctoMap/point-cloud map, KITTI trajectory and error report");
   cmd->add_option("--sequence", a->sequence,
                   "Sequence folder (KITTI odometry layout), or a dataset root with --seq")
       ->required();
@@ -28,10 +29,11 @@ void RegisterRun(CLI::App& app) {
     std::printf("run: %zu frames in %.1f s (%.2f frames/s); outputs in %s\n", r.frames, r.seconds,
                 r.fps, a->out.c_str());
     if (r.evaluated) {
-      std::printf("ATE (sim3) %.3f m refined vs %.3f m raw chain; RPE(1) %.4f m / %.4f deg "
-                  "refined vs %.4f m / %.4f deg raw\n",
-                  r.ate_refined_m, r.ate_raw_m, r.rpe_t_refined_m, r.rpe_r_refined_deg,
-                  r.rpe_t_raw_m, r.rpe_r_raw_deg);
+      std::printf(
+          "ATE (sim3) %.3f m refined vs %.3f m raw chain; RPE(1) %.4f m / %.4f deg "
+          "refined vs %.4f m / %.4f deg raw\n",
+          r.ate_refined_m, r.ate_raw_m, r.rpe_t_refined_m, r.rpe_r_refined_deg, r.rpe_t_raw_m,
+          r.rpe_r_raw_deg);
     }
   });
 }

@@ -24,8 +24,9 @@ void RegisterTrain(CLI::App& app) {
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
       "train", "Self-supervised DevNet training (paper losses) with checkpoints and --resume");
-  cmd->add_option("--data", a->data, "Dataset root (KITTI odometry layout, as devo synth writes, "
-                                     "or KITTI raw)")
+  cmd->add_option("--data", a->data,
+                  "Dataset root (KITTI odometry layout, as devo synth writes, "
+                  "or KITTI raw)")
       ->required();
   cmd->add_option("--split", a->split,
                   "A Monodepth2/Eigen split file (KITTI raw), or 'odometry' for a KITTI odometry "
@@ -52,10 +53,11 @@ void RegisterTrain(CLI::App& app) {
     if (!a->seqs.empty()) config.data.sequences = a->seqs;
     if (a->steps >= 0) config.optim.max_steps = a->steps;
     const train::TrainSummary s = train::RunTraining(config, a->out, a->resume);
-    std::printf("trained %lld steps (%lld skipped as non-finite) in %.1f s, %.2f samples/s; "
-                "final loss %.4f\nmodel: %s\n",
-                static_cast<long long>(s.steps), static_cast<long long>(s.bad_steps), s.seconds,
-                s.samples_per_s, s.final_loss, s.model_dir.string().c_str());
+    std::printf(
+        "trained %lld steps (%lld skipped as non-finite) in %.1f s, %.2f samples/s; "
+        "final loss %.4f\nmodel: %s\n",
+        static_cast<long long>(s.steps), static_cast<long long>(s.bad_steps), s.seconds,
+        s.samples_per_s, s.final_loss, s.model_dir.string().c_str());
   });
 }
 

@@ -97,7 +97,8 @@ RunResult RunPipeline(const RunArgs& args) {
   if (!gt_path.empty()) gt = ReadTrajectory(gt_path);
   const fs::path depth_dir = seq.sequence_dir() / "depth_2";
   if (config.oracle_depth && !fs::is_directory(depth_dir)) {
-    throw IoError(depth_dir, 0, "oracle_depth needs the ground-truth depth of a synthetic sequence");
+    throw IoError(depth_dir, 0,
+                  "oracle_depth needs the ground-truth depth of a synthetic sequence");
   }
   const size_t total =
       args.max_frames > 0 ? std::min(seq.size(), static_cast<size_t>(args.max_frames)) : seq.size();
@@ -106,8 +107,9 @@ RunResult RunPipeline(const RunArgs& args) {
   const fs::path out = args.out;
   const fs::path state_path = out / "state.json";
   if (!args.resume && fs::exists(state_path)) {
-    throw ConfigError(out, 0, "holds a run already: pass --resume to continue it, or choose "
-                              "another --out");
+    throw ConfigError(out, 0,
+                      "holds a run already: pass --resume to continue it, or choose "
+                      "another --out");
   }
   fs::create_directories(out);
   ConfigWriter writer;
@@ -118,7 +120,8 @@ RunResult RunPipeline(const RunArgs& args) {
     FrameInput in;
     in.index = i;
     in.bgr = seq.LoadImage(i);
-    if (config.oracle_depth) in.oracle_depth_m = ReadDepthPng(depth_dir / fmt::format("{:06d}.png", i));
+    if (config.oracle_depth)
+      in.oracle_depth_m = ReadDepthPng(depth_dir / fmt::format("{:06d}.png", i));
     return in;
   };
 
@@ -144,7 +147,8 @@ RunResult RunPipeline(const RunArgs& args) {
         fk.frame = f;
         Pose p = Pose::Identity();
         for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 4; ++c) p(r, c) = k.at("pose").at(static_cast<size_t>(r * 4 + c)).get<double>();
+          for (int c = 0; c < 4; ++c)
+            p(r, c) = k.at("pose").at(static_cast<size_t>(r * 4 + c)).get<double>();
         fk.world_from_cam = p;
         fk.bgr = ReadColourImage(keyframe_dir / (KeyframeName(f) + ".png"));
         fk.depth_m = ReadDepthPng(keyframe_dir / (KeyframeName(f) + "_depth.png"));
@@ -163,7 +167,8 @@ RunResult RunPipeline(const RunArgs& args) {
     for (const auto& k : j.at("final_keyframes")) {
       Pose p = Pose::Identity();
       for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) p(r, c) = k.at("pose").at(static_cast<size_t>(r * 4 + c)).get<double>();
+        for (int c = 0; c < 4; ++c)
+          p(r, c) = k.at("pose").at(static_cast<size_t>(r * 4 + c)).get<double>();
       finals.emplace_back(k.at("frame").get<size_t>(), p);
     }
   }
@@ -193,7 +198,8 @@ RunResult RunPipeline(const RunArgs& args) {
     for (size_t i = first; i < total; ++i) {
       odometry.Track(load(i));
       progress.Advance();
-      if ((i + 1) % static_cast<size_t>(config.checkpoint_every) == 0 && i + 1 < total) save_state();
+      if ((i + 1) % static_cast<size_t>(config.checkpoint_every) == 0 && i + 1 < total)
+        save_state();
     }
   }
   odometry.Finish();
@@ -226,13 +232,11 @@ RunResult RunPipeline(const RunArgs& args) {
   }
   json map_json = nullptr;
   if (map) {
-    const MapStats stats = map->Save(out / "map.bt", out / "map.ot", out / "cloud.pcd", out / "cloud.ply");
-    map_json = {{"occupied_voxels", stats.occupied_voxels},
-                {"nodes", stats.nodes},
-                {"points_inserted", stats.points_inserted},
-                {"cloud_points", stats.cloud_points},
-                {"resolution_m", stats.resolution_m},
-                {"memory_bytes", stats.memory_bytes}};
+    const MapStats stats =
+        map->Save(out / "map.bt", out / "map.ot", out / "cloud.pcd", out / "cloud.ply");
+    map_json = {{"occupied_voxels", stats.occupied_voxels}, {"nodes", stats.nodes},
+                {"points_inserted", stats.points_inserted}, {"cloud_points", stats.cloud_points},
+                {"resolution_m", stats.resolution_m},       {"memory_bytes", stats.memory_bytes}};
   }
 
   if (!gt_path.empty()) {
@@ -295,11 +299,11 @@ RunResult RunPipeline(const RunArgs& args) {
                {"sequence", seq.sequence_dir().string()},
                {"map", map_json}};
   if (result.evaluated) {
-    summary["eval"] = {{"ate_rmse_m", {{"refined", result.ate_refined_m}, {"raw", result.ate_raw_m}}},
-                       {"rpe_trans_rmse_m",
-                        {{"refined", result.rpe_t_refined_m}, {"raw", result.rpe_t_raw_m}}},
-                       {"rpe_rot_rmse_deg",
-                        {{"refined", result.rpe_r_refined_deg}, {"raw", result.rpe_r_raw_deg}}}};
+    summary["eval"] = {
+        {"ate_rmse_m", {{"refined", result.ate_refined_m}, {"raw", result.ate_raw_m}}},
+        {"rpe_trans_rmse_m", {{"refined", result.rpe_t_refined_m}, {"raw", result.rpe_t_raw_m}}},
+        {"rpe_rot_rmse_deg",
+         {{"refined", result.rpe_r_refined_deg}, {"raw", result.rpe_r_raw_deg}}}};
   }
   WriteFileAtomically(out / "summary.json", summary.dump(2) + "\n");
   save_state();

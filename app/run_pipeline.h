@@ -23,8 +23,8 @@ struct RunResult {
   size_t frames = 0;
   double seconds = 0, fps = 0;
   bool evaluated = false;
-  double ate_refined_m = 0, ate_raw_m = 0;       ///< sim3-aligned ATE RMSE
-  double rpe_t_refined_m = 0, rpe_t_raw_m = 0;   ///< RPE(1) translation RMSE
+  double ate_refined_m = 0, ate_raw_m = 0;      ///< sim3-aligned ATE RMSE
+  double rpe_t_refined_m = 0, rpe_t_raw_m = 0;  ///< RPE(1) translation RMSE
   double rpe_r_refined_deg = 0, rpe_r_raw_deg = 0;
 };
 

@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
                       torch::kFloat32)
             .view({1, 3, 3})
             .repeat({batch, 1, 1});
-  devo::train::TrainLossOptions o;
+  devo::TrainLossOptions o;
   std::vector<double> ms;
   for (int s = 0; s < steps + 1; ++s) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -56,13 +56,15 @@ int main(int argc, char** argv) {
     adam.zero_grad();
     terms.total.backward();
     adam.step();
-    const double t = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const double t =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (s > 0) ms.push_back(t);  // the first step warms up allocator and oneDNN caches
   }
   std::sort(ms.begin(), ms.end());
   const double median = ms[ms.size() / 2];
-  std::printf("{\"impl\": \"devo (LibTorch C++)\", \"height\": %d, \"width\": %d, \"batch\": %d, "
-              "\"threads\": %d, \"step_ms\": %.1f, \"samples_per_s\": %.3f}\n",
-              height, width, batch, threads, median, batch * 1000.0 / median);
+  std::printf(
+      "{\"impl\": \"devo (LibTorch C++)\", \"height\": %d, \"width\": %d, \"batch\": %d, "
+      "\"threads\": %d, \"step_ms\": %.1f, \"samples_per_s\": %.3f}\n",
+      height, width, batch, threads, median, batch * 1000.0 / median);
   return 0;
 }

@@ -2,11 +2,11 @@
 
 #include <octomap/ColorOcTree.h>
 #include <octomap/OcTree.h>
-#include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/common/common.h>
+#include <pcl/conversions.h>
+#include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/pcd_io.h>
-#include <pcl/conversions.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>

@@ -16,14 +16,15 @@
 namespace devo {
 namespace {
 
-void Flatten(const YAML::Node& node, const std::string& prefix,
-             const std::filesystem::path& name, std::vector<std::string>* order,
+void Flatten(const YAML::Node& node, const std::string& prefix, const std::filesystem::path& name,
+             std::vector<std::string>* order,
              std::map<std::string, std::vector<std::string>>* values,
              std::map<std::string, std::pair<bool, int>>* info) {
   const int line = node.Mark().line + 1;
   if (node.IsMap()) {
     for (const auto& kv : node) {
-      if (!kv.first.IsScalar()) throw ConfigError(name, kv.first.Mark().line + 1, "keys must be plain words");
+      if (!kv.first.IsScalar())
+        throw ConfigError(name, kv.first.Mark().line + 1, "keys must be plain words");
       const std::string key = kv.first.Scalar();
       if (key.empty() || key.find('.') != std::string::npos) {
         throw ConfigError(name, kv.first.Mark().line + 1,
@@ -31,7 +32,8 @@ void Flatten(const YAML::Node& node, const std::string& prefix,
       }
       const std::string full = prefix.empty() ? key : prefix + "." + key;
       if (values->count(full) != 0 || info->count(full) != 0) {
-        throw ConfigError(name, kv.first.Mark().line + 1, fmt::format("key '{}' given twice", full));
+        throw ConfigError(name, kv.first.Mark().line + 1,
+                          fmt::format("key '{}' given twice", full));
       }
       if (kv.second.IsMap()) {
         (*info)[full] = {false, -1};  // a section: remembered only to catch duplicates

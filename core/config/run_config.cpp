@@ -49,7 +49,8 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   if (o.max_iterations < 1) r.Fail("refine.max_iterations", "must be at least 1");
   if (o.threads < 1) r.Fail("refine.threads", "must be at least 1");
   if (o.cell_px < 4) r.Fail("refine.cell_px", "must be at least 4");
-  if (o.pyramid_levels < 1 || o.pyramid_levels > 4) r.Fail("refine.pyramid_levels", "must be 1 to 4");
+  if (o.pyramid_levels < 1 || o.pyramid_levels > 4)
+    r.Fail("refine.pyramid_levels", "must be 1 to 4");
   if (o.huber <= 0) r.Fail("refine.huber", "must be positive");
   if (o.prior_rotation_deg <= 0) r.Fail("refine.prior_rotation_deg", "must be positive");
   if (o.prior_translation_m <= 0) r.Fail("refine.prior_translation_m", "must be positive");

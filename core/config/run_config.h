@@ -13,9 +13,9 @@ class ConfigReader;
 class ConfigWriter;
 
 struct KeyframeOptions {
-  int max_gap = 2;                ///< a keyframe at least every this many frames
-  double min_translation_m = 1.0; ///< or when the camera moved this far since the last one
-  double min_rotation_deg = 3.0;  ///< or turned this much
+  int max_gap = 2;                 ///< a keyframe at least every this many frames
+  double min_translation_m = 1.0;  ///< or when the camera moved this far since the last one
+  double min_rotation_deg = 3.0;   ///< or turned this much
 };
 
 struct MapOptions {
@@ -23,23 +23,23 @@ struct MapOptions {
   double resolution_m = 0.25;
   double max_range_m = 30.0;
   double min_depth_m = 1.0;
-  int pixel_step = 4;                  ///< every n-th pixel in both directions
+  int pixel_step = 4;                     ///< every n-th pixel in both directions
   double max_relative_uncertainty = 0.3;  ///< skip pixels with sigma / depth above this
   double prob_hit = 0.7, prob_miss = 0.4;
   double clamp_min = 0.12, clamp_max = 0.97;
-  double cloud_voxel_m = 0.1;     ///< voxel grid of the exported point cloud
-  bool outlier_removal = true;    ///< PCL statistical outlier removal on the cloud
+  double cloud_voxel_m = 0.1;   ///< voxel grid of the exported point cloud
+  bool outlier_removal = true;  ///< PCL statistical outlier removal on the cloud
 };
 
 struct RunConfig {
-  int threads = 2;                ///< LibTorch threads
-  int work_width = 640;           ///< images are processed at most this wide (aspect kept)
+  int threads = 2;       ///< LibTorch threads
+  int work_width = 640;  ///< images are processed at most this wide (aspect kept)
   KeyframeOptions keyframe;
-  int window = 6;                 ///< keyframes in the sliding window
-  bool refine = true;             ///< false: the raw pose-network chain
+  int window = 6;      ///< keyframes in the sliding window
+  bool refine = true;  ///< false: the raw pose-network chain
   RefineOptions refine_options;
-  bool oracle_depth = false;      ///< ground-truth depth (synthetic depth_2/) instead of the network's
-  int checkpoint_every = 50;      ///< frames between saved states (for --resume)
+  bool oracle_depth = false;  ///< ground-truth depth (synthetic depth_2/) instead of the network's
+  int checkpoint_every = 50;  ///< frames between saved states (for --resume)
   MapOptions map;
 };
 

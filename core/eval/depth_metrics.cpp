@@ -105,7 +105,8 @@ DepthErrors PoolDepthErrors(const std::vector<DepthErrors>& per_image) {
   out.a2 /= n;
   out.a3 /= n;
   for (double s : scales) out.median_scale += s / n;
-  for (double s : scales) out.median_scale_std += (s - out.median_scale) * (s - out.median_scale) / n;
+  for (double s : scales)
+    out.median_scale_std += (s - out.median_scale) * (s - out.median_scale) / n;
   out.median_scale_std = std::sqrt(out.median_scale_std);
   return out;
 }

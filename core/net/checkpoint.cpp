@@ -4,8 +4,8 @@
 #include <fmt/ranges.h>
 
 #include <fstream>
-#include <sstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
@@ -187,7 +187,8 @@ ModelSpec ReadModelSpec(const fs::path& dir) {
     s.step = j.value("step", int64_t{0});
     s.storage = j.value("storage", std::string("float32"));
     if (s.storage != "float32" && s.storage != "float16") {
-      throw IoError(path, 0, fmt::format("storage must be float32 or float16, got '{}'", s.storage));
+      throw IoError(path, 0,
+                    fmt::format("storage must be float32 or float16, got '{}'", s.storage));
     }
     s.note = j.value("note", std::string());
   } catch (const json::exception& e) {

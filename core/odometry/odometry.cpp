@@ -38,7 +38,8 @@ Odometry::Odometry(const RunConfig& config, const DepthPoseModel* model,
                    const PinholeCamera& camera, std::unique_ptr<WindowRefiner> refiner)
     : config_(config), model_(model), camera_(camera), refiner_(std::move(refiner)) {
   const int w = std::min(config.work_width, camera.width);
-  const int h = static_cast<int>(std::lround(camera.height * static_cast<double>(w) / camera.width));
+  const int h =
+      static_cast<int>(std::lround(camera.height * static_cast<double>(w) / camera.width));
   work_camera_ = camera.Resized(w, h);
   DEVO_CHECK(model_ != nullptr, "the odometry needs a model");
 }
@@ -58,8 +59,9 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
   grey.convertTo(e->data.grey, CV_32F);
   if (config_.oracle_depth) {
     if (in.oracle_depth_m.empty()) {
-      throw IoError(fmt::format("frame {}", in.index), 0,
-                    "oracle depth asked for, but the sequence has no ground-truth depth (depth_2/)");
+      throw IoError(
+          fmt::format("frame {}", in.index), 0,
+          "oracle depth asked for, but the sequence has no ground-truth depth (depth_2/)");
     }
     e->data.depth_m = ToWork(in.oracle_depth_m).clone();
     e->data.uncertainty_m = cv::Mat();
@@ -145,10 +147,11 @@ void Odometry::RefineWindow() {
                                       problem.frames[i].b};
     }
   }
-  log::Debug(fmt::format("window ending at frame {}: {} points, cost {:.4g} -> {:.4g}, {} "
-                         "iterations{}",
-                         window_.back().frame, s.points, s.initial_cost, s.final_cost,
-                         s.iterations, s.usable ? "" : " (not used: " + s.message + ")"));
+  log::Debug(
+      fmt::format("window ending at frame {}: {} points, cost {:.4g} -> {:.4g}, {} "
+                  "iterations{}",
+                  window_.back().frame, s.points, s.initial_cost, s.final_cost, s.iterations,
+                  s.usable ? "" : " (not used: " + s.message + ")"));
   summaries_.push_back(s);
   times_.refine_ms += MsSince(t0);
   ++times_.refine_calls;
@@ -216,9 +219,9 @@ std::string Odometry::SaveState() const {
   j["window"] = win;
   j["prev_a"] = prev_a_;
   j["prev_b"] = prev_b_;
-  j["times"] = {{"depth_ms", times_.depth_ms},     {"pose_ms", times_.pose_ms},
-                {"refine_ms", times_.refine_ms},   {"map_ms", times_.map_ms},
-                {"depth_calls", times_.depth_calls}, {"pose_calls", times_.pose_calls},
+  j["times"] = {{"depth_ms", times_.depth_ms},         {"pose_ms", times_.pose_ms},
+                {"refine_ms", times_.refine_ms},       {"map_ms", times_.map_ms},
+                {"depth_calls", times_.depth_calls},   {"pose_calls", times_.pose_calls},
                 {"refine_calls", times_.refine_calls}, {"map_calls", times_.map_calls}};
   json sums = json::array();
   for (const auto& s : summaries_) {
@@ -252,14 +255,11 @@ void Odometry::RestoreState(const std::string& text,
                                                k.at("b").get<double>()};
   }
   window_.clear();
-  const StageTimes saved_times{j.at("times").at("depth_ms").get<double>(),
-                               j.at("times").at("pose_ms").get<double>(),
-                               j.at("times").at("refine_ms").get<double>(),
-                               j.at("times").at("map_ms").get<double>(),
-                               j.at("times").at("depth_calls").get<int>(),
-                               j.at("times").at("pose_calls").get<int>(),
-                               j.at("times").at("refine_calls").get<int>(),
-                               j.at("times").at("map_calls").get<int>()};
+  const StageTimes saved_times{
+      j.at("times").at("depth_ms").get<double>(),  j.at("times").at("pose_ms").get<double>(),
+      j.at("times").at("refine_ms").get<double>(), j.at("times").at("map_ms").get<double>(),
+      j.at("times").at("depth_calls").get<int>(),  j.at("times").at("pose_calls").get<int>(),
+      j.at("times").at("refine_calls").get<int>(), j.at("times").at("map_calls").get<int>()};
   for (const auto& w : j.at("window")) {
     WindowEntry e;
     e.frame = w.at("frame").get<size_t>();

@@ -74,7 +74,7 @@ class Odometry {
 
  private:
   struct FrameRecord {
-    size_t anchor = 0;                 ///< frame index of the keyframe it hangs on
+    size_t anchor = 0;  ///< frame index of the keyframe it hangs on
     Pose anchor_from_frame = Pose::Identity();
     Pose raw_world_from_cam = Pose::Identity();
   };

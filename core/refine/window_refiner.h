@@ -29,14 +29,14 @@ namespace devo {
 struct RefineOptions {
   int max_iterations = 10;
   int threads = 1;
-  bool optimize_depth = false;     ///< inverse depths of the selected points as variables
-  int cell_px = 24;                ///< one point per cell x cell block (highest gradient)
-  int pyramid_levels = 2;          ///< coarse-to-fine levels (each halves the images)
-  double gradient_threshold = 8;   ///< minimum gradient magnitude (grey levels per pixel)
-  double huber = 9;                ///< Huber threshold of photometric residuals (grey levels)
-  double depth_weight = 50;        ///< w_d of the relative depth residual
-  double depth_prior_weight = 1;   ///< multiplies (rho - rho_0) / sigma_rho
-  double prior_rotation_deg = 0.5; ///< sigma of the relative-pose prior (rotation)
+  bool optimize_depth = false;      ///< inverse depths of the selected points as variables
+  int cell_px = 24;                 ///< one point per cell x cell block (highest gradient)
+  int pyramid_levels = 2;           ///< coarse-to-fine levels (each halves the images)
+  double gradient_threshold = 8;    ///< minimum gradient magnitude (grey levels per pixel)
+  double huber = 9;                 ///< Huber threshold of photometric residuals (grey levels)
+  double depth_weight = 50;         ///< w_d of the relative depth residual
+  double depth_prior_weight = 1;    ///< multiplies (rho - rho_0) / sigma_rho
+  double prior_rotation_deg = 0.5;  ///< sigma of the relative-pose prior (rotation)
   double prior_translation_m = 0.1;
   double occlusion_threshold = 0.15;  ///< skip a (point, target) pair whose depths disagree more
   double max_depth_m = 80;            ///< points farther than this are not used
@@ -55,7 +55,7 @@ struct RefineFrame {
 };
 
 struct RefineProblem {
-  PinholeCamera camera;  ///< intrinsics at the images' size
+  PinholeCamera camera;             ///< intrinsics at the images' size
   std::vector<RefineFrame> frames;  ///< oldest first; frames[0] is the gauge
 };
 

@@ -42,8 +42,8 @@ cv::Mat ToRgbFloat(const cv::Mat& bgr, int width, int height) {
 }
 
 void CopyInto(const cv::Mat& rgb, const torch::Tensor& dst) {
-  const torch::Tensor hwc =
-      torch::from_blob(const_cast<float*>(rgb.ptr<float>()), {rgb.rows, rgb.cols, 3}, torch::kFloat32);
+  const torch::Tensor hwc = torch::from_blob(const_cast<float*>(rgb.ptr<float>()),
+                                             {rgb.rows, rgb.cols, 3}, torch::kFloat32);
   dst.copy_(hwc.permute({2, 0, 1}));
 }
 
@@ -169,8 +169,8 @@ void BatchLoader::Launch() {
   const std::vector<size_t> indices = IndicesOf(step);
   const int64_t epoch = step / steps_per_epoch_;
   pending_.push_back(std::async(std::launch::async, [this, indices, epoch] {
-    return MakeBatch(dataset_, indices, config_.model.height, config_.model.width,
-                     config_.augment, config_.optim.seed, epoch);
+    return MakeBatch(dataset_, indices, config_.model.height, config_.model.width, config_.augment,
+                     config_.optim.seed, epoch);
   }));
 }
 

@@ -38,10 +38,10 @@ PairMotion PredictPairMotion(net::DevNet& model, const torch::Tensor& colour_aug
 }
 
 torch::Tensor RenderFromSourceVolume(const torch::Tensor& sigma_s, const torch::Tensor& plane_depth,
-                                     const torch::Tensor& k, const torch::Tensor& source_from_target,
+                                     const torch::Tensor& k,
+                                     const torch::Tensor& source_from_target,
                                      const net::RenderOptions& render, torch::Tensor* valid_out) {
-  const int64_t b = sigma_s.size(0), kp = sigma_s.size(1), h = sigma_s.size(2),
-                w = sigma_s.size(3);
+  const int64_t b = sigma_s.size(0), kp = sigma_s.size(1), h = sigma_s.size(2), w = sigma_s.size(3);
   const auto opts = sigma_s.options();
   // Target rays' plane points: X = z_k K^-1 (u, v, 1), [B, 3, K*h*w].
   const torch::Tensor u = torch::arange(w, opts).view({1, 1, w}).expand({1, h, w});
@@ -74,13 +74,12 @@ torch::Tensor RenderFromSourceVolume(const torch::Tensor& sigma_s, const torch::
   const torch::Tensor behind = zs <= 1e-3;
   const torch::Tensor gxm = torch::where(behind, torch::full_like(gx, 3.0), gx);
   const torch::Tensor grid = torch::stack({gxm, gy, gz}, -1).view({b, kp, h, w, 3});
-  const torch::Tensor sampled =
-      F::grid_sample(sigma_s.unsqueeze(1), grid,
-                     F::GridSampleFuncOptions()
-                         .mode(torch::kBilinear)
-                         .padding_mode(torch::kZeros)
-                         .align_corners(true))
-          .squeeze(1);  // [B, K, h, w]
+  const torch::Tensor sampled = F::grid_sample(sigma_s.unsqueeze(1), grid,
+                                               F::GridSampleFuncOptions()
+                                                   .mode(torch::kBilinear)
+                                                   .padding_mode(torch::kZeros)
+                                                   .align_corners(true))
+                                    .squeeze(1);  // [B, K, h, w]
   // |K^-1 (u, v, 1)| per pixel for this batch's intrinsics.
   const torch::Tensor ray_factor = rays.norm(2, 1).view({b, 1, h, w});
   const net::RenderOutput out = net::RenderDepth(sampled, plane_depth, ray_factor, render);
@@ -202,13 +201,15 @@ LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes&
       torch::Tensor ld_sum = torch::zeros({}, target.options());
       for (int j = 0; j < 2; ++j) {
         torch::Tensor valid;
-        const torch::Tensor z_st = RenderFromSourceVolume(
-            source_depth[j].sigma[static_cast<size_t>(s)], planes.depth, ks, source_from_target[j].detach(),
-            model->config().render, &valid);
+        const torch::Tensor z_st =
+            RenderFromSourceVolume(source_depth[j].sigma[static_cast<size_t>(s)], planes.depth, ks,
+                                   source_from_target[j].detach(), model->config().render, &valid);
         torch::Tensor m = valid;
         if (o.occlusion_mask) {
-          const Projection ps = ProjectIntoSource(depth_s.detach(), ks, source_from_target[j].detach());
-          const torch::Tensor zs = SampleNearest(source_depth[j].render[static_cast<size_t>(s)].depth, ps.grid);
+          const Projection ps =
+              ProjectIntoSource(depth_s.detach(), ks, source_from_target[j].detach());
+          const torch::Tensor zs =
+              SampleNearest(source_depth[j].render[static_cast<size_t>(s)].depth, ps.grid);
           m = m * OcclusionMask(ps.depth, zs, o.gamma) * ps.valid;
         }
         const torch::Tensor err = (z_st - depth_s).abs() / (z_st + depth_s + 1e-7);
@@ -221,9 +222,9 @@ LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes&
     total = total + scale_loss / static_cast<double>(o.scales);
   }
   if (o.brightness) {
-    const torch::Tensor lr =
-        (BrightnessRegulariser(motion.a_prev, motion.b_prev) +
-         BrightnessRegulariser(motion.a_next, motion.b_next)) / 2;
+    const torch::Tensor lr = (BrightnessRegulariser(motion.a_prev, motion.b_prev) +
+                              BrightnessRegulariser(motion.a_next, motion.b_next)) /
+                             2;
     terms.brightness = lr.item<double>();
     total = total + o.eta * lr;
   }

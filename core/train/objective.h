@@ -24,8 +24,8 @@ namespace devo::train {
 struct LossTerms {
   torch::Tensor total;  ///< scalar, differentiable
   double photometric = 0, smoothness = 0, depth_consistency = 0, brightness = 0;
-  double automask_kept = 0;    ///< fraction of pixels where a reprojection beat the identity
-  double occlusion_kept = 0;   ///< fraction of (pixel, source) pairs M_o keeps, scale 0
+  double automask_kept = 0;   ///< fraction of pixels where a reprojection beat the identity
+  double occlusion_kept = 0;  ///< fraction of (pixel, source) pairs M_o keeps, scale 0
 };
 
 /// The relative pose of each source: [B, 4, 4] source_from_target for prev and next, and the

@@ -126,8 +126,9 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
   const auto dataset = OpenTriplets(config.data);
   fs::create_directories(out);
   if (!resume && fs::exists(out / "checkpoints" / "latest")) {
-    throw ConfigError(out, 0, "holds a training already: pass --resume to continue it, or "
-                              "choose another --out");
+    throw ConfigError(out, 0,
+                      "holds a training already: pass --resume to continue it, or "
+                      "choose another --out");
   }
   ConfigWriter writer;
   WriteTrainConfig(config, &writer);
@@ -256,12 +257,11 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
   }
   if (progress) progress->Finish();
   summary.steps = step;
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  summary.samples_per_s = summary.seconds > 0 ? static_cast<double>((step - first) *
-                                                                    config.optim.batch_size) /
-                                                    summary.seconds
-                                              : 0.0;
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.samples_per_s =
+      summary.seconds > 0
+          ? static_cast<double>((step - first) * config.optim.batch_size) / summary.seconds
+          : 0.0;
   for (double v : recent) summary.final_loss += v / static_cast<double>(recent.size());
   summary.model_dir = out / "model";
   ModelSpec final_spec = spec;
@@ -269,17 +269,16 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
   final_spec.storage = config.final_storage;
   model->eval();
   net::SaveModel(summary.model_dir, model, final_spec);
-  WriteFileAtomically(out / "summary.json",
-                      json{{"steps", summary.steps},
-                           {"bad_steps", summary.bad_steps},
-                           {"resumed_from", summary.resumed_from},
-                           {"seconds", summary.seconds},
-                           {"samples_per_s", summary.samples_per_s},
-                           {"final_loss", summary.final_loss},
-                           {"dataset", dataset->Describe()},
-                           {"model", summary.model_dir.string()}}
-                              .dump(2) +
-                          "\n");
+  WriteFileAtomically(out / "summary.json", json{{"steps", summary.steps},
+                                                 {"bad_steps", summary.bad_steps},
+                                                 {"resumed_from", summary.resumed_from},
+                                                 {"seconds", summary.seconds},
+                                                 {"samples_per_s", summary.samples_per_s},
+                                                 {"final_loss", summary.final_loss},
+                                                 {"dataset", dataset->Describe()},
+                                                 {"model", summary.model_dir.string()}}
+                                                    .dump(2) +
+                                                "\n");
   return summary;
 }
 

@@ -21,12 +21,12 @@
 namespace devo::train {
 
 struct TrainSummary {
-  int64_t steps = 0;          ///< steps done in total (including those before a resume)
-  int64_t bad_steps = 0;      ///< non-finite steps skipped
-  int64_t resumed_from = 0;   ///< step the run continued from (0: fresh)
-  double seconds = 0;         ///< wall time of this invocation
-  double samples_per_s = 0;   ///< of this invocation
-  double final_loss = 0;      ///< mean total loss over the last logged steps
+  int64_t steps = 0;         ///< steps done in total (including those before a resume)
+  int64_t bad_steps = 0;     ///< non-finite steps skipped
+  int64_t resumed_from = 0;  ///< step the run continued from (0: fresh)
+  double seconds = 0;        ///< wall time of this invocation
+  double samples_per_s = 0;  ///< of this invocation
+  double final_loss = 0;     ///< mean total loss over the last logged steps
   std::filesystem::path model_dir;
 };
 

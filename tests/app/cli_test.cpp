@@ -163,9 +163,9 @@ TEST(Cli, DemoRunsTheWholePipeline) {
                         (dir / "demo").string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("ATE (sim3)"), std::string::npos) << r.output;
-  for (const char* f : {"trajectory.txt", "trajectory_tum.txt", "raw_trajectory.txt", "eval.json",
-                        "config.yaml", "map.bt", "map.ot", "cloud.pcd", "cloud.ply",
-                        "keyframes/keyframes.txt"}) {
+  for (const char* f :
+       {"trajectory.txt", "trajectory_tum.txt", "raw_trajectory.txt", "eval.json", "config.yaml",
+        "map.bt", "map.ot", "cloud.pcd", "cloud.ply", "keyframes/keyframes.txt"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / "demo" / f)) << f;
   }
   std::ifstream in(dir / "demo" / "summary.json");

@@ -1,8 +1,8 @@
 // Crash safety: `devo run` and `devo train` killed with SIGKILL mid-way leave every output
 // either absent or complete, and --resume then finishes with exactly the result of an
 // uninterrupted run.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -147,11 +147,17 @@ TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
       << "model:\n  height: 64\n  width: 96\n  planes: 8\n  min_depth_m: 1.0\n"
          "  softplus_density: true\noptim:\n  batch_size: 2\n  max_steps: 6\n"
          "  checkpoint_every: 2\n  prefetch: 1\n";
-  const std::string common = "train --data " + (dir / "data").string() + " --split odometry --config " +
-                             (dir / "train.yaml").string();
+  const std::string common = "train --data " + (dir / "data").string() +
+                             " --split odometry --config " + (dir / "train.yaml").string();
   ASSERT_EQ(Devo(common + " --out " + (dir / "whole").string()), 0);
-  std::vector<std::string> args{"train", "--data", (dir / "data").string(), "--split", "odometry",
-                                "--config", (dir / "train.yaml").string(), "--out",
+  std::vector<std::string> args{"train",
+                                "--data",
+                                (dir / "data").string(),
+                                "--split",
+                                "odometry",
+                                "--config",
+                                (dir / "train.yaml").string(),
+                                "--out",
                                 (dir / "killed").string()};
   ASSERT_TRUE(KillWhen(args, dir / "killed" / "checkpoints" / "latest", 0.2));
   ExpectNoHalfFiles(dir / "killed");
@@ -166,7 +172,8 @@ TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
     std::vector<double> out;
     std::istringstream in(Slurp(log));
     std::string line;
-    while (std::getline(in, line)) out.push_back(nlohmann::json::parse(line).at("loss").get<double>());
+    while (std::getline(in, line))
+      out.push_back(nlohmann::json::parse(line).at("loss").get<double>());
     return out;
   };
   EXPECT_EQ(losses(dir / "killed" / "train_log.jsonl"), losses(dir / "whole" / "train_log.jsonl"));

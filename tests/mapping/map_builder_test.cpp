@@ -16,7 +16,8 @@ namespace devo {
 namespace {
 
 VoxelKey KeyOf(const Eigen::Vector3d& p, double res) {
-  return {static_cast<int64_t>(std::floor(p.x() / res)), static_cast<int64_t>(std::floor(p.y() / res)),
+  return {static_cast<int64_t>(std::floor(p.x() / res)),
+          static_cast<int64_t>(std::floor(p.y() / res)),
           static_cast<int64_t>(std::floor(p.z() / res))};
 }
 
@@ -78,7 +79,8 @@ TEST_F(MapFixture, OccupiedVoxelsMatchTheTrueSurfaces) {
         if (ray.depth_m <= s.min_depth_m || ray.depth_m > s.max_range_m) continue;
         const Eigen::Vector3d pc((u - cam.cx) / cam.fx * ray.depth_m,
                                  (v - cam.cy) / cam.fy * ray.depth_m, ray.depth_m);
-        truth.insert(KeyOf(T.topLeftCorner<3, 3>() * pc + T.topRightCorner<3, 1>(), s.resolution_m));
+        truth.insert(
+            KeyOf(T.topLeftCorner<3, 3>() * pc + T.topRightCorner<3, 1>(), s.resolution_m));
       }
     }
   }
@@ -90,9 +92,10 @@ TEST_F(MapFixture, OccupiedVoxelsMatchTheTrueSurfaces) {
   for (const auto& k : truth) found += NearAny(k, occupied) ? 1 : 0;
   const double precision = static_cast<double>(good) / occupied.size();
   const double recall = static_cast<double>(found) / truth.size();
-  std::printf("map vs analytic surfaces at 0.25 m (one-voxel tolerance): %zu occupied, %zu true, "
-              "precision %.3f, recall %.3f\n",
-              occupied.size(), truth.size(), precision, recall);
+  std::printf(
+      "map vs analytic surfaces at 0.25 m (one-voxel tolerance): %zu occupied, %zu true, "
+      "precision %.3f, recall %.3f\n",
+      occupied.size(), truth.size(), precision, recall);
   EXPECT_GE(precision, 0.9);
   EXPECT_GE(recall, 0.9);
 }

@@ -43,13 +43,14 @@ struct PhotometricCost {
       : target_(target), k_(k), u_(u), v_(v), host_(host_values) {}
 
   template <typename T>
-  bool operator()(const T* qh, const T* th, const T* qt, const T* tt, const T* ab_h,
-                  const T* ab_t, const T* rho, T* residual) const {
+  bool operator()(const T* qh, const T* th, const T* qt, const T* tt, const T* ab_h, const T* ab_t,
+                  const T* rho, T* residual) const {
     const T ratio = ceres::exp(ab_t[0] - ab_h[0]);
     for (size_t i = 0; i < kPattern.size(); ++i) {
       const double u = u_ + kPattern[i][0], v = v_ + kPattern[i][1];
       const Eigen::Matrix<T, 3, 1> ray(T((u - k_.cx) / k_.fx), T((v - k_.cy) / k_.fy), T(1.0));
-      const Eigen::Matrix<T, 3, 1> x = HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray / rho[0]));
+      const Eigen::Matrix<T, 3, 1> x =
+          HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray / rho[0]));
       const T z = x.z() < T(1e-3) ? T(1e-3) : x.z();
       const T pu = T(k_.fx) * x.x() / z + T(k_.cx);
       const T pv = T(k_.fy) * x.y() / z + T(k_.cy);
@@ -75,7 +76,8 @@ struct DepthConsistencyCost {
   bool operator()(const T* qh, const T* th, const T* qt, const T* tt, const T* rho,
                   T* residual) const {
     const Eigen::Matrix<T, 3, 1> ray(T((u_ - k_.cx) / k_.fx), T((v_ - k_.cy) / k_.fy), T(1.0));
-    const Eigen::Matrix<T, 3, 1> x = HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray / rho[0]));
+    const Eigen::Matrix<T, 3, 1> x =
+        HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray / rho[0]));
     const T z = x.z() < T(1e-3) ? T(1e-3) : x.z();
     const T pu = T(k_.fx) * x.x() / z + T(k_.cx);
     const T pv = T(k_.fy) * x.y() / z + T(k_.cy);
@@ -277,7 +279,7 @@ class CeresRefiner final : public WindowRefiner {
         const double pu = k.fx * x.x() / x.z() + k.cx, pv = k.fy * x.y() / x.z() + k.cy;
         if (pu < 4 || pv < 4 || pu > cols - 5 || pv > rows - 5) continue;
         const float d = frames[t].depth_m.at<float>(static_cast<int>(std::lround(pv)),
-                                                     static_cast<int>(std::lround(pu)));
+                                                    static_cast<int>(std::lround(pu)));
         if (d <= 0 || std::abs(x.z() - d) / (x.z() + d) > o_.occlusion_threshold) continue;
         auto* photo = new ceres::AutoDiffCostFunction<PhotometricCost, 8, 4, 3, 4, 3, 2, 2, 1>(
             new PhotometricCost(images[t].get(), k, p.u, p.v, p.values));
@@ -299,9 +301,9 @@ class CeresRefiner final : public WindowRefiner {
         const double z = 1.0 / p.rho;
         double sigma_z = 0.05 * z;
         if (!unc.empty()) {
-          sigma_z = std::max(static_cast<double>(unc.at<float>(static_cast<int>(p.v),
-                                                               static_cast<int>(p.u))),
-                             0.01 * z);
+          sigma_z = std::max(
+              static_cast<double>(unc.at<float>(static_cast<int>(p.v), static_cast<int>(p.u))),
+              0.01 * z);
         }
         const double sigma_rho = sigma_z / (z * z);
         pb.AddResidualBlock(new ceres::AutoDiffCostFunction<InverseDepthPrior, 1, 1>(
@@ -313,12 +315,12 @@ class CeresRefiner final : public WindowRefiner {
     }
     for (size_t i = 1; i < n; ++i) {
       if (!frames[i].has_prior) continue;
-      pb.AddResidualBlock(new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 4, 3, 4, 3>(
-                              new RelativePosePrior(frames[i].prior_prev_from_this,
-                                                    o_.prior_rotation_deg * M_PI / 180.0,
-                                                    o_.prior_translation_m)),
-                          nullptr, blocks[i - 1].q.data(), blocks[i - 1].t.data(),
-                          blocks[i].q.data(), blocks[i].t.data());
+      pb.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 4, 3, 4, 3>(
+              new RelativePosePrior(frames[i].prior_prev_from_this,
+                                    o_.prior_rotation_deg * M_PI / 180.0, o_.prior_translation_m)),
+          nullptr, blocks[i - 1].q.data(), blocks[i - 1].t.data(), blocks[i].q.data(),
+          blocks[i].t.data());
     }
     // The gauge: the oldest keyframe's pose and exposure stay as they are.
     pb.SetParameterBlockConstant(blocks[0].q.data());
@@ -342,14 +344,14 @@ class CeresRefiner final : public WindowRefiner {
     summary.initial_cost = s.initial_cost;
     summary.final_cost = s.final_cost;
     summary.iterations = static_cast<int>(s.iterations.size());
-    summary.usable = s.IsSolutionUsable() && std::isfinite(s.final_cost) &&
-                     s.final_cost <= s.initial_cost;
+    summary.usable =
+        s.IsSolutionUsable() && std::isfinite(s.final_cost) && s.final_cost <= s.initial_cost;
     summary.message = s.BriefReport();
     if (summary.usable) *blocks_io = blocks;
     return true;
   }
 
- std::vector<Point> SelectPoints(const RefineProblem& problem) const {
+  std::vector<Point> SelectPoints(const RefineProblem& problem) const {
     std::vector<Point> points;
     for (size_t h = 0; h < problem.frames.size(); ++h) {
       const RefineFrame& f = problem.frames[h];

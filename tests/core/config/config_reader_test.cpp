@@ -10,8 +10,8 @@ namespace devo {
 namespace {
 
 TEST(ConfigReader, ReadsNestedKeysAndRejectsUnknownOnesWithTheirLine) {
-  ConfigReader r = ConfigReader::FromText("a: 1.5\nsection:\n  n: 3\n  flag: true\n  typo: 4\n",
-                                          "c.yaml");
+  ConfigReader r =
+      ConfigReader::FromText("a: 1.5\nsection:\n  n: 3\n  flag: true\n  typo: 4\n", "c.yaml");
   double a = 0;
   int n = 0;
   bool flag = false;

@@ -115,7 +115,8 @@ TEST(CeresRefiner, PriorAloneGivesThePriorMotion) {
   RefineProblem p;
   p.camera = {500, 500, 320, 96, 640, 192};
   Pose measured = Pose::Identity();
-  measured.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  measured.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd(0.02, Eigen::Vector3d::UnitY()).toRotationMatrix();
   measured.topRightCorner<3, 1>() = Eigen::Vector3d(0.1, 0.0, 1.0);
   for (int i = 0; i < 2; ++i) {
     RefineFrame f;
@@ -131,8 +132,7 @@ TEST(CeresRefiner, PriorAloneGivesThePriorMotion) {
   o.max_iterations = 50;
   const RefineSummary s = MakeCeresRefiner(o)->Refine(&p);
   ASSERT_TRUE(s.usable) << s.message;
-  EXPECT_TRUE(p.frames[1].world_from_cam.isApprox(measured, 1e-3))
-      << p.frames[1].world_from_cam;
+  EXPECT_TRUE(p.frames[1].world_from_cam.isApprox(measured, 1e-3)) << p.frames[1].world_from_cam;
 }
 
 }  // namespace

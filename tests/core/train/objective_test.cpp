@@ -31,17 +31,15 @@ TEST(DepthConsistency, NearZeroForConsistentVolumesLargeOtherwise) {
   const int64_t h = 16, w = 24;
   net::PlaneOptions po{64, 5.0, 20.0};  // dense planes around the wall: little discretisation
   const net::Planes planes = net::MakePlanes(1, po, false);
-  torch::Tensor k = torch::tensor({20.0, 0.0, 11.5, 0.0, 20.0, 7.5, 0.0, 0.0, 1.0},
-                                  torch::kFloat32)
+  torch::Tensor k = torch::tensor({20.0, 0.0, 11.5, 0.0, 20.0, 7.5, 0.0, 0.0, 1.0}, torch::kFloat32)
                         .view({1, 3, 3});
   // The source camera is 1 m ahead: a point at target depth z is at z - 1 in the source.
   torch::Tensor source_from_target = torch::eye(4).unsqueeze(0);
   source_from_target[0][2][3] = -1.0;
   const net::RenderOptions render;
   const torch::Tensor rays = net::RayLengthFactors(20, 20, 11.5, 7.5, h, w);
-  const torch::Tensor z_t = net::RenderDepth(WallVolume(planes.depth, 10.0, h, w), planes.depth,
-                                             rays, render)
-                                .depth;
+  const torch::Tensor z_t =
+      net::RenderDepth(WallVolume(planes.depth, 10.0, h, w), planes.depth, rays, render).depth;
   torch::Tensor valid;
   const torch::Tensor consistent = RenderFromSourceVolume(
       WallVolume(planes.depth, 9.0, h, w), planes.depth, k, source_from_target, render, &valid);
@@ -76,15 +74,15 @@ TEST(OcclusionMask, FindsTheGeneratorsOcclusions) {
         .clone();
   };
   const torch::Tensor dt = to_tensor(ft.depth_m), ds = to_tensor(fs.depth_m);
-  torch::Tensor k = torch::tensor({cam.fx, 0.0, cam.cx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 1.0},
-                                  torch::kFloat32)
-                        .view({1, 3, 3});
-  torch::Tensor t = torch::from_blob(const_cast<double*>(source_from_target.data()), {4, 4},
-                                     torch::kFloat64)
-                        .t()
-                        .contiguous()
-                        .to(torch::kFloat32)
-                        .unsqueeze(0);
+  torch::Tensor k =
+      torch::tensor({cam.fx, 0.0, cam.cx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 1.0}, torch::kFloat32)
+          .view({1, 3, 3});
+  torch::Tensor t =
+      torch::from_blob(const_cast<double*>(source_from_target.data()), {4, 4}, torch::kFloat64)
+          .t()
+          .contiguous()
+          .to(torch::kFloat32)
+          .unsqueeze(0);
   const Projection proj = ProjectIntoSource(dt, k, t);
   const torch::Tensor zs = torch::nn::functional::grid_sample(
       ds, proj.grid,
@@ -99,8 +97,8 @@ TEST(OcclusionMask, FindsTheGeneratorsOcclusions) {
       if (z <= 0 || z > 60) continue;
       if (proj.valid[0][0][v][u].item<float>() < 0.5) continue;
       const Eigen::Vector3d pt((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z);
-      const Eigen::Vector3d ps = source_from_target.topLeftCorner<3, 3>() * pt +
-                                 source_from_target.topRightCorner<3, 1>();
+      const Eigen::Vector3d ps =
+          source_from_target.topLeftCorner<3, 3>() * pt + source_from_target.topRightCorner<3, 1>();
       const double su = cam.fx * ps.x() / ps.z() + cam.cx, sv = cam.fy * ps.y() / ps.z() + cam.cy;
       const SynthRay ray = seq.Cast(0, su, sv);
       const bool occluded = ray.depth_m > 0 && ray.depth_m < ps.z() * 0.85;
@@ -113,8 +111,9 @@ TEST(OcclusionMask, FindsTheGeneratorsOcclusions) {
   }
   const double precision = tp + fp > 0 ? static_cast<double>(tp) / (tp + fp) : 0;
   const double recall = tp + fn > 0 ? static_cast<double>(tp) / (tp + fn) : 0;
-  std::printf("M_o on a 3-frame baseline: %d pixels, %d truly occluded; precision %.3f recall %.3f\n",
-              considered, tp + fn, precision, recall);
+  std::printf(
+      "M_o on a 3-frame baseline: %d pixels, %d truly occluded; precision %.3f recall %.3f\n",
+      considered, tp + fn, precision, recall);
   ASSERT_GT(tp + fn, 50) << "the pair should have occlusions";
   EXPECT_GT(precision, 0.6);
   EXPECT_GT(recall, 0.6);
@@ -132,7 +131,8 @@ class OneTriplet final : public TripletDataset {
     o.supersample = 2;
     o.moving_objects = 0;
     const SyntheticSequence seq(o);
-    for (int i = 0; i < 3; ++i) frames_[static_cast<size_t>(i)] = seq.Render(static_cast<size_t>(i)).image;
+    for (int i = 0; i < 3; ++i)
+      frames_[static_cast<size_t>(i)] = seq.Render(static_cast<size_t>(i)).image;
     camera_ = seq.camera();
   }
   size_t size() const override { return 1; }
@@ -236,7 +236,8 @@ TEST(Trainer, ResumeContinuesExactly) {
   auto losses = [](const std::filesystem::path& log) {
     std::vector<double> out;
     for (const auto& line : ReadTextLines(log)) {
-      if (!line.text.empty()) out.push_back(nlohmann::json::parse(line.text).at("loss").get<double>());
+      if (!line.text.empty())
+        out.push_back(nlohmann::json::parse(line.text).at("loss").get<double>());
     }
     return out;
   };
