@@ -24,3 +24,7 @@ target_link_libraries(train_bench PRIVATE devo_train_torch)
 if(TCMALLOC_BENCH_LIBRARY AND NOT DEVO_SANITIZE)
   target_link_libraries(train_bench PRIVATE ${TCMALLOC_BENCH_LIBRARY})
 endif()
+
+add_executable(map_bench map_bench.cpp)
+target_include_directories(map_bench PRIVATE ${DEVO_ROOT_INCLUDE})
+target_link_libraries(map_bench PRIVATE devo_mapping devo_synth benchmark::benchmark)
