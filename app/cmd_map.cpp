@@ -61,8 +61,11 @@ void Refuse(const fs::path& run, const fs::path& out, const fs::path& config_pat
     if (cam.width == 0) throw IoError(list, number, "camera line missing");
     MapKeyframe k;
     const auto frame = static_cast<int64_t>(v[0]);
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 4; ++c) k.world_from_cam(r, c) = v[static_cast<size_t>(1 + r * 4 + c)];
+    for (size_t r = 0; r < 3; ++r)
+      for (size_t c = 0; c < 4; ++c) {
+        k.world_from_cam(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) =
+            v[1 + r * 4 + c];
+      }
     const std::string name = fmt::format("{:06d}", frame);
     const fs::path dir = run / "keyframes";
     k.bgr = ReadColourImage(dir / (name + ".png"));

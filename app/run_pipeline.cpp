@@ -67,6 +67,16 @@ MapKeyframe ToMapKeyframe(const FinalKeyframe& k) {
   return m;
 }
 
+// A pose from the 12 row-major numbers of a JSON array.
+Pose PoseOf(const json& a) {
+  Pose p = Pose::Identity();
+  size_t i = 0;
+  for (Eigen::Index r = 0; r < 3; ++r) {
+    for (Eigen::Index c = 0; c < 4; ++c) p(r, c) = a.at(i++).get<double>();
+  }
+  return p;
+}
+
 std::string KeyframeName(size_t frame) { return fmt::format("{:06d}", frame); }
 
 void SaveKeyframe(const fs::path& dir, const FinalKeyframe& k) {
@@ -145,11 +155,7 @@ RunResult RunPipeline(const RunArgs& args) {
         const size_t f = k.at("frame").get<size_t>();
         FinalKeyframe fk;
         fk.frame = f;
-        Pose p = Pose::Identity();
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 4; ++c)
-            p(r, c) = k.at("pose").at(static_cast<size_t>(r * 4 + c)).get<double>();
-        fk.world_from_cam = p;
+        fk.world_from_cam = PoseOf(k.at("pose"));
         fk.bgr = ReadColourImage(keyframe_dir / (KeyframeName(f) + ".png"));
         fk.depth_m = ReadDepthPng(keyframe_dir / (KeyframeName(f) + "_depth.png"));
         const fs::path sigma = keyframe_dir / (KeyframeName(f) + "_sigma.png");
@@ -165,11 +171,7 @@ RunResult RunPipeline(const RunArgs& args) {
   if (args.resume && fs::exists(state_path)) {
     const json j = json::parse(ReadTextFile(state_path));
     for (const auto& k : j.at("final_keyframes")) {
-      Pose p = Pose::Identity();
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c)
-          p(r, c) = k.at("pose").at(static_cast<size_t>(r * 4 + c)).get<double>();
-      finals.emplace_back(k.at("frame").get<size_t>(), p);
+      finals.emplace_back(k.at("frame").get<size_t>(), PoseOf(k.at("pose")));
     }
   }
   auto inner = odometry.on_final_keyframe;

@@ -243,8 +243,8 @@ std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTreeUnchecked(const fs::pa
   if (occ == nullptr || tree->size() == 0) {
     throw IoError(path, 0, "not a readable OctoMap file (.ot): corrupt or truncated");
   }
-  tree.release();
-  return std::unique_ptr<octomap::AbstractOccupancyOcTree>(occ);
+  return std::unique_ptr<octomap::AbstractOccupancyOcTree>(
+      dynamic_cast<octomap::AbstractOccupancyOcTree*>(tree.release()));
 }
 
 Cloud::Ptr ReadCloud(const fs::path& path) {
@@ -384,6 +384,7 @@ void RenderMapView(const fs::path& map_file, const fs::path& png, int width, int
   }
   // Far enough back to see most of the map: 2.5 times the 90th-percentile distance.
   std::vector<double> dist;
+  dist.reserve(points.size());
   for (const auto& p : points) dist.push_back((p - centre).norm());
   std::nth_element(dist.begin(), dist.begin() + static_cast<std::ptrdiff_t>(dist.size() * 9 / 10),
                    dist.end());

@@ -30,7 +30,9 @@ void Flatten(const YAML::Node& node, const std::string& prefix, const std::files
         throw ConfigError(name, kv.first.Mark().line + 1,
                           fmt::format("key '{}' is empty or contains a dot", key));
       }
-      const std::string full = prefix.empty() ? key : prefix + "." + key;
+      std::string full = prefix;
+      if (!full.empty()) full += '.';
+      full += key;
       if (values->count(full) != 0 || info->count(full) != 0) {
         throw ConfigError(name, kv.first.Mark().line + 1,
                           fmt::format("key '{}' given twice", full));

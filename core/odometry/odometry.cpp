@@ -27,8 +27,10 @@ json PoseJson(const Pose& p) {
 
 Pose PoseFromJson(const json& a) {
   Pose p = Pose::Identity();
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 4; ++c) p(r, c) = a.at(static_cast<size_t>(r * 4 + c)).get<double>();
+  size_t i = 0;
+  for (Eigen::Index r = 0; r < 3; ++r) {
+    for (Eigen::Index c = 0; c < 4; ++c) p(r, c) = a.at(i++).get<double>();
+  }
   return p;
 }
 

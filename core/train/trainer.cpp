@@ -108,7 +108,8 @@ void WriteLog(const fs::path& log, const std::vector<std::string>& lines) {
 }
 
 double LearningRate(const TrainOptimOptions& o, int64_t epoch) {
-  return o.lr * std::pow(o.lr_gamma, static_cast<double>(epoch / o.lr_step_epochs));
+  const int64_t decays = epoch / o.lr_step_epochs;  // whole steps of the schedule
+  return o.lr * std::pow(o.lr_gamma, static_cast<double>(decays));
 }
 
 bool GradientsFinite(net::DevNet& model) {

@@ -42,6 +42,7 @@ bool KillWhen(const std::vector<std::string>& args, const fs::path& marker, doub
   std::vector<std::string> argv_s{DEVO_BINARY};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
+  argv.reserve(argv_s.size() + 1);
   for (auto& s : argv_s) argv.push_back(s.data());
   argv.push_back(nullptr);
   posix_spawn_file_actions_t actions;
@@ -78,10 +79,10 @@ void ExpectNoHalfFiles(const fs::path& dir) {
       std::istringstream in(Slurp(e.path()));
       std::string line;
       if (e.path().extension() == ".json") {
-        EXPECT_NO_THROW((void)nlohmann::json::parse(Slurp(e.path()))) << e.path();
+        EXPECT_TRUE(nlohmann::json::accept(Slurp(e.path()))) << e.path();
       } else {
         while (std::getline(in, line)) {
-          EXPECT_NO_THROW((void)nlohmann::json::parse(line)) << e.path();
+          EXPECT_TRUE(nlohmann::json::accept(line)) << e.path();
         }
       }
     }

@@ -31,6 +31,14 @@ bool NearAny(const VoxelKey& k, const std::set<VoxelKey>& set) {
 
 class MapFixture : public ::testing::Test {
  protected:
+  static SyntheticSequence*& Sequence() {
+    static SyntheticSequence* s = nullptr;
+    return s;
+  }
+  static std::vector<SynthFrame>& Frames() {
+    static std::vector<SynthFrame> f;
+    return f;
+  }
   static void SetUpTestSuite() {
     SynthOptions o;
     o.frames = 12;
@@ -39,26 +47,22 @@ class MapFixture : public ::testing::Test {
     o.height = 96;
     o.supersample = 1;
     o.moving_objects = 0;
-    sequence_ = new SyntheticSequence(o);
-    for (size_t i = 0; i < 12; i += 2) frames_.push_back(sequence_->Render(i));
+    Sequence() = new SyntheticSequence(o);
+    for (size_t i = 0; i < 12; i += 2) Frames().push_back(Sequence()->Render(i));
   }
   static void TearDownTestSuite() {
-    delete sequence_;
-    frames_.clear();
+    delete Sequence();
+    Frames().clear();
   }
   static MapKeyframe Keyframe(const SynthFrame& f) {
     MapKeyframe k;
     k.world_from_cam = f.world_from_cam;
     k.bgr = f.image;
     k.depth_m = f.depth_m;
-    k.camera = sequence_->camera();
+    k.camera = Sequence()->camera();
     return k;
   }
-  static SyntheticSequence* sequence_;
-  static std::vector<SynthFrame> frames_;
 };
-SyntheticSequence* MapFixture::sequence_ = nullptr;
-std::vector<SynthFrame> MapFixture::frames_;
 
 TEST_F(MapFixture, OccupiedVoxelsMatchTheTrueSurfaces) {
   MapSettings s;
@@ -66,21 +70,22 @@ TEST_F(MapFixture, OccupiedVoxelsMatchTheTrueSurfaces) {
   s.max_range_m = 20;
   s.pixel_step = 1;
   MapBuilder map(s);
-  for (const auto& f : frames_) map.Insert(Keyframe(f));
+  for (const auto& f : Frames()) map.Insert(Keyframe(f));
   // The truth: the analytic surfaces the same cameras see, cast at twice the pixel density.
   std::set<VoxelKey> truth;
-  const PinholeCamera& cam = sequence_->camera();
-  for (size_t fi = 0; fi < frames_.size(); ++fi) {
+  const PinholeCamera& cam = Sequence()->camera();
+  for (size_t fi = 0; fi < Frames().size(); ++fi) {
     const size_t frame = fi * 2;
-    const Pose& T = frames_[fi].world_from_cam;
+    const Pose& world_from_cam = Frames()[fi].world_from_cam;
     for (double v = 0; v < cam.height; v += 0.5) {
       for (double u = 0; u < cam.width; u += 0.5) {
-        const SynthRay ray = sequence_->Cast(frame, u, v);
+        const SynthRay ray = Sequence()->Cast(frame, u, v);
         if (ray.depth_m <= s.min_depth_m || ray.depth_m > s.max_range_m) continue;
         const Eigen::Vector3d pc((u - cam.cx) / cam.fx * ray.depth_m,
                                  (v - cam.cy) / cam.fy * ray.depth_m, ray.depth_m);
         truth.insert(
-            KeyOf(T.topLeftCorner<3, 3>() * pc + T.topRightCorner<3, 1>(), s.resolution_m));
+            KeyOf(world_from_cam.topLeftCorner<3, 3>() * pc + world_from_cam.topRightCorner<3, 1>(),
+                  s.resolution_m));
       }
     }
   }
@@ -105,7 +110,7 @@ TEST_F(MapFixture, FilesReadBackWithTheLibrariesReaders) {
   MapSettings s;
   s.pixel_step = 2;
   MapBuilder map(s);
-  for (const auto& f : frames_) map.Insert(Keyframe(f));
+  for (const auto& f : Frames()) map.Insert(Keyframe(f));
   const MapStats st = map.Save(dir / "m.bt", dir / "m.ot", dir / "c.pcd", dir / "c.ply");
   const MapFileInfo bt = ReadMapFile(dir / "m.bt");
   const MapFileInfo ot = ReadMapFile(dir / "m.ot");
@@ -120,7 +125,7 @@ TEST_F(MapFixture, FilesReadBackWithTheLibrariesReaders) {
   EXPECT_EQ(ply.points, st.cloud_points);
   EXPECT_GT(pcd.points, 1000u);
   // The cloud lies around the camera path: within the map's range of the cameras.
-  const Eigen::Vector3d first = frames_.front().world_from_cam.topRightCorner<3, 1>();
+  const Eigen::Vector3d first = Frames().front().world_from_cam.topRightCorner<3, 1>();
   EXPECT_LT((pcd.min - first).norm(), 80.0);
   EXPECT_LT((pcd.max - first).norm(), 80.0);
   EXPECT_TRUE((pcd.min.array() <= pcd.max.array()).all());

@@ -61,6 +61,7 @@ struct PhotometricCost {
     return true;
   }
 
+ private:
   const Interpolator* target_;
   Intrinsics k_;
   double u_, v_;
@@ -87,6 +88,7 @@ struct DepthConsistencyCost {
     return true;
   }
 
+ private:
   const Interpolator* depth_;
   Intrinsics k_;
   double u_, v_, w_;
@@ -99,6 +101,8 @@ struct InverseDepthPrior {
     residual[0] = T(w_) * (rho[0] - T(rho0_));
     return true;
   }
+
+ private:
   double rho0_, w_;
 };
 
@@ -130,6 +134,8 @@ struct RelativePosePrior {
     residual[5] = t_e.z() / T(st_);
     return true;
   }
+
+ private:
   Eigen::Quaterniond q_meas_;
   Eigen::Vector3d t_meas_;
   double sr_, st_;
