@@ -25,6 +25,11 @@ add_compile_options(-Wall -Wextra -Wpedantic -Wno-deprecated-copy)
 if(DEVO_SANITIZE OR DEVO_BUILD_FUZZERS)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan, Eigen stops trusting glibc's 16-byte malloc alignment and switches to its own
+  # aligned allocation, so memory allocated by the uninstrumented PCL libraries (plain malloc)
+  # would be freed by our code with Eigen's handmade free: a mismatch ASan reports. Keep the
+  # libraries' choice (x86-64 glibc and ASan both return 16-byte aligned blocks).
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 if(DEVO_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -263,6 +263,10 @@ class CeresRefiner final : public WindowRefiner {
     summary.points = static_cast<int>(points.size());
     ceres::Problem::Options problem_options;
     problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    // Outlives the problem, which does not own it: a window may have no photometric residual.
+    ceres::HuberLoss huber_loss(o_.huber);
+    ceres::HuberLoss* huber = &huber_loss;
     ceres::Problem pb(problem_options);
     ceres::EigenQuaternionManifold quaternion_manifold;
     for (auto& b : blocks) {
@@ -270,7 +274,6 @@ class CeresRefiner final : public WindowRefiner {
       pb.AddParameterBlock(b.t.data(), 3);
       pb.AddParameterBlock(b.ab.data(), 2);
     }
-    ceres::HuberLoss* huber = new ceres::HuberLoss(o_.huber);  // owned by the problem
     const int rows = frames[0].grey.rows, cols = frames[0].grey.cols;
     for (auto& p : points) {
       pb.AddParameterBlock(&p.rho, 1);
