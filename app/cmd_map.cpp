@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "app/commands.h"
+#include "app/map_settings.h"
 #include "core/common/error.h"
 #include "core/common/text_parse.h"
 #include "core/config/config_reader.h"
@@ -16,22 +17,6 @@
 namespace devo::app {
 namespace fs = std::filesystem;
 namespace {
-
-MapSettings SettingsOf(const MapOptions& m) {
-  MapSettings s;
-  s.resolution_m = m.resolution_m;
-  s.max_range_m = m.max_range_m;
-  s.min_depth_m = m.min_depth_m;
-  s.pixel_step = m.pixel_step;
-  s.max_relative_uncertainty = m.max_relative_uncertainty;
-  s.prob_hit = m.prob_hit;
-  s.prob_miss = m.prob_miss;
-  s.clamp_min = m.clamp_min;
-  s.clamp_max = m.clamp_max;
-  s.cloud_voxel_m = m.cloud_voxel_m;
-  s.outlier_removal = m.outlier_removal;
-  return s;
-}
 
 void Refuse(const fs::path& run, const fs::path& out, const fs::path& config_path) {
   const fs::path list = run / "keyframes" / "keyframes.txt";
@@ -44,7 +29,7 @@ void Refuse(const fs::path& run, const fs::path& out, const fs::path& config_pat
   }
   const RunConfig config = ReadRunConfig(reader);
   PinholeCamera cam;
-  MapBuilder map(SettingsOf(config.map));
+  MapBuilder map(ToMapSettings(config.map));
   size_t inserted = 0;
   for (const auto& text_line : lines) {
     const std::string& line = text_line.text;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "app/eval_command.h"
+#include "app/map_settings.h"
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
 #include "core/common/log.h"
@@ -39,22 +40,6 @@ Trajectory MakeTrajectory(const std::vector<Pose>& poses, const KittiOdometrySeq
   }
   if (t.timestamps_s.size() != poses.size()) t.timestamps_s.clear();
   return t;
-}
-
-MapSettings ToMapSettings(const MapOptions& m) {
-  MapSettings s;
-  s.resolution_m = m.resolution_m;
-  s.max_range_m = m.max_range_m;
-  s.min_depth_m = m.min_depth_m;
-  s.pixel_step = m.pixel_step;
-  s.max_relative_uncertainty = m.max_relative_uncertainty;
-  s.prob_hit = m.prob_hit;
-  s.prob_miss = m.prob_miss;
-  s.clamp_min = m.clamp_min;
-  s.clamp_max = m.clamp_max;
-  s.cloud_voxel_m = m.cloud_voxel_m;
-  s.outlier_removal = m.outlier_removal;
-  return s;
 }
 
 MapKeyframe ToMapKeyframe(const FinalKeyframe& k) {
@@ -145,8 +130,10 @@ RunResult RunPipeline(const RunArgs& args) {
   };
 
   size_t first = 0;
-  if (args.resume && fs::exists(state_path)) {
-    const json j = json::parse(ReadTextFile(state_path));
+  json saved_state;  // the state a resumed run continues from (null when fresh)
+  if (args.resume && fs::exists(state_path)) saved_state = json::parse(ReadTextFile(state_path));
+  if (!saved_state.is_null()) {
+    const json& j = saved_state;
     odometry.RestoreState(j.at("odometry").dump(), load);
     first = odometry.frames();
     if (map) {
@@ -168,9 +155,8 @@ RunResult RunPipeline(const RunArgs& args) {
   }
   // Final keyframes so far, for the state (a resumed run re-fuses them).
   std::vector<std::pair<size_t, Pose>> finals;
-  if (args.resume && fs::exists(state_path)) {
-    const json j = json::parse(ReadTextFile(state_path));
-    for (const auto& k : j.at("final_keyframes")) {
+  if (!saved_state.is_null()) {
+    for (const auto& k : saved_state.at("final_keyframes")) {
       finals.emplace_back(k.at("frame").get<size_t>(), PoseOf(k.at("pose")));
     }
   }
