@@ -121,41 +121,52 @@ torch::Tensor Brighten(const torch::Tensor& warped, const torch::Tensor& a, cons
 
 }  // namespace
 
-LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes& planes,
-                      const TrainLossOptions& o) {
-  const torch::Tensor target = batch.colour.select(1, 0);
-  const std::array<torch::Tensor, 2> sources{batch.colour.select(1, 1), batch.colour.select(1, 2)};
-  const int64_t b = target.size(0), h = target.size(2), w = target.size(3);
+Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& planes,
+                    const TrainLossOptions& o) {
   const auto k0 = batch.k;
   const double fx = k0[0][0][0].item<double>(), fy = k0[0][1][1].item<double>();
   const double cx = k0[0][0][2].item<double>(), cy = k0[0][1][2].item<double>();
-
-  const net::DepthOutputs depth =
-      model->PredictDepth(batch.colour_aug.select(1, 0), planes, fx, fy, cx, cy, true);
-  const PairMotion motion = PredictPairMotion(model, batch.colour_aug);
-  const std::array<torch::Tensor, 2> source_from_target{motion.prev_from_target,
-                                                        motion.next_from_target};
-  const std::array<torch::Tensor, 2> a{motion.a_prev, motion.a_next};
-  const std::array<torch::Tensor, 2> bb{motion.b_prev, motion.b_next};
-
-  // Source depths and volumes, without gradient, when a term needs them.
-  const bool need_sources = o.occlusion_mask || o.depth_consistency;
-  std::array<net::DepthOutputs, 2> source_depth;
-  if (need_sources) {
+  const int64_t b = batch.colour.size(0);
+  Predictions pred;
+  pred.target = model->PredictDepth(batch.colour_aug.select(1, 0), planes, fx, fy, cx, cy, true);
+  pred.motion = PredictPairMotion(model, batch.colour_aug);
+  if (o.occlusion_mask || o.depth_consistency) {
     torch::NoGradGuard no_grad;
     const torch::Tensor both =
         torch::cat({batch.colour_aug.select(1, 1), batch.colour_aug.select(1, 2)}, 0);
     net::Planes p2{planes.depth.repeat({2, 1}), planes.disparity.repeat({2, 1})};
     const net::DepthOutputs d = model->PredictDepth(both, p2, fx, fy, cx, cy, true);
-    for (int j = 0; j < 2; ++j) {
+    for (int64_t j = 0; j < 2; ++j) {
+      net::DepthOutputs& source = pred.sources[static_cast<size_t>(j)];
       for (size_t s = 0; s < d.sigma.size(); ++s) {
-        source_depth[j].sigma.push_back(d.sigma[s].narrow(0, j * b, b));
+        source.sigma.push_back(d.sigma[s].narrow(0, j * b, b));
         net::RenderOutput r;
         r.depth = d.render[s].depth.narrow(0, j * b, b);
-        source_depth[j].render.push_back(r);
+        source.render.push_back(r);
       }
     }
   }
+  return pred;
+}
+
+LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes& planes,
+                      const TrainLossOptions& o) {
+  return ComputeLoss(batch, Predict(model, batch, planes, o), planes, o, model->config().render);
+}
+
+LossTerms ComputeLoss(const Batch& batch, const Predictions& pred, const net::Planes& planes,
+                      const TrainLossOptions& o, const net::RenderOptions& render) {
+  const torch::Tensor target = batch.colour.select(1, 0);
+  const std::array<torch::Tensor, 2> sources{batch.colour.select(1, 1), batch.colour.select(1, 2)};
+  const int64_t h = target.size(2), w = target.size(3);
+  const auto k0 = batch.k;
+  const net::DepthOutputs& depth = pred.target;
+  const PairMotion& motion = pred.motion;
+  const std::array<net::DepthOutputs, 2>& source_depth = pred.sources;
+  const std::array<torch::Tensor, 2> source_from_target{motion.prev_from_target,
+                                                        motion.next_from_target};
+  const std::array<torch::Tensor, 2> a{motion.a_prev, motion.a_next};
+  const std::array<torch::Tensor, 2> bb{motion.b_prev, motion.b_next};
 
   std::vector<torch::Tensor> identity;
   if (o.automask) {
@@ -175,7 +186,7 @@ LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes&
       if (o.brightness) warped = Brighten(warped, a[j], bb[j], j == 0);
       torch::Tensor e = PhotometricError(warped, target, o.ssim_weight);
       if (o.occlusion_mask) {
-        const torch::Tensor zs_full = Upsample(source_depth[j].render[0].depth, h, w);
+        const torch::Tensor zs_full = Upsample(source_depth[static_cast<size_t>(j)].render[0].depth, h, w);
         const torch::Tensor zs = SampleNearest(zs_full, proj.grid);
         const torch::Tensor keep = OcclusionMask(proj.depth.detach(), zs, o.gamma);
         occlusion_kept += keep.mean().item<double>() / 2;
@@ -202,14 +213,14 @@ LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes&
       for (int j = 0; j < 2; ++j) {
         torch::Tensor valid;
         const torch::Tensor z_st =
-            RenderFromSourceVolume(source_depth[j].sigma[static_cast<size_t>(s)], planes.depth, ks,
-                                   source_from_target[j].detach(), model->config().render, &valid);
+            RenderFromSourceVolume(source_depth[static_cast<size_t>(j)].sigma[static_cast<size_t>(s)], planes.depth, ks,
+                                   source_from_target[j].detach(), render, &valid);
         torch::Tensor m = valid;
         if (o.occlusion_mask) {
           const Projection ps =
               ProjectIntoSource(depth_s.detach(), ks, source_from_target[j].detach());
           const torch::Tensor zs =
-              SampleNearest(source_depth[j].render[static_cast<size_t>(s)].depth, ps.grid);
+              SampleNearest(source_depth[static_cast<size_t>(j)].render[static_cast<size_t>(s)].depth, ps.grid);
           m = m * OcclusionMask(ps.depth, zs, o.gamma) * ps.valid;
         }
         const torch::Tensor err = (z_st - depth_s).abs() / (z_st + depth_s + 1e-7);

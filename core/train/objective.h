@@ -15,6 +15,8 @@
 
 #include <torch/torch.h>
 
+#include <array>
+
 #include "core/config/train_config.h"
 #include "core/net/devnet.h"
 #include "core/train/batch_loader.h"
@@ -52,7 +54,27 @@ torch::Tensor RenderFromSourceVolume(const torch::Tensor& source_sigma,
 /// Intrinsics [B, 3, 3] of the scale-s grid (pixel centres u_s = (u + 0.5) / 2^s - 0.5).
 torch::Tensor ScaleIntrinsics(const torch::Tensor& k, int scale);
 
-/// The whole objective of one batch. `planes` are the (training: stratified random) planes.
+/// What the loss needs from the networks for one batch.
+struct Predictions {
+  /// The target frame's density volumes and rendered depths, scales 0..3 (with gradient).
+  net::DepthOutputs target;
+  /// Prev and next frames' volumes and depths (without gradient), for M_o (scale 0 depth)
+  /// and L_d (all scales' volumes); empty when neither term is on.
+  std::array<net::DepthOutputs, 2> sources;
+  PairMotion motion;
+};
+
+/// Runs the networks on `batch` as the loss `options` needs them.
+Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& planes,
+                    const TrainLossOptions& options);
+
+/// The objective from given predictions, whichever model (or ground truth) made them.
+/// `render` are the options L_d renders the source volumes with.
+LossTerms ComputeLoss(const Batch& batch, const Predictions& predictions,
+                      const net::Planes& planes, const TrainLossOptions& options,
+                      const net::RenderOptions& render);
+
+/// Predict, then the objective. `planes` are the (training: stratified random) planes.
 LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes& planes,
                       const TrainLossOptions& options);
 

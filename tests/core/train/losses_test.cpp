@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/synth/synthetic_sequence.h"
+#include "tests/support/synth_tensors.h"
 
 namespace devo::train {
 namespace {
@@ -45,28 +46,9 @@ TEST(Photometric, ZeroForIdenticalImagesPositiveOtherwise) {
   EXPECT_GT(PhotometricError(x, torch::rand({2, 3, 8, 9})).mean().item<float>(), 0.1f);
 }
 
-torch::Tensor Intrinsics(const PinholeCamera& c) {
-  return torch::tensor({{c.fx, 0.0, c.cx}, {0.0, c.fy, c.cy}, {0.0, 0.0, 1.0}}, torch::kFloat32)
-      .unsqueeze(0);
-}
-
-torch::Tensor FromPose(const Pose& p) {
-  torch::Tensor t = torch::empty({1, 4, 4});
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) t[0][r][c] = static_cast<float>(p(r, c));
-  }
-  return t;
-}
-
-torch::Tensor FromImage(const cv::Mat& bgr) {
-  cv::Mat f;
-  bgr.convertTo(f, CV_32FC3, 1.0 / 255);
-  return torch::from_blob(f.data, {f.rows, f.cols, 3}, torch::kFloat32)
-      .permute({2, 0, 1})
-      .flip(0)
-      .unsqueeze(0)
-      .clone();
-}
+using testing::FromImage;
+using testing::FromPose;
+using testing::Intrinsics;
 
 TEST(Photometric, WarpWithTrueDepthAndPoseIsLowAndRisesWhenPerturbed) {
   SynthOptions o;
