@@ -3,6 +3,8 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "app/commands.h"
@@ -12,47 +14,95 @@
 #include "core/config/config_reader.h"
 #include "core/config/run_config.h"
 #include "core/io/image_io.h"
+#include "core/common/atomic_file.h"
+#include "core/geometry/umeyama.h"
+#include "core/synth/synthetic_sequence.h"
+#include "mapping/map_accuracy.h"
 #include "mapping/map_builder.h"
 
 namespace devo::app {
 namespace fs = std::filesystem;
 namespace {
 
-void Refuse(const fs::path& run, const fs::path& out, const fs::path& config_path) {
-  const fs::path list = run / "keyframes" / "keyframes.txt";
-  const auto lines = ReadTextLines(list);
-  ConfigReader reader;
-  if (!config_path.empty()) {
-    reader = ConfigReader::FromFile(config_path);
-  } else if (fs::exists(run / "config.yaml")) {
-    reader = ConfigReader::FromFile(run / "config.yaml");
-  }
-  const RunConfig config = ReadRunConfig(reader);
-  PinholeCamera cam;
-  MapBuilder map(ToMapSettings(config.map));
-  size_t inserted = 0;
-  for (const auto& text_line : lines) {
+struct KeyframeEntry {
+  int64_t frame = 0;
+  Pose world_from_cam = Pose::Identity();
+};
+
+// keyframes.txt: the camera line, then "frame" and the 3x4 pose of each keyframe.
+std::vector<KeyframeEntry> ReadKeyframeList(const fs::path& list, PinholeCamera* cam) {
+  std::vector<KeyframeEntry> entries;
+  for (const auto& text_line : ReadTextLines(list)) {
     const std::string& line = text_line.text;
     const int number = text_line.number;
     if (line.rfind("# frame fx fy cx cy width height:", 0) == 0) {
       std::istringstream in(line.substr(line.find(':') + 1));
-      if (!(in >> cam.fx >> cam.fy >> cam.cx >> cam.cy >> cam.width >> cam.height)) {
+      if (!(in >> cam->fx >> cam->fy >> cam->cx >> cam->cy >> cam->width >> cam->height)) {
         throw IoError(list, number, "malformed camera line");
       }
       continue;
     }
     if (line.empty() || line[0] == '#') continue;
     const std::vector<double> v = ParseNumbersExactly(line, 13, list, number);
-    if (cam.width == 0) throw IoError(list, number, "camera line missing");
-    MapKeyframe k;
-    const auto frame = static_cast<int64_t>(v[0]);
+    if (cam->width == 0) throw IoError(list, number, "camera line missing");
+    KeyframeEntry e;
+    e.frame = static_cast<int64_t>(v[0]);
     for (size_t r = 0; r < 3; ++r)
       for (size_t c = 0; c < 4; ++c) {
-        k.world_from_cam(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) =
+        e.world_from_cam(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) =
             v[1 + r * 4 + c];
       }
-    const std::string name = fmt::format("{:06d}", frame);
-    const fs::path dir = run / "keyframes";
+    entries.push_back(e);
+  }
+  if (entries.empty()) throw IoError(list, 0, "no keyframe listed");
+  return entries;
+}
+
+// The run's keyframe positions aligned onto the generator's (Umeyama, with scale), so that
+// the map is fused in the generator's world frame and metric units.
+Sim3 AlignToTruth(const std::vector<KeyframeEntry>& entries, const SyntheticSequence& truth,
+                  const fs::path& list) {
+  Eigen::Matrix3Xd from(3, static_cast<Eigen::Index>(entries.size())), to(3, from.cols());
+  for (size_t i = 0; i < entries.size(); ++i) {
+    const auto frame = static_cast<size_t>(entries[i].frame);
+    if (entries[i].frame < 0 || frame >= truth.size()) {
+      throw IoError(list, 0, fmt::format("keyframe {} is not a frame of the ground-truth sequence",
+                                         entries[i].frame));
+    }
+    const auto col = static_cast<Eigen::Index>(i);
+    from.col(col) = entries[i].world_from_cam.topRightCorner<3, 1>();
+    to.col(col) = truth.WorldFromCam(frame).topRightCorner<3, 1>();
+  }
+  return AlignUmeyama(from, to, true);
+}
+
+struct RefuseArgs {
+  fs::path run, out, config, truth, json;
+};
+
+void Refuse(const RefuseArgs& args) {
+  const fs::path list = args.run / "keyframes" / "keyframes.txt";
+  ConfigReader reader;
+  if (!args.config.empty()) {
+    reader = ConfigReader::FromFile(args.config);
+  } else if (fs::exists(args.run / "config.yaml")) {
+    reader = ConfigReader::FromFile(args.run / "config.yaml");
+  }
+  const RunConfig config = ReadRunConfig(reader);
+  PinholeCamera cam;
+  const std::vector<KeyframeEntry> entries = ReadKeyframeList(list, &cam);
+  std::unique_ptr<SyntheticSequence> truth;
+  Sim3 align;
+  if (!args.truth.empty()) {
+    truth = std::make_unique<SyntheticSequence>(ReadSynthOptions(args.truth / "synth.json"));
+    align = AlignToTruth(entries, *truth, list);
+  }
+  const MapSettings settings = ToMapSettings(config.map);
+  MapBuilder map(settings);
+  for (const KeyframeEntry& e : entries) {
+    MapKeyframe k;
+    const std::string name = fmt::format("{:06d}", e.frame);
+    const fs::path dir = args.run / "keyframes";
     k.bgr = ReadColourImage(dir / (name + ".png"));
     k.depth_m = ReadDepthPng(dir / (name + "_depth.png"));
     if (fs::exists(dir / (name + "_sigma.png")))
@@ -61,15 +111,49 @@ void Refuse(const fs::path& run, const fs::path& out, const fs::path& config_pat
       throw IoError(dir / (name + "_depth.png"), 0, "size differs from keyframes.txt's camera");
     }
     k.camera = cam;
+    k.world_from_cam = e.world_from_cam;
+    if (truth) {
+      // p_world = s R (R_k p_cam + t_k) + t: the camera turns by R, moves to s R t_k + t,
+      // and its depths scale by s.
+      k.world_from_cam.topLeftCorner<3, 3>() = align.rotation * e.world_from_cam.topLeftCorner<3, 3>();
+      k.world_from_cam.topRightCorner<3, 1>() = align * Eigen::Vector3d(e.world_from_cam.topRightCorner<3, 1>());
+      k.depth_m.convertTo(k.depth_m, -1, align.scale);
+      if (!k.uncertainty_m.empty()) k.uncertainty_m.convertTo(k.uncertainty_m, -1, align.scale);
+    }
     map.Insert(k);
-    ++inserted;
   }
-  if (inserted == 0) throw IoError(list, 0, "no keyframe listed");
-  const std::string ext = out.extension().string();
+  const std::string ext = args.out.extension().string();
+  const fs::path& out = args.out;
   const MapStats st = map.Save(ext == ".bt" ? out : fs::path(), ext == ".ot" ? out : fs::path(),
                                ext == ".pcd" ? out : fs::path(), ext == ".ply" ? out : fs::path());
   std::printf("map: %zu keyframes fused, %zu occupied voxels at %.2f m, %zu cloud points -> %s\n",
-              inserted, st.occupied_voxels, st.resolution_m, st.cloud_points, out.c_str());
+              entries.size(), st.occupied_voxels, st.resolution_m, st.cloud_points, out.c_str());
+  if (!truth) return;
+  std::vector<size_t> frames;
+  frames.reserve(entries.size());
+  for (const KeyframeEntry& e : entries) frames.push_back(static_cast<size_t>(e.frame));
+  const MapAccuracy acc =
+      CompareVoxels(map.OccupiedCentres(),
+                    TrueSurfaceVoxels(*truth, frames, settings.resolution_m, settings.min_depth_m,
+                                      settings.max_range_m),
+                    settings.resolution_m);
+  std::printf(
+      "map accuracy vs the generator's surfaces (sim3-aligned keyframes, scale %.4f; %.2f m "
+      "voxels, one-voxel tolerance): precision %.3f, recall %.3f (%zu occupied, %zu true)\n",
+      align.scale, settings.resolution_m, acc.precision, acc.recall, acc.occupied, acc.truth);
+  if (!args.json.empty()) {
+    nlohmann::json j;
+    j["precision"] = acc.precision;
+    j["recall"] = acc.recall;
+    j["occupied_voxels"] = acc.occupied;
+    j["true_voxels"] = acc.truth;
+    j["resolution_m"] = settings.resolution_m;
+    j["sim3_scale"] = align.scale;
+    j["keyframes"] = entries.size();
+    j["run"] = args.run.string();
+    j["truth"] = args.truth.string();
+    WriteFileAtomically(args.json, j.dump(2) + "\n");
+  }
 }
 
 }  // namespace
@@ -79,6 +163,8 @@ void RegisterMap(CLI::App& app) {
   auto out = std::make_shared<fs::path>();
   auto config = std::make_shared<fs::path>();
   auto render = std::make_shared<fs::path>();
+  auto truth = std::make_shared<fs::path>();
+  auto json = std::make_shared<fs::path>();
   CLI::App* cmd = app.add_subcommand(
       "map",
       "Fuse a finished run's keyframes into a map (.bt/.ot/.pcd/.ply), or convert a map "
@@ -87,13 +173,21 @@ void RegisterMap(CLI::App& app) {
   cmd->add_option("--out", *out, "Output map file: .bt, .ot, .pcd or .ply")->required();
   cmd->add_option("--config", *config, "Run config whose map.* keys to use (default: the run's)");
   cmd->add_option("--render", *render, "Also draw the written map as a PNG (a view from above)");
+  cmd->add_option("--truth", *truth,
+                  "A devo synth sequence folder (with synth.json) the run was made on: fuse the "
+                  "keyframes sim3-aligned to its ground truth and report the map's precision "
+                  "and recall against the generator's exact surfaces");
+  cmd->add_option("--json", *json, "With --truth: write the accuracy figures to this JSON file");
   cmd->callback([=] {
     const std::string ext = out->extension().string();
     if (ext != ".bt" && ext != ".ot" && ext != ".pcd" && ext != ".ply") {
       throw ConfigError(*out, 0, "unknown map format (expected .bt, .ot, .pcd or .ply)");
     }
+    if (!truth->empty() && !fs::is_directory(*in)) {
+      throw ConfigError(*in, 0, "--truth needs a run folder, not a map file");
+    }
     if (fs::is_directory(*in)) {
-      Refuse(*in, *out, *config);
+      Refuse({*in, *out, *config, *truth, *json});
     } else {
       ConvertMapFile(*in, *out);
       const MapFileInfo info = ReadMapFile(*out);

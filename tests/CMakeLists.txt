@@ -32,7 +32,7 @@ devo_test(eval_test
   LIBS devo_eval nlohmann_json::nlohmann_json opencv_imgcodecs)
 devo_test(app_test
   SOURCES app/cli_test.cpp
-  LIBS devo_common nlohmann_json::nlohmann_json)
+  LIBS devo_common nlohmann_json::nlohmann_json opencv_imgcodecs)
 add_dependencies(app_test devo)
 devo_test(synth_test
   SOURCES core/synth/synthetic_sequence_test.cpp

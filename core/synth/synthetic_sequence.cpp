@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -13,6 +14,7 @@
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
 #include "core/common/progress.h"
+#include "core/common/text_parse.h"
 #include "core/io/image_io.h"
 #include "core/io/trajectory_io.h"
 #include "core/synth/camera_path.h"
@@ -255,6 +257,36 @@ void WriteKittiSequence(const SyntheticSequence& sequence, const std::filesystem
     WriteImage(dir / "moving_2" / name, f.moving);
     progress.Advance();
   }
+}
+
+SynthOptions ReadSynthOptions(const std::filesystem::path& synth_json) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ReadTextFile(synth_json));
+  } catch (const nlohmann::json::exception& e) {
+    throw IoError(synth_json, 0, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.is_object() || j.value("generator", "") != "devo synth") {
+    throw IoError(synth_json, 0, "not a devo synth sequence description");
+  }
+  SynthOptions o;
+  try {
+    o.seed = j.at("seed").get<uint64_t>();
+    o.frames = j.at("frames").get<int>();
+    o.width = j.at("width").get<int>();
+    o.height = j.at("height").get<int>();
+    o.supersample = j.at("supersample").get<int>();
+    o.noise_sigma = j.at("noise_sigma").get<double>();
+    o.brightness_changes = j.at("brightness_changes").get<bool>();
+    o.stops = j.at("stops").get<bool>();
+    o.moving_objects = j.at("moving_objects").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    throw IoError(synth_json, 0, std::string("missing or malformed key: ") + e.what());
+  }
+  if (o.frames <= 0 || o.width <= 0 || o.height <= 0 || o.supersample <= 0) {
+    throw IoError(synth_json, 0, "frames, width, height and supersample must be positive");
+  }
+  return o;
 }
 
 }  // namespace devo

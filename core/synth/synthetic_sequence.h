@@ -82,4 +82,8 @@ class SyntheticSequence {
 /// Every file goes through a temporary file and a rename; progress is shown.
 void WriteKittiSequence(const SyntheticSequence& sequence, const std::filesystem::path& root);
 
+/// The options a written sequence was made with, read from its `synth.json` (so that the same
+/// world can be built again, for example to cast exact rays). Throws IoError naming the file.
+SynthOptions ReadSynthOptions(const std::filesystem::path& synth_json);
+
 }  // namespace devo

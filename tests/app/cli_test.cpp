@@ -7,6 +7,8 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <cmath>
+#include <opencv2/imgcodecs.hpp>
 
 #include "tests/support/shared_data.h"
 #include "tests/support/temp_dir.h"
@@ -182,6 +184,89 @@ TEST(Cli, DemoRunsTheWholePipeline) {
   int lines = 0;
   for (std::string l; std::getline(t, l);) ++lines;
   EXPECT_EQ(lines, 12);
+}
+
+TEST(Cli, MapAccuracyAgainstTheGeneratorsSurfaces) {
+  // A run folder made by hand from the ground truth seen through a known similarity
+  // (p_truth = s R p_run + t, s = 0.5, R a 30 deg turn about the vertical): the keyframes'
+  // poses and depths are in the run's frame and units, so `devo map --truth` must undo the
+  // similarity to find the generator's surfaces.
+  testing::TempDir dir;
+  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
+                 " --frames 13 --seed 5 --width 320 --height 96 --supersample 1 --moving 0")
+                .code,
+            0);
+  const std::filesystem::path seq = dir / "data" / "sequences" / "00";
+  const double s = 0.5, angle = 30 * M_PI / 180, c = std::cos(angle), sn = std::sin(angle);
+  const double r[3][3] = {{c, 0, sn}, {0, 1, 0}, {-sn, 0, c}};
+  const double t[3] = {3.0, -1.0, 7.0};
+  std::ifstream calib(seq / "calib.txt");
+  std::string line, p2;
+  while (std::getline(calib, line))
+    if (line.rfind("P2:", 0) == 0) p2 = line;
+  std::istringstream pin(p2.substr(3));
+  double p[12];
+  for (double& v : p) pin >> v;
+  std::filesystem::create_directories(dir / "run" / "keyframes");
+  std::ofstream list(dir / "run" / "keyframes" / "keyframes.txt");
+  list << "# frame fx fy cx cy width height: " << p[0] << " " << p[5] << " " << p[2] << " " << p[6]
+       << " 320 96\n";
+  std::ifstream poses(dir / "data" / "poses" / "00.txt");
+  for (int frame = 0; std::getline(poses, line); ++frame) {
+    if (frame % 2 != 0) continue;
+    std::istringstream in(line);
+    double g[12];
+    for (double& v : g) in >> v;
+    // Run pose: R_run = R^T R_truth, t_run = R^T (t_truth - t) / s.
+    list << frame;
+    double rr[3][3], tt[3];
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) {
+        rr[i][j] = 0;
+        for (int k = 0; k < 3; ++k) rr[i][j] += r[k][i] * g[k * 4 + j];
+      }
+      tt[i] = 0;
+      for (int k = 0; k < 3; ++k) tt[i] += r[k][i] * (g[k * 4 + 3] - t[k]) / s;
+    }
+    for (int i = 0; i < 3; ++i) list << " " << rr[i][0] << " " << rr[i][1] << " " << rr[i][2] << " " << tt[i];
+    list << "\n";
+    char name[16];
+    std::snprintf(name, sizeof name, "%06d", frame);
+    std::filesystem::copy_file(seq / "image_2" / (std::string(name) + ".png"),
+                               dir / "run" / "keyframes" / (std::string(name) + ".png"));
+    cv::Mat depth = cv::imread((seq / "depth_2" / (std::string(name) + ".png")).string(),
+                               cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(depth.type(), CV_16UC1);
+    depth.convertTo(depth, CV_16UC1, 1.0 / s);  // the run's units: depth / s
+    cv::imwrite((dir / "run" / "keyframes" / (std::string(name) + "_depth.png")).string(), depth);
+  }
+  list.close();
+  {
+    std::ofstream config(dir / "run" / "config.yaml");
+    config << "map:\n  resolution_m: 0.25\n  max_range_m: 20\n  min_depth_m: 0.5\n  pixel_step: 1\n";
+  }
+  const Result map = Devo("map --in " + (dir / "run").string() + " --out " +
+                          (dir / "m.ot").string() + " --truth " + seq.string() + " --json " +
+                          (dir / "acc.json").string());
+  ASSERT_EQ(map.code, 0) << map.output;
+  std::ifstream in(dir / "acc.json");
+  const auto j = nlohmann::json::parse(in);
+  std::printf("map of the similar run: precision %.3f, recall %.3f, sim3 scale %.4f\n",
+              j.at("precision").get<double>(), j.at("recall").get<double>(),
+              j.at("sim3_scale").get<double>());
+  EXPECT_NEAR(j.at("sim3_scale").get<double>(), s, 1e-3);
+  EXPECT_GE(j.at("precision").get<double>(), 0.9);
+  EXPECT_GE(j.at("recall").get<double>(), 0.85);
+  EXPECT_EQ(j.at("keyframes").get<int>(), 7);
+  // A sequence folder without a valid synth.json is one clear error.
+  {
+    std::ofstream bad(dir / "run" / "synth.json");
+    bad << "{\"generator\": \"devo synth\", \"seed\": 5}";
+  }
+  const Result bad = Devo("map --in " + (dir / "run").string() + " --out " +
+                          (dir / "m2.ot").string() + " --truth " + (dir / "run").string());
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("synth.json"), std::string::npos) << bad.output;
 }
 
 }  // namespace

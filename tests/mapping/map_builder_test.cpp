@@ -2,6 +2,8 @@
 // and PCL's own readers.
 #include "mapping/map_builder.h"
 
+#include "mapping/map_accuracy.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,20 +16,6 @@
 
 namespace devo {
 namespace {
-
-VoxelKey KeyOf(const Eigen::Vector3d& p, double res) {
-  return {static_cast<int64_t>(std::floor(p.x() / res)),
-          static_cast<int64_t>(std::floor(p.y() / res)),
-          static_cast<int64_t>(std::floor(p.z() / res))};
-}
-
-bool NearAny(const VoxelKey& k, const std::set<VoxelKey>& set) {
-  for (int dx = -1; dx <= 1; ++dx)
-    for (int dy = -1; dy <= 1; ++dy)
-      for (int dz = -1; dz <= 1; ++dz)
-        if (set.count({k.x + dx, k.y + dy, k.z + dz}) != 0) return true;
-  return false;
-}
 
 class MapFixture : public ::testing::Test {
  protected:
@@ -64,6 +52,27 @@ class MapFixture : public ::testing::Test {
   }
 };
 
+TEST(MapAccuracy, PrecisionAndRecallByHand) {
+  // Truth: voxels (0..9, 0, 0) at 0.5 m. The map: (0..4, 0, 0) right, (6, 1, 1) within one
+  // voxel of (5..7, 0, 0), (20, 0, 0) and (3, 5, 0) wrong. Precision 6/8; recall: truth
+  // voxels near an occupied one are 0..7 (0..4 direct, 5 via (4, 0, 0) and (6, 1, 1), 6 and 7
+  // via (6, 1, 1)): 8/10.
+  std::set<VoxelKey> truth;
+  for (int64_t x = 0; x < 10; ++x) truth.insert({x, 0, 0});
+  std::vector<Eigen::Vector3d> centres;
+  for (int x = 0; x < 5; ++x) centres.emplace_back(0.25 + 0.5 * x, 0.25, 0.25);
+  centres.emplace_back(3.25, 0.75, 0.75);  // voxel (6, 1, 1)
+  centres.emplace_back(3.26, 0.76, 0.74);  // the same voxel again: counted once
+  centres.emplace_back(10.25, 0.25, 0.25);
+  centres.emplace_back(1.75, 2.75, 0.25);
+  const MapAccuracy a = CompareVoxels(centres, truth, 0.5);
+  EXPECT_EQ(a.occupied, 8u);
+  EXPECT_EQ(a.truth, 10u);
+  EXPECT_DOUBLE_EQ(a.precision, 6.0 / 8.0);
+  EXPECT_DOUBLE_EQ(a.recall, 8.0 / 10.0);
+  EXPECT_EQ(VoxelOf(Eigen::Vector3d(-0.01, 0.0, 0.49), 0.5).x, -1);
+}
+
 TEST_F(MapFixture, OccupiedVoxelsMatchTheTrueSurfaces) {
   MapSettings s;
   s.resolution_m = 0.25;
@@ -72,35 +81,18 @@ TEST_F(MapFixture, OccupiedVoxelsMatchTheTrueSurfaces) {
   MapBuilder map(s);
   for (const auto& f : Frames()) map.Insert(Keyframe(f));
   // The truth: the analytic surfaces the same cameras see, cast at twice the pixel density.
-  std::set<VoxelKey> truth;
-  const PinholeCamera& cam = Sequence()->camera();
-  for (size_t fi = 0; fi < Frames().size(); ++fi) {
-    const size_t frame = fi * 2;
-    const Pose& world_from_cam = Frames()[fi].world_from_cam;
-    for (double v = 0; v < cam.height; v += 0.5) {
-      for (double u = 0; u < cam.width; u += 0.5) {
-        const SynthRay ray = Sequence()->Cast(frame, u, v);
-        if (ray.depth_m <= s.min_depth_m || ray.depth_m > s.max_range_m) continue;
-        const Eigen::Vector3d pc((u - cam.cx) / cam.fx * ray.depth_m,
-                                 (v - cam.cy) / cam.fy * ray.depth_m, ray.depth_m);
-        truth.insert(
-            KeyOf(world_from_cam.topLeftCorner<3, 3>() * pc + world_from_cam.topRightCorner<3, 1>(),
-                  s.resolution_m));
-      }
-    }
-  }
-  std::set<VoxelKey> occupied;
-  for (const auto& c : map.OccupiedCentres()) occupied.insert(KeyOf(c, s.resolution_m));
-  ASSERT_GT(occupied.size(), 1000u);
-  size_t good = 0, found = 0;
-  for (const auto& k : occupied) good += NearAny(k, truth) ? 1 : 0;
-  for (const auto& k : truth) found += NearAny(k, occupied) ? 1 : 0;
-  const double precision = static_cast<double>(good) / occupied.size();
-  const double recall = static_cast<double>(found) / truth.size();
+  std::vector<size_t> frames;
+  for (size_t fi = 0; fi < Frames().size(); ++fi) frames.push_back(fi * 2);
+  const std::set<VoxelKey> truth =
+      TrueSurfaceVoxels(*Sequence(), frames, s.resolution_m, s.min_depth_m, s.max_range_m);
+  const MapAccuracy a = CompareVoxels(map.OccupiedCentres(), truth, s.resolution_m);
+  ASSERT_GT(a.occupied, 1000u);
+  const double precision = a.precision, recall = a.recall;
+  const size_t occupied = a.occupied;
   std::printf(
       "map vs analytic surfaces at 0.25 m (one-voxel tolerance): %zu occupied, %zu true, "
       "precision %.3f, recall %.3f\n",
-      occupied.size(), truth.size(), precision, recall);
+      occupied, truth.size(), precision, recall);
   EXPECT_GE(precision, 0.9);
   EXPECT_GE(recall, 0.9);
 }

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# The whole pipeline (`devo run`, refinement and mapping on) on synthetic 640x192 sequences:
+# per-frame time of each stage, frames per second, the network-only bound (depth and pose
+# alone, at the calls the pipeline made) and the peak resident memory, for each length given,
+# so that growth with sequence length shows.
+#   bench/run_pipeline_bench.sh [MODEL_DIR] [FRAMES...]     (default: the demo model, 200 2000)
+# Sequences are made once under runs/pipeline_bench/ (seed 301, never used for training).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+model=${1:-models/devnet_r18_k24_96x320}
+shift || true
+lengths=("$@")
+[ ${#lengths[@]} -gt 0 ] || lengths=(200 2000)
+devo=build/app/devo
+[ -x "$devo" ] || bash scripts/build.sh >/dev/null
+out=runs/pipeline_bench
+mkdir -p "$out"
+for n in "${lengths[@]}"; do
+  data=$out/synthetic_$n
+  [ -f "$data/sequences/00/times.txt" ] ||
+    "$devo" synth --out "$data" --frames "$n" --seed 301 --preset small --supersample 1 > /dev/null
+  rm -rf "$out/run_$n"
+  /usr/bin/time -f "%M" -o "$out/rss_$n.txt" \
+    "$devo" run --sequence "$data/sequences/00" --gt "$data/poses/00.txt" --model "$model" \
+    --config configs/synthetic.yaml --out "$out/run_$n" > "$out/run_$n.log" 2>&1
+done
+/usr/bin/python3 - "$out" "${lengths[@]}" <<'EOF'
+import json, sys
+out, lengths = sys.argv[1], sys.argv[2:]
+print(f"{'frames':>6s} {'fps':>6s} {'net-only fps':>12s} {'depth ms':>9s} {'pose ms':>8s} "
+      f"{'refine ms':>10s} {'map ms':>7s} {'keyframes':>9s} {'peak RSS MB':>11s}")
+for n in lengths:
+    s = json.load(open(f"{out}/run_{n}/summary.json"))
+    ms, calls, frames = s["stage_ms"], s["stage_calls"], s["frames"]
+    # Per frame: each stage's time per call times its calls per frame.
+    per_frame = {k: ms[k] * calls[k] / frames for k in ms}
+    net_only = 1000.0 / (per_frame["depth"] + per_frame["pose"])
+    rss = int(open(f"{out}/rss_{n}.txt").read().split()[-1]) / 1024
+    print(f"{frames:6d} {s['fps']:6.2f} {net_only:12.2f} {per_frame['depth']:9.1f} "
+          f"{per_frame['pose']:8.1f} {per_frame['refine']:10.1f} {per_frame['map']:7.1f} "
+          f"{s['keyframes']:9d} {rss:11.0f}")
+print("stage times are per frame (time per call x calls per frame); net-only fps: depth + pose alone")
+EOF
