@@ -9,13 +9,13 @@
 
 #include "app/commands.h"
 #include "app/map_settings.h"
+#include "core/common/atomic_file.h"
 #include "core/common/error.h"
 #include "core/common/text_parse.h"
 #include "core/config/config_reader.h"
 #include "core/config/run_config.h"
-#include "core/io/image_io.h"
-#include "core/common/atomic_file.h"
 #include "core/geometry/umeyama.h"
+#include "core/io/image_io.h"
 #include "core/synth/synthetic_sequence.h"
 #include "mapping/map_accuracy.h"
 #include "mapping/map_builder.h"
@@ -66,8 +66,9 @@ Sim3 AlignToTruth(const std::vector<KeyframeEntry>& entries, const SyntheticSequ
   for (size_t i = 0; i < entries.size(); ++i) {
     const auto frame = static_cast<size_t>(entries[i].frame);
     if (entries[i].frame < 0 || frame >= truth.size()) {
-      throw IoError(list, 0, fmt::format("keyframe {} is not a frame of the ground-truth sequence",
-                                         entries[i].frame));
+      throw IoError(
+          list, 0,
+          fmt::format("keyframe {} is not a frame of the ground-truth sequence", entries[i].frame));
     }
     const auto col = static_cast<Eigen::Index>(i);
     from.col(col) = entries[i].world_from_cam.topRightCorner<3, 1>();
@@ -115,8 +116,10 @@ void Refuse(const RefuseArgs& args) {
     if (truth) {
       // p_world = s R (R_k p_cam + t_k) + t: the camera turns by R, moves to s R t_k + t,
       // and its depths scale by s.
-      k.world_from_cam.topLeftCorner<3, 3>() = align.rotation * e.world_from_cam.topLeftCorner<3, 3>();
-      k.world_from_cam.topRightCorner<3, 1>() = align * Eigen::Vector3d(e.world_from_cam.topRightCorner<3, 1>());
+      k.world_from_cam.topLeftCorner<3, 3>() =
+          align.rotation * e.world_from_cam.topLeftCorner<3, 3>();
+      k.world_from_cam.topRightCorner<3, 1>() =
+          align * Eigen::Vector3d(e.world_from_cam.topRightCorner<3, 1>());
       k.depth_m.convertTo(k.depth_m, -1, align.scale);
       if (!k.uncertainty_m.empty()) k.uncertainty_m.convertTo(k.uncertainty_m, -1, align.scale);
     }

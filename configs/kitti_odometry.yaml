@@ -5,6 +5,7 @@ work_width: 640          # images are processed at most this wide (aspect kept, 
 window: 6                # keyframes in the sliding window refined together
 checkpoint_every: 50     # frames between saved states (state.json) for --resume
 oracle_depth: false      # use the sequence's ground-truth depth (synthetic depth_2/) instead of DevNet
+network_scale: 1.0       # metres per network unit (DevNet depth and translation are multiplied by it)
 keyframe:
   max_gap: 2             # a keyframe at least every this many frames
   min_translation_m: 1.0 # ... or when the camera moved this far since the last keyframe

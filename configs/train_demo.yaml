@@ -10,7 +10,7 @@ model:
   planes: 24
   height: 96
   width: 320
-  min_depth_m: 1.0
+  min_depth_m: 0.1
   max_depth_m: 100.0
   storage: float16   # the final model/ only (checkpoints keep float32)
   softplus_density: true  # ReLU heads collapsed to a constant depth from scratch (see README)
@@ -21,9 +21,9 @@ loss:
   gamma: 0.1
 optim:
   batch_size: 4
-  max_steps: 2000
+  max_steps: 3000
   lr: 0.0002
-  lr_step_epochs: 3
+  lr_step_epochs: 5
   lr_gamma: 0.1
   seed: 256
   threads: 2
@@ -31,3 +31,4 @@ optim:
   prefetch: 2
   checkpoint_every: 200
   log_every: 20
+init_forward_m: 0.1  # the pose head starts at 0.1 m forward (see models/README.md)

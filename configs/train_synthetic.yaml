@@ -52,3 +52,4 @@ augment:
   flip: true             # horizontal flip, p = 0.5
   colour_jitter: true    # brightness/contrast/saturation 0.8-1.2, hue +-0.1, p = 0.5, one per sample
 init_model: ""           # start from this model folder
+init_forward_m: 0.0      # from scratch: pose head starts at this forward motion (m); 0: zero bias

@@ -59,7 +59,8 @@ MapAccuracy CompareVoxels(const std::vector<Eigen::Vector3d>& occupied_centres,
   size_t good = 0, found = 0;
   for (const auto& k : occupied) good += NearAny(k, truth) ? 1 : 0;
   for (const auto& k : truth) found += NearAny(k, occupied) ? 1 : 0;
-  a.precision = occupied.empty() ? 0.0 : static_cast<double>(good) / static_cast<double>(a.occupied);
+  a.precision =
+      occupied.empty() ? 0.0 : static_cast<double>(good) / static_cast<double>(a.occupied);
   a.recall = truth.empty() ? 0.0 : static_cast<double>(found) / static_cast<double>(a.truth);
   return a;
 }

@@ -33,8 +33,7 @@ VoxelKey VoxelOf(const Eigen::Vector3d& p, double resolution_m);
 /// rays a pixel.
 std::set<VoxelKey> TrueSurfaceVoxels(const SyntheticSequence& sequence,
                                      const std::vector<size_t>& frames, double resolution_m,
-                                     double min_depth_m, double max_range_m,
-                                     int rays_per_axis = 2);
+                                     double min_depth_m, double max_range_m, int rays_per_axis = 2);
 
 /// Precision and recall of `occupied_centres` against `truth` (one-voxel tolerance).
 MapAccuracy CompareVoxels(const std::vector<Eigen::Vector3d>& occupied_centres,

@@ -135,6 +135,16 @@ std::vector<Eigen::Vector3d> MapBuilder::OccupiedCentres() const {
 namespace {
 
 void SaveCloud(const fs::path& path, const Cloud& cloud) {
+  if (cloud.empty() && path.extension() == ".ply") {
+    // PCL refuses to write an empty PLY; an empty map (every pixel filtered out) is still a
+    // valid, if empty, result.
+    WriteFileAtomically(path,
+                        "ply\nformat binary_little_endian 1.0\nelement vertex 0\n"
+                        "property float x\nproperty float y\nproperty float z\n"
+                        "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                        "end_header\n");
+    return;
+  }
   WriteThroughTemporary(path, [&](const fs::path& tmp) {
     const int rc = path.extension() == ".ply" ? pcl::io::savePLYFileBinary(tmp.string(), cloud)
                                               : pcl::io::savePCDFileBinary(tmp.string(), cloud);
@@ -172,7 +182,8 @@ Cloud::Ptr CentresCloud(const std::vector<Eigen::Vector3d>& centres) {
 
 MapStats MapBuilder::Save(const fs::path& bt, const fs::path& ot, const fs::path& pcd,
                           const fs::path& ply) {
-  impl_->tree.updateInnerOccupancy();
+  // ColorOcTree::updateInnerOccupancy does not check for an empty tree (null root).
+  if (impl_->tree.size() > 0) impl_->tree.updateInnerOccupancy();
   if (!bt.empty()) SaveTree(bt, impl_->tree, true);
   if (!ot.empty()) SaveTree(ot, impl_->tree, false);
   Cloud::Ptr cloud = impl_->cloud;

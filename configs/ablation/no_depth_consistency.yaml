@@ -12,6 +12,7 @@ loss:
   occlusion_mask: true
   depth_consistency: false
   brightness: true
+init_forward_m: 0.1   # the pose head starts at 0.1 m forward (as the demo model)
 optim:
   batch_size: 4
   max_steps: 300

@@ -1,5 +1,7 @@
 #include "core/config/run_config.h"
 
+#include <cmath>
+
 #include "core/config/config_reader.h"
 
 namespace devo {
@@ -28,6 +30,10 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("refine.occlusion_threshold", &o.occlusion_threshold);
   r.Read("refine.max_depth_m", &o.max_depth_m);
   r.Read("oracle_depth", &c.oracle_depth);
+  r.Read("network_scale", &c.network_scale);
+  if (!(c.network_scale > 0) || !std::isfinite(c.network_scale)) {
+    r.Fail("network_scale", "must be a positive finite number");
+  }
   r.Read("checkpoint_every", &c.checkpoint_every);
   MapOptions& m = c.map;
   r.Read("map.enabled", &m.enabled);
@@ -88,6 +94,7 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("refine.occlusion_threshold", o.occlusion_threshold);
   w->Add("refine.max_depth_m", o.max_depth_m);
   w->Add("oracle_depth", c.oracle_depth);
+  w->Add("network_scale", c.network_scale);
   w->Add("checkpoint_every", c.checkpoint_every);
   const MapOptions& m = c.map;
   w->Add("map.enabled", m.enabled);

@@ -39,6 +39,10 @@ struct RunConfig {
   bool refine = true;  ///< false: the raw pose-network chain
   RefineOptions refine_options;
   bool oracle_depth = false;  ///< ground-truth depth (synthetic depth_2/) instead of the network's
+  /// Metres per network unit: multiplies DevNet's depth, uncertainty and translation. A
+  /// monocular model's scale is its own; the metre-valued keys (keyframe, refine, map) assume
+  /// metres, so set this from a calibration (see configs/synthetic.yaml).
+  double network_scale = 1.0;
   int checkpoint_every = 50;  ///< frames between saved states (for --resume)
   MapOptions map;
 };

@@ -1,5 +1,7 @@
 #include "core/config/train_config.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
 #include "core/config/config_reader.h"
@@ -89,6 +91,10 @@ TrainConfig ReadTrainConfig(ConfigReader& r) {
   r.Read("augment.flip", &c.augment.flip);
   r.Read("augment.colour_jitter", &c.augment.colour_jitter);
   r.Read("init_model", &c.init_model);
+  r.Read("init_forward_m", &c.init_forward_m);
+  if (!std::isfinite(c.init_forward_m) || std::abs(c.init_forward_m) > 10) {
+    r.Fail("init_forward_m", "must be a finite translation within +-10 m");
+  }
   r.Finish();
   return c;
 }
@@ -145,6 +151,7 @@ void WriteTrainConfig(const TrainConfig& c, ConfigWriter* w) {
   w->Add("augment.flip", c.augment.flip);
   w->Add("augment.colour_jitter", c.augment.colour_jitter);
   w->Add("init_model", c.init_model);
+  w->Add("init_forward_m", c.init_forward_m);
 }
 
 }  // namespace devo

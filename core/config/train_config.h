@@ -65,6 +65,11 @@ struct TrainConfig {
   TrainOptimOptions optim;
   TrainAugmentOptions augment;
   std::string init_model;  ///< optional model folder to start from
+  /// From scratch: the pose network starts at this forward motion (metres along the first
+  /// camera's +z, i.e. second_from_first t_z = -init_forward_m); 0 leaves the head's bias at
+  /// zero. A prior for forward-driving data: a from-scratch pose network otherwise explains
+  /// forward motion by rotation and sideways translation (see models/README.md).
+  double init_forward_m = 0.0;
   /// Storage of the final model/ folder: "float32" or "float16" (half the size; the demo
   /// model). Checkpoints always keep float32.
   std::string final_storage = "float32";

@@ -24,6 +24,15 @@ PoseOutput PoseDecoderImpl::forward(const torch::Tensor& last_feature) {
   return out;
 }
 
+void PoseDecoderImpl::SetInitialTranslation(double tx, double ty, double tz) {
+  torch::NoGradGuard no_grad;
+  torch::Tensor bias = net_[3]->as<nn::Conv2d>()->bias;
+  // The head's output is scaled by 0.01 (forward), so the bias is the translation x 100.
+  bias[3].fill_(tx / 0.01);
+  bias[4].fill_(ty / 0.01);
+  bias[5].fill_(tz / 0.01);
+}
+
 torch::Tensor AxisAngleToMatrix(const torch::Tensor& v) {
   const torch::Tensor angle = v.norm(2, 1, true);  // [B, 1]
   const torch::Tensor axis = v / (angle + 1e-7);   // [B, 3]

@@ -20,6 +20,9 @@ class PoseDecoderImpl : public torch::nn::Module {
  public:
   explicit PoseDecoderImpl(int64_t encoder_channels);
   PoseOutput forward(const torch::Tensor& last_feature);
+  /// Sets the head's translation bias so that a pair starts at `second_from_first_t` (metres)
+  /// before any input contributes (an untrained network's mean output is near zero).
+  void SetInitialTranslation(double tx, double ty, double tz);
 
  private:
   torch::nn::ModuleList net_;

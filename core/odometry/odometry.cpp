@@ -74,6 +74,12 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
     ++times_.depth_calls;
     e->data.depth_m = d.depth_m;
     e->data.uncertainty_m = d.uncertainty_m;
+    if (config_.network_scale != 1.0) {
+      e->data.depth_m.convertTo(e->data.depth_m, -1, config_.network_scale);
+      if (!e->data.uncertainty_m.empty()) {
+        e->data.uncertainty_m.convertTo(e->data.uncertainty_m, -1, config_.network_scale);
+      }
+    }
   }
 }
 
@@ -89,7 +95,9 @@ void Odometry::Track(const FrameInput& in) {
     const MotionPrediction m = model_->PredictMotion(prev_bgr_, in.bgr);
     times_.pose_ms += MsSince(t0);
     ++times_.pose_calls;
-    const Pose prev_from_cur = InverseRigid(m.second_from_first);
+    Pose cur_from_prev = m.second_from_first;
+    cur_from_prev.topRightCorner<3, 1>() *= config_.network_scale;
+    const Pose prev_from_cur = InverseRigid(cur_from_prev);
     const FrameRecord& prev = records_.back();
     rec.raw_world_from_cam = prev.raw_world_from_cam * prev_from_cur;
     rec.anchor = prev.anchor;

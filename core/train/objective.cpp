@@ -186,7 +186,8 @@ LossTerms ComputeLoss(const Batch& batch, const Predictions& pred, const net::Pl
       if (o.brightness) warped = Brighten(warped, a[j], bb[j], j == 0);
       torch::Tensor e = PhotometricError(warped, target, o.ssim_weight);
       if (o.occlusion_mask) {
-        const torch::Tensor zs_full = Upsample(source_depth[static_cast<size_t>(j)].render[0].depth, h, w);
+        const torch::Tensor zs_full =
+            Upsample(source_depth[static_cast<size_t>(j)].render[0].depth, h, w);
         const torch::Tensor zs = SampleNearest(zs_full, proj.grid);
         const torch::Tensor keep = OcclusionMask(proj.depth.detach(), zs, o.gamma);
         occlusion_kept += keep.mean().item<double>() / 2;
@@ -212,15 +213,15 @@ LossTerms ComputeLoss(const Batch& batch, const Predictions& pred, const net::Pl
       torch::Tensor ld_sum = torch::zeros({}, target.options());
       for (int j = 0; j < 2; ++j) {
         torch::Tensor valid;
-        const torch::Tensor z_st =
-            RenderFromSourceVolume(source_depth[static_cast<size_t>(j)].sigma[static_cast<size_t>(s)], planes.depth, ks,
-                                   source_from_target[j].detach(), render, &valid);
+        const torch::Tensor z_st = RenderFromSourceVolume(
+            source_depth[static_cast<size_t>(j)].sigma[static_cast<size_t>(s)], planes.depth, ks,
+            source_from_target[j].detach(), render, &valid);
         torch::Tensor m = valid;
         if (o.occlusion_mask) {
           const Projection ps =
               ProjectIntoSource(depth_s.detach(), ks, source_from_target[j].detach());
-          const torch::Tensor zs =
-              SampleNearest(source_depth[static_cast<size_t>(j)].render[static_cast<size_t>(s)].depth, ps.grid);
+          const torch::Tensor zs = SampleNearest(
+              source_depth[static_cast<size_t>(j)].render[static_cast<size_t>(s)].depth, ps.grid);
           m = m * OcclusionMask(ps.depth, zs, o.gamma) * ps.valid;
         }
         const torch::Tensor err = (z_st - depth_s).abs() / (z_st + depth_s + 1e-7);

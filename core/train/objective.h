@@ -70,9 +70,8 @@ Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& p
 
 /// The objective from given predictions, whichever model (or ground truth) made them.
 /// `render` are the options L_d renders the source volumes with.
-LossTerms ComputeLoss(const Batch& batch, const Predictions& predictions,
-                      const net::Planes& planes, const TrainLossOptions& options,
-                      const net::RenderOptions& render);
+LossTerms ComputeLoss(const Batch& batch, const Predictions& predictions, const net::Planes& planes,
+                      const TrainLossOptions& options, const net::RenderOptions& render);
 
 /// Predict, then the objective. `planes` are the (training: stratified random) planes.
 LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes& planes,

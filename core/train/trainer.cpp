@@ -148,6 +148,9 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
       throw ConfigError("model", 0, e.what());
     }
     model = net::DevNet(nc);
+    if (config.init_forward_m != 0.0) {
+      model->pose_decoder->SetInitialTranslation(0.0, 0.0, -config.init_forward_m);
+    }
   }
   spec.storage = "float32";  // checkpoints keep full precision
   spec.note = fmt::format("devo train, data {}, seed {}", dataset->Describe(), config.optim.seed);

@@ -2,13 +2,13 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
-#include <cmath>
 #include <opencv2/imgcodecs.hpp>
+#include <sstream>
 
 #include "tests/support/shared_data.h"
 #include "tests/support/temp_dir.h"
@@ -228,14 +228,15 @@ TEST(Cli, MapAccuracyAgainstTheGeneratorsSurfaces) {
       tt[i] = 0;
       for (int k = 0; k < 3; ++k) tt[i] += r[k][i] * (g[k * 4 + 3] - t[k]) / s;
     }
-    for (int i = 0; i < 3; ++i) list << " " << rr[i][0] << " " << rr[i][1] << " " << rr[i][2] << " " << tt[i];
+    for (int i = 0; i < 3; ++i)
+      list << " " << rr[i][0] << " " << rr[i][1] << " " << rr[i][2] << " " << tt[i];
     list << "\n";
     char name[16];
     std::snprintf(name, sizeof name, "%06d", frame);
     std::filesystem::copy_file(seq / "image_2" / (std::string(name) + ".png"),
                                dir / "run" / "keyframes" / (std::string(name) + ".png"));
-    cv::Mat depth = cv::imread((seq / "depth_2" / (std::string(name) + ".png")).string(),
-                               cv::IMREAD_UNCHANGED);
+    cv::Mat depth =
+        cv::imread((seq / "depth_2" / (std::string(name) + ".png")).string(), cv::IMREAD_UNCHANGED);
     ASSERT_EQ(depth.type(), CV_16UC1);
     depth.convertTo(depth, CV_16UC1, 1.0 / s);  // the run's units: depth / s
     cv::imwrite((dir / "run" / "keyframes" / (std::string(name) + "_depth.png")).string(), depth);
@@ -243,11 +244,12 @@ TEST(Cli, MapAccuracyAgainstTheGeneratorsSurfaces) {
   list.close();
   {
     std::ofstream config(dir / "run" / "config.yaml");
-    config << "map:\n  resolution_m: 0.25\n  max_range_m: 20\n  min_depth_m: 0.5\n  pixel_step: 1\n";
+    config
+        << "map:\n  resolution_m: 0.25\n  max_range_m: 20\n  min_depth_m: 0.5\n  pixel_step: 1\n";
   }
-  const Result map = Devo("map --in " + (dir / "run").string() + " --out " +
-                          (dir / "m.ot").string() + " --truth " + seq.string() + " --json " +
-                          (dir / "acc.json").string());
+  const Result map =
+      Devo("map --in " + (dir / "run").string() + " --out " + (dir / "m.ot").string() +
+           " --truth " + seq.string() + " --json " + (dir / "acc.json").string());
   ASSERT_EQ(map.code, 0) << map.output;
   std::ifstream in(dir / "acc.json");
   const auto j = nlohmann::json::parse(in);
@@ -267,6 +269,48 @@ TEST(Cli, MapAccuracyAgainstTheGeneratorsSurfaces) {
                           (dir / "m2.ot").string() + " --truth " + (dir / "run").string());
   EXPECT_EQ(bad.code, 2) << bad.output;
   EXPECT_NE(bad.output.find("synth.json"), std::string::npos) << bad.output;
+}
+
+TEST(Cli, NetworkScaleMultipliesTheTranslations) {
+  // The raw pose-network chain with network_scale 2.5 is the chain with 1, translations times
+  // 2.5 and rotations equal (refinement off, so nothing else depends on the scale).
+  testing::TempDir dir;
+  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
+                 " --frames 6 --seed 7 --width 320 --height 96 --supersample 1")
+                .code,
+            0);
+  const std::string seq = (dir / "data" / "sequences" / "00").string();
+  std::vector<std::vector<double>> poses[2];
+  const double scales[2] = {1.0, 2.5};
+  for (int i = 0; i < 2; ++i) {
+    const std::filesystem::path config = dir / ("c" + std::to_string(i) + ".yaml");
+    std::ofstream(config) << "work_width: 320\nnetwork_scale: " << scales[i]
+                          << "\nrefine:\n  enabled: false\nmap:\n  enabled: false\n";
+    const std::filesystem::path out = dir / ("run" + std::to_string(i));
+    const Result r = Devo("run --sequence " + seq + " --model " + DEVO_SOURCE_DIR +
+                          "/models/devnet_r18_k24_96x320 --config " + config.string() + " --out " +
+                          out.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::ifstream in(out / "raw_trajectory.txt");
+    for (std::string line; std::getline(in, line);) {
+      std::istringstream ls(line);
+      std::vector<double> v(12);
+      for (double& x : v) ls >> x;
+      poses[i].push_back(v);
+    }
+  }
+  ASSERT_EQ(poses[0].size(), 6u);
+  ASSERT_EQ(poses[1].size(), 6u);
+  double moved = 0;
+  for (size_t f = 0; f < 6; ++f) {
+    for (int k = 0; k < 12; ++k) {
+      const bool translation = k % 4 == 3;
+      const double expect = poses[0][f][k] * (translation ? 2.5 : 1.0);
+      EXPECT_NEAR(poses[1][f][k], expect, 1e-6 + 1e-6 * std::abs(expect)) << f << " " << k;
+      if (translation) moved += std::abs(poses[0][f][k]);
+    }
+  }
+  EXPECT_GT(moved, 0.0);
 }
 
 }  // namespace

@@ -60,6 +60,7 @@ TEST(MapAccuracy, PrecisionAndRecallByHand) {
   std::set<VoxelKey> truth;
   for (int64_t x = 0; x < 10; ++x) truth.insert({x, 0, 0});
   std::vector<Eigen::Vector3d> centres;
+  centres.reserve(9);
   for (int x = 0; x < 5; ++x) centres.emplace_back(0.25 + 0.5 * x, 0.25, 0.25);
   centres.emplace_back(3.25, 0.75, 0.75);  // voxel (6, 1, 1)
   centres.emplace_back(3.26, 0.76, 0.74);  // the same voxel again: counted once
@@ -124,6 +125,28 @@ TEST_F(MapFixture, FilesReadBackWithTheLibrariesReaders) {
   // Conversion: the octree's occupied centres as a cloud.
   ConvertMapFile(dir / "m.ot", dir / "voxels.pcd");
   EXPECT_EQ(ReadMapFile(dir / "voxels.pcd").points, ot.occupied);
+}
+
+TEST(MapFiles, AnEmptyMapIsSavedNotACrash) {
+  // Every pixel filtered out (here: all beyond the range) leaves an empty tree and cloud;
+  // OctoMap's ColorOcTree crashed on updateInnerOccupancy of an empty tree and PCL refuses
+  // an empty PLY. Both are written, and the octree reads back with no voxel.
+  devo::testing::TempDir dir;
+  MapSettings s;
+  s.max_range_m = 0.5;
+  MapBuilder map(s);
+  MapKeyframe k;
+  k.bgr = cv::Mat(24, 32, CV_8UC3, cv::Scalar(90, 90, 90));
+  k.depth_m = cv::Mat(24, 32, CV_32FC1, cv::Scalar(10.0f));
+  k.camera = {30, 30, 15.5, 11.5, 32, 24};
+  map.Insert(k);
+  const MapStats st = map.Save(dir / "m.bt", dir / "m.ot", dir / "c.pcd", dir / "c.ply");
+  EXPECT_EQ(st.occupied_voxels, 0u);
+  EXPECT_EQ(st.cloud_points, 0u);
+  for (const char* f : {"m.bt", "m.ot", "c.pcd", "c.ply"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  }
+  EXPECT_EQ(ReadMapFile(dir / "m.ot").occupied, 0u);
 }
 
 TEST(MapFiles, CorruptOrTruncatedFilesAreClearErrors) {

@@ -160,6 +160,25 @@ bool SameState(torch::nn::Module& a, torch::nn::Module& b) {
   return true;
 }
 
+TEST(PoseNet, InitialTranslationShiftsTheOutputByExactlyThePrior) {
+  torch::manual_seed(4);
+  DevNet model(Tiny());
+  model->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor pairs = torch::rand({3, 6, 64, 128});
+  const PoseOutput before = model->PredictPose(pairs);
+  model->pose_decoder->SetInitialTranslation(0.02, -0.01, -0.1);
+  const PoseOutput after = model->PredictPose(pairs);
+  // The bias enters after the spatial mean, times 0.01: the output moves by the prior itself
+  // (the untrained head's bias was zero-mean noise; the new bias replaces it).
+  const torch::Tensor shift = after.translation - before.translation;
+  EXPECT_TRUE(torch::allclose(after.axis_angle, before.axis_angle));
+  EXPECT_TRUE(torch::allclose(after.a, before.a));
+  EXPECT_LT((shift - shift[0]).abs().max().item<float>(), 1e-6f) << "the same for every pair";
+  EXPECT_LT(after.translation.select(1, 2).max().item<float>(), -0.05f);
+  EXPECT_NEAR(after.translation.select(1, 2).mean().item<float>(), -0.1f, 0.03f);
+}
+
 TEST(Checkpoint, RoundTripIsBitExact) {
   testing::TempDir dir;
   torch::manual_seed(7);

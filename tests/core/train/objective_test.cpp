@@ -188,21 +188,21 @@ class GroundTruthObjective : public ::testing::Test {
       const torch::Tensor d = testing::FromDepth(f[i].depth_m);
       depth.push_back(torch::where(d > 0, d, torch::full_like(d, 100.0)));
     }
-    batch.colour = torch::stack(colour, 1);  // [1, 3, 3, H, W]
-    batch.colour_aug = batch.colour;
-    batch.k = testing::Intrinsics(seq.camera());
-    true_depth = depth[0];
-    source_depth = {depth[1], depth[2]};
-    prev_from_target = InverseRigid(f[1].world_from_cam) * f[0].world_from_cam;
-    next_from_target = InverseRigid(f[2].world_from_cam) * f[0].world_from_cam;
-    options.depth_consistency = false;  // L_d needs volumes; it is tested above
-    planes = net::MakePlanes(1, {24, 0.1, 100.0}, false);
+    batch_.colour = torch::stack(colour, 1);  // [1, 3, 3, H, W]
+    batch_.colour_aug = batch_.colour;
+    batch_.k = testing::Intrinsics(seq.camera());
+    true_depth_ = depth[0];
+    source_depth_ = {depth[1], depth[2]};
+    prev_from_target_ = InverseRigid(f[1].world_from_cam) * f[0].world_from_cam;
+    next_from_target_ = InverseRigid(f[2].world_from_cam) * f[0].world_from_cam;
+    options_.depth_consistency = false;  // L_d needs volumes; it is tested above
+    planes_ = net::MakePlanes(1, {24, 0.1, 100.0}, false);
   }
 
   // The objective of `target_depth` (all four scales from it) with relative poses whose
   // translations are scaled by `t_scale`, the sources' depths scaled alike.
-  double Loss(const torch::Tensor& target_depth, double t_scale, const Pose& prev,
-              const Pose& next, double a_prev = 1, double b_prev = 0) const {
+  double Loss(const torch::Tensor& target_depth, double t_scale, const Pose& prev, const Pose& next,
+              double a_prev = 1, double b_prev = 0) const {
     Predictions p;
     for (int s = 0; s < 4; ++s) {
       net::RenderOutput r;
@@ -215,7 +215,7 @@ class GroundTruthObjective : public ::testing::Test {
     }
     for (size_t j = 0; j < 2; ++j) {
       net::RenderOutput r;
-      r.depth = source_depth[j] * t_scale;
+      r.depth = source_depth_[j] * t_scale;
       p.sources[j].render.push_back(r);
     }
     Pose pv = prev, nx = next;
@@ -227,24 +227,25 @@ class GroundTruthObjective : public ::testing::Test {
     p.motion.b_prev = torch::full({1}, b_prev);
     p.motion.a_next = torch::ones({1});
     p.motion.b_next = torch::zeros({1});
-    return ComputeLoss(batch, p, planes, options, net::RenderOptions{}).total.item<double>();
+    return ComputeLoss(batch_, p, planes_, options_, net::RenderOptions{}).total.item<double>();
   }
 
-  Batch batch;
-  torch::Tensor true_depth;
-  std::array<torch::Tensor, 2> source_depth;
-  Pose prev_from_target, next_from_target;
-  TrainLossOptions options;
-  net::Planes planes;
+  Batch batch_;
+  torch::Tensor true_depth_;
+  std::array<torch::Tensor, 2> source_depth_;
+  Pose prev_from_target_, next_from_target_;
+  TrainLossOptions options_;
+  net::Planes planes_;
 };
 
 TEST_F(GroundTruthObjective, TruthBeatsDegenerateDepths) {
-  const double truth = Loss(true_depth, 1, prev_from_target, next_from_target);
-  const double median = true_depth.median().item<double>();
+  const double truth = Loss(true_depth_, 1, prev_from_target_, next_from_target_);
+  const double median = true_depth_.median().item<double>();
   const double constant =
-      Loss(torch::full_like(true_depth, median), 1, prev_from_target, next_from_target);
+      Loss(torch::full_like(true_depth_, median), 1, prev_from_target_, next_from_target_);
   // Inverted: near becomes far around the median (the first demo model's failure).
-  const double inverted = Loss(median * median / true_depth, 1, prev_from_target, next_from_target);
+  const double inverted =
+      Loss(median * median / true_depth_, 1, prev_from_target_, next_from_target_);
   std::printf("objective at the true geometry %.4f, constant depth %.4f, inverted depth %.4f\n",
               truth, constant, inverted);
   EXPECT_LT(truth, 0.8 * constant);
@@ -254,22 +255,22 @@ TEST_F(GroundTruthObjective, TruthBeatsDegenerateDepths) {
 TEST_F(GroundTruthObjective, InvariantToTheGlobalScale) {
   // Depths and translations scaled together project every pixel to the same place; M_o and
   // the smoothness of the mean-normalised disparity are scale-free too.
-  const double truth = Loss(true_depth, 1, prev_from_target, next_from_target);
-  const double scaled = Loss(true_depth * 0.05, 0.05, prev_from_target, next_from_target);
+  const double truth = Loss(true_depth_, 1, prev_from_target_, next_from_target_);
+  const double scaled = Loss(true_depth_ * 0.05, 0.05, prev_from_target_, next_from_target_);
   EXPECT_NEAR(scaled, truth, 1e-3 * truth);
 }
 
 TEST_F(GroundTruthObjective, TruthBeatsWrongPoses) {
-  const double truth = Loss(true_depth, 1, prev_from_target, next_from_target);
+  const double truth = Loss(true_depth_, 1, prev_from_target_, next_from_target_);
   // Rotation instead of translation: the camera turned 2 deg, standing still.
   Pose turn = Pose::Identity();
   turn.topLeftCorner<3, 3>() =
       Eigen::AngleAxisd(2 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  const double rotation = Loss(true_depth, 1, turn, InverseRigid(turn));
+  const double rotation = Loss(true_depth_, 1, turn, InverseRigid(turn));
   // Source roles swapped (a sign error in the pair convention).
-  const double swapped = Loss(true_depth, 1, next_from_target, prev_from_target);
-  std::printf("objective: truth %.4f, rotation only %.4f, swapped sources %.4f\n", truth,
-              rotation, swapped);
+  const double swapped = Loss(true_depth_, 1, next_from_target_, prev_from_target_);
+  std::printf("objective: truth %.4f, rotation only %.4f, swapped sources %.4f\n", truth, rotation,
+              swapped);
   EXPECT_LT(truth, 0.8 * rotation);
   EXPECT_LT(truth, 0.8 * swapped);
 }
@@ -277,11 +278,11 @@ TEST_F(GroundTruthObjective, TruthBeatsWrongPoses) {
 TEST_F(GroundTruthObjective, BrightnessTransformUndoesAnExposureChange) {
   // Darken the previous frame: I'_prev = 0.8 I_prev + 0.05 = a I_target + b with the
   // convention of objective.h, so (a, b) = (0.8, 0.05) undoes it and (1, 0) does not.
-  batch.colour.select(1, 1).mul_(0.8).add_(0.05);
-  const double right = Loss(true_depth, 1, prev_from_target, next_from_target, 0.8, 0.05);
-  const double none = Loss(true_depth, 1, prev_from_target, next_from_target, 1.0, 0.0);
+  batch_.colour.select(1, 1).mul_(0.8).add_(0.05);
+  const double right = Loss(true_depth_, 1, prev_from_target_, next_from_target_, 0.8, 0.05);
+  const double none = Loss(true_depth_, 1, prev_from_target_, next_from_target_, 1.0, 0.0);
   const double inverse =
-      Loss(true_depth, 1, prev_from_target, next_from_target, 1.0 / 0.8, -0.05 / 0.8);
+      Loss(true_depth_, 1, prev_from_target_, next_from_target_, 1.0 / 0.8, -0.05 / 0.8);
   std::printf("brightness: true (a, b) %.4f, none %.4f, inverse %.4f\n", right, none, inverse);
   EXPECT_LT(right, 0.95 * none);
   EXPECT_LT(right, 0.95 * inverse);
