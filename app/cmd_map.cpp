@@ -14,7 +14,7 @@
 #include "core/common/text_parse.h"
 #include "core/config/config_reader.h"
 #include "core/config/run_config.h"
-#include "core/geometry/umeyama.h"
+#include "core/eval/alignment.h"
 #include "core/io/image_io.h"
 #include "core/synth/synthetic_sequence.h"
 #include "mapping/map_accuracy.h"
@@ -58,23 +58,21 @@ std::vector<KeyframeEntry> ReadKeyframeList(const fs::path& list, PinholeCamera*
   return entries;
 }
 
-// The run's keyframe positions aligned onto the generator's (Umeyama, with scale), so that
-// the map is fused in the generator's world frame and metric units.
-Sim3 AlignToTruth(const std::vector<KeyframeEntry>& entries, const SyntheticSequence& truth,
-                  const fs::path& list) {
-  Eigen::Matrix3Xd from(3, static_cast<Eigen::Index>(entries.size())), to(3, from.cols());
-  for (size_t i = 0; i < entries.size(); ++i) {
-    const auto frame = static_cast<size_t>(entries[i].frame);
-    if (entries[i].frame < 0 || frame >= truth.size()) {
+// The run's keyframe poses aligned onto the generator's (Umeyama with scale, as `devo eval`
+// aligns), so that the map is fused in the generator's world frame and metric units.
+std::vector<Pose> AlignToTruth(const std::vector<KeyframeEntry>& entries,
+                               const SyntheticSequence& truth, const fs::path& list, Sim3* align) {
+  std::vector<Pose> est, gt;
+  for (const KeyframeEntry& e : entries) {
+    if (e.frame < 0 || static_cast<size_t>(e.frame) >= truth.size()) {
       throw IoError(
-          list, 0,
-          fmt::format("keyframe {} is not a frame of the ground-truth sequence", entries[i].frame));
+          list, 0, fmt::format("keyframe {} is not a frame of the ground-truth sequence", e.frame));
     }
-    const auto col = static_cast<Eigen::Index>(i);
-    from.col(col) = entries[i].world_from_cam.topRightCorner<3, 1>();
-    to.col(col) = truth.WorldFromCam(frame).topRightCorner<3, 1>();
+    est.push_back(e.world_from_cam);
+    gt.push_back(truth.WorldFromCam(static_cast<size_t>(e.frame)));
   }
-  return AlignUmeyama(from, to, true);
+  *align = ComputeAlignment(gt, est, AlignMode::kSim3);
+  return ApplyAlignment(*align, est);
 }
 
 struct RefuseArgs {
@@ -94,13 +92,15 @@ void Refuse(const RefuseArgs& args) {
   const std::vector<KeyframeEntry> entries = ReadKeyframeList(list, &cam);
   std::unique_ptr<SyntheticSequence> truth;
   Sim3 align;
+  std::vector<Pose> aligned;
   if (!args.truth.empty()) {
     truth = std::make_unique<SyntheticSequence>(ReadSynthOptions(args.truth / "synth.json"));
-    align = AlignToTruth(entries, *truth, list);
+    aligned = AlignToTruth(entries, *truth, list, &align);
   }
   const MapSettings settings = ToMapSettings(config.map);
   MapBuilder map(settings);
-  for (const KeyframeEntry& e : entries) {
+  for (size_t i = 0; i < entries.size(); ++i) {
+    const KeyframeEntry& e = entries[i];
     MapKeyframe k;
     const std::string name = fmt::format("{:06d}", e.frame);
     const fs::path dir = args.run / "keyframes";
@@ -114,12 +114,8 @@ void Refuse(const RefuseArgs& args) {
     k.camera = cam;
     k.world_from_cam = e.world_from_cam;
     if (truth) {
-      // p_world = s R (R_k p_cam + t_k) + t: the camera turns by R, moves to s R t_k + t,
-      // and its depths scale by s.
-      k.world_from_cam.topLeftCorner<3, 3>() =
-          align.rotation * e.world_from_cam.topLeftCorner<3, 3>();
-      k.world_from_cam.topRightCorner<3, 1>() =
-          align * Eigen::Vector3d(e.world_from_cam.topRightCorner<3, 1>());
+      // The aligned pose, and depths scaled by the alignment's scale.
+      k.world_from_cam = aligned[i];
       k.depth_m.convertTo(k.depth_m, -1, align.scale);
       if (!k.uncertainty_m.empty()) k.uncertainty_m.convertTo(k.uncertainty_m, -1, align.scale);
     }
