@@ -3,6 +3,7 @@
 // line), 1 anything else.
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <string>
 #include <exception>
 
 #include "app/commands.h"
@@ -44,7 +45,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "devo: internal error (please report): %s\n", e.what());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "devo: error: %s\n", e.what());
+    // Anything else is a bug; LibTorch appends a C++ backtrace to what(): keep its first line.
+    const std::string what = e.what();
+    std::fprintf(stderr, "devo: internal error (please report): %s\n",
+                 what.substr(0, what.find('\n')).c_str());
     return 1;
   }
   return 0;

@@ -20,12 +20,19 @@ refine:
   pyramid_levels: 2      # coarse-to-fine levels, each halving the images
   gradient_threshold: 8  # minimum gradient magnitude of a point (grey levels per pixel)
   huber: 9               # Huber threshold of the photometric residuals (grey levels)
+  photometric_sigma: 1   # grey levels dividing them against the priors; 0: estimated per window
+                         # (1.4826 x median |residual| at the initial poses)
   depth_weight: 50       # weight of the relative depth-consistency residual
   depth_prior_weight: 1  # weight of the inverse-depth prior (with optimize_depth)
   prior_rotation_deg: 0.5    # sigma of the prior towards the pose network's relative rotation
   prior_translation_m: 0.1   # sigma of the prior towards its relative translation
   occlusion_threshold: 0.15  # a point/keyframe pair whose depths disagree more is skipped
   max_depth_m: 80        # farther points are not used
+  depth_scale: off       # a log-scale variable per keyframe's depth map: off | window (prior
+                         # towards the network's scale; the window's scale is its oldest
+                         # keyframe's) | chained (prior towards the scale handed on from the
+                         # previous keyframe: the pose prior then sets the translation's scale)
+  depth_scale_prior: 0.1 # sigma of that log-scale's prior
 map:
   enabled: true          # fuse final keyframes into map.bt / map.ot and cloud.pcd / cloud.ply
   resolution_m: 0.25     # OctoMap leaf size

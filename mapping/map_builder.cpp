@@ -18,6 +18,7 @@
 
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
+#include "mapping/octree_file_check.h"
 
 namespace devo {
 namespace fs = std::filesystem;
@@ -156,8 +157,10 @@ void SaveTree(const fs::path& path, octomap::AbstractOcTree& tree, bool binary) 
   WriteThroughTemporary(path, [&](const fs::path& tmp) {
     bool ok = false;
     if (binary) {
-      auto* occ = dynamic_cast<octomap::AbstractOccupancyOcTree*>(&tree);
-      ok = occ != nullptr && occ->writeBinary(tmp.string());
+      // writeBinaryConst: writeBinary would first turn the live tree into maximum
+      // likelihood (and prune it), losing the probabilities of a .ot written after it.
+      const auto* occ = dynamic_cast<const octomap::AbstractOccupancyOcTree*>(&tree);
+      ok = occ != nullptr && occ->writeBinaryConst(tmp.string());
     } else {
       ok = tree.write(tmp.string());
     }
@@ -209,49 +212,32 @@ MapStats MapBuilder::Save(const fs::path& bt, const fs::path& ot, const fs::path
 
 namespace {
 
-// The node count an OctoMap file's header declares ("size N" before "data").
-size_t DeclaredSize(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::string line;
-  for (int i = 0; i < 20 && std::getline(in, line); ++i) {
-    if (line.rfind("size ", 0) == 0) return std::stoull(line.substr(5));
-    if (line == "data") break;
-  }
-  throw IoError(path, 0, "not an OctoMap file (no 'size' in its header)");
-}
-
 std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTreeUnchecked(const fs::path& path);
 
 std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTree(const fs::path& path) {
   if (!fs::exists(path)) throw IoError(path, 0, "map file not found");
-  size_t declared = 0;
-  try {
-    declared = DeclaredSize(path);
-  } catch (const std::logic_error&) {
-    throw IoError(path, 0, "malformed OctoMap header");
-  }
+  // OctoMap's readers recurse on whatever bytes they get: check the stream first.
+  const OctreeFileInfo checked = CheckOctreeFile(path);
   auto tree = ReadTreeUnchecked(path);
-  if (tree->size() != declared) {
+  if (tree->size() != checked.nodes) {
     throw IoError(path, 0,
-                  fmt::format("truncated OctoMap file: {} of the {} nodes its header declares",
-                              tree->size(), declared));
+                  fmt::format("OctoMap read {} of the {} nodes the file holds", tree->size(),
+                              checked.nodes));
   }
   return tree;
 }
 
 std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTreeUnchecked(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
   if (path.extension() == ".bt") {
     auto tree = std::make_unique<octomap::OcTree>(0.1);
-    std::ifstream in(path, std::ios::binary);
-    if (!tree->readBinary(in) || tree->size() == 0) {
+    if (!tree->readBinary(in)) {
       throw IoError(path, 0, "not a readable OctoMap binary file (.bt): corrupt or truncated");
     }
     return tree;
   }
-  std::ifstream in(path, std::ios::binary);
   std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::read(in));
-  auto* occ = dynamic_cast<octomap::AbstractOccupancyOcTree*>(tree.get());
-  if (occ == nullptr || tree->size() == 0) {
+  if (dynamic_cast<octomap::AbstractOccupancyOcTree*>(tree.get()) == nullptr) {
     throw IoError(path, 0, "not a readable OctoMap file (.ot): corrupt or truncated");
   }
   return std::unique_ptr<octomap::AbstractOccupancyOcTree>(

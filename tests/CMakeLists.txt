@@ -57,5 +57,6 @@ devo_test(crash_resume_test
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(crash_resume_test devo)
 devo_test(mapping_test
-  SOURCES mapping/map_builder_test.cpp
-  LIBS devo_mapping devo_synth)
+  SOURCES mapping/map_builder_test.cpp mapping/octree_file_check_test.cpp
+  LIBS devo_mapping devo_synth ${OCTOMAP_LIBRARIES})
+target_include_directories(mapping_test SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

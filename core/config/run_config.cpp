@@ -23,12 +23,15 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("refine.pyramid_levels", &o.pyramid_levels);
   r.Read("refine.gradient_threshold", &o.gradient_threshold);
   r.Read("refine.huber", &o.huber);
+  r.Read("refine.photometric_sigma", &o.photometric_sigma);
   r.Read("refine.depth_weight", &o.depth_weight);
   r.Read("refine.depth_prior_weight", &o.depth_prior_weight);
   r.Read("refine.prior_rotation_deg", &o.prior_rotation_deg);
   r.Read("refine.prior_translation_m", &o.prior_translation_m);
   r.Read("refine.occlusion_threshold", &o.occlusion_threshold);
   r.Read("refine.max_depth_m", &o.max_depth_m);
+  r.Read("refine.depth_scale", &o.depth_scale);
+  r.Read("refine.depth_scale_prior", &o.depth_scale_prior);
   r.Read("oracle_depth", &c.oracle_depth);
   r.Read("network_scale", &c.network_scale);
   if (!(c.network_scale > 0) || !std::isfinite(c.network_scale)) {
@@ -58,8 +61,13 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   if (o.pyramid_levels < 1 || o.pyramid_levels > 4)
     r.Fail("refine.pyramid_levels", "must be 1 to 4");
   if (o.huber <= 0) r.Fail("refine.huber", "must be positive");
+  if (o.photometric_sigma < 0) r.Fail("refine.photometric_sigma", "must be 0 (estimated) or positive");
   if (o.prior_rotation_deg <= 0) r.Fail("refine.prior_rotation_deg", "must be positive");
   if (o.prior_translation_m <= 0) r.Fail("refine.prior_translation_m", "must be positive");
+  if (o.depth_scale_prior <= 0) r.Fail("refine.depth_scale_prior", "must be positive");
+  if (o.depth_scale != "off" && o.depth_scale != "window" && o.depth_scale != "chained") {
+    r.Fail("refine.depth_scale", "must be off, window or chained");
+  }
   if (c.checkpoint_every < 1) r.Fail("checkpoint_every", "must be at least 1");
   if (m.resolution_m <= 0) r.Fail("map.resolution_m", "must be positive");
   if (m.max_range_m <= m.min_depth_m) r.Fail("map.max_range_m", "must exceed map.min_depth_m");
@@ -87,12 +95,15 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("refine.pyramid_levels", o.pyramid_levels);
   w->Add("refine.gradient_threshold", o.gradient_threshold);
   w->Add("refine.huber", o.huber);
+  w->Add("refine.photometric_sigma", o.photometric_sigma);
   w->Add("refine.depth_weight", o.depth_weight);
   w->Add("refine.depth_prior_weight", o.depth_prior_weight);
   w->Add("refine.prior_rotation_deg", o.prior_rotation_deg);
   w->Add("refine.prior_translation_m", o.prior_translation_m);
   w->Add("refine.occlusion_threshold", o.occlusion_threshold);
   w->Add("refine.max_depth_m", o.max_depth_m);
+  w->Add("refine.depth_scale", o.depth_scale);
+  w->Add("refine.depth_scale_prior", o.depth_scale_prior);
   w->Add("oracle_depth", c.oracle_depth);
   w->Add("network_scale", c.network_scale);
   w->Add("checkpoint_every", c.checkpoint_every);

@@ -37,4 +37,10 @@ Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m) {
   return svd.matrixU() * s * svd.matrixV().transpose();
 }
 
+Pose MotionShare(const Pose& motion, double alpha) {
+  const Eigen::AngleAxisd rotation(Eigen::Matrix3d(motion.topLeftCorner<3, 3>()));
+  return MakePose(Eigen::AngleAxisd(alpha * rotation.angle(), rotation.axis()).toRotationMatrix(),
+                  alpha * motion.topRightCorner<3, 1>());
+}
+
 }  // namespace devo

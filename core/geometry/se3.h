@@ -21,6 +21,10 @@ Pose InverseRigid(const Pose& a_from_b);
 /// rounded in a file (an error of 1e-7 in the trace moves the acos form by ~0.02 deg).
 double RotationAngleRad(const Eigen::Matrix3d& rotation);
 
+/// The share `alpha` of a motion: its rotation angle (about the same axis) and its translation
+/// times alpha; 0 gives the identity, 1 the motion itself.
+Pose MotionShare(const Pose& motion, double alpha);
+
 /// Largest absolute entry of R^T R - I (0 for an exact rotation).
 double OrthonormalityError(const Eigen::Matrix3d& rotation);
 

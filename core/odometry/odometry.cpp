@@ -1,5 +1,6 @@
 #include "core/odometry/odometry.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -126,8 +127,11 @@ void Odometry::Track(const FrameInput& in) {
     e.data.world_from_cam = world_from_cam;
     e.data.a = a;
     e.data.b = b;
+    if (config_.refine_options.depth_scale == "chained" && !window_.empty()) {
+      e.data.log_depth_scale = window_.back().data.log_depth_scale;  // the scale carried on
+    }
+    keyframes_[in.index] = {world_from_cam, a, b, e.data.log_depth_scale};
     window_.push_back(std::move(e));
-    keyframes_[in.index] = {world_from_cam, a, b};
     rec.anchor = in.index;
     rec.anchor_from_frame = Pose::Identity();
     while (window_.size() > static_cast<size_t>(config_.window)) FinaliseFront();
@@ -147,14 +151,18 @@ void Odometry::RefineWindow() {
   problem.camera = work_camera_;
   for (const auto& e : window_) problem.frames.push_back(e.data);  // shallow image headers
   problem.frames.front().has_prior = false;
+  // "window": the gauge keyframe's depth is taken at the network's scale, the window's scale.
+  if (config_.refine_options.depth_scale == "window") problem.frames.front().log_depth_scale = 0.0;
   const RefineSummary s = refiner_->Refine(&problem);
   if (s.usable) {
     for (size_t i = 0; i < window_.size(); ++i) {
       window_[i].data.world_from_cam = problem.frames[i].world_from_cam;
       window_[i].data.a = problem.frames[i].a;
       window_[i].data.b = problem.frames[i].b;
+      // The gauge keeps the scale it had when its pose was last refined (the map's).
+      if (i > 0) window_[i].data.log_depth_scale = problem.frames[i].log_depth_scale;
       keyframes_[window_[i].frame] = {problem.frames[i].world_from_cam, problem.frames[i].a,
-                                      problem.frames[i].b};
+                                      problem.frames[i].b, window_[i].data.log_depth_scale};
     }
   }
   log::Debug(
@@ -175,8 +183,15 @@ void Odometry::FinaliseFront() {
     f.frame = e.frame;
     f.world_from_cam = keyframes_.at(e.frame).world_from_cam;
     f.bgr = e.bgr;
-    f.depth_m = e.data.depth_m;
-    f.uncertainty_m = e.data.uncertainty_m;
+    // The map fuses the depth at the scale the refinement found for it.
+    const double scale = std::exp(keyframes_.at(e.frame).log_depth_scale);
+    if (scale != 1.0) {
+      e.data.depth_m.convertTo(f.depth_m, -1, scale);
+      if (!e.data.uncertainty_m.empty()) e.data.uncertainty_m.convertTo(f.uncertainty_m, -1, scale);
+    } else {
+      f.depth_m = e.data.depth_m;
+      f.uncertainty_m = e.data.uncertainty_m;
+    }
     f.camera = work_camera_;
     on_final_keyframe(f);
     times_.map_ms += MsSince(t0);
@@ -190,10 +205,38 @@ void Odometry::Finish() {
 }
 
 std::vector<Pose> Odometry::RefinedPoses() const {
+  // A frame between keyframes k0 and k1 hangs on k0 by the pose network's chain. The
+  // refinement moved k1 relative to k0 by the correction D = ref(k0_from_k1) raw(k0_from_k1)^-1;
+  // the frame takes the share of D its raw distance from k0 gives it, so that its steps agree
+  // with the refined keyframes' (without it the whole correction lands on the step into k1,
+  // and consecutive steps alternate between the network's scale and the refinement's).
+  const size_t n = records_.size();
+  std::vector<size_t> next_keyframe(n, n);
+  for (size_t i = n; i-- > 0;) {
+    if (records_[i].anchor == i) {
+      next_keyframe[i] = i;
+    } else if (i + 1 < n) {
+      next_keyframe[i] = next_keyframe[i + 1];
+    }
+  }
   std::vector<Pose> out;
-  out.reserve(records_.size());
-  for (const auto& r : records_) {
-    out.push_back(keyframes_.at(r.anchor).world_from_cam * r.anchor_from_frame);
+  out.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    const FrameRecord& r = records_[i];
+    const Pose& k0 = keyframes_.at(r.anchor).world_from_cam;
+    const size_t k1 = next_keyframe[i];
+    if (r.anchor == i || k1 >= n || keyframes_.count(k1) == 0) {
+      out.push_back(k0 * r.anchor_from_frame);
+      continue;
+    }
+    const Pose raw_k0_k1 =
+        InverseRigid(records_[r.anchor].raw_world_from_cam) * records_[k1].raw_world_from_cam;
+    const Pose ref_k0_k1 = InverseRigid(k0) * keyframes_.at(k1).world_from_cam;
+    const Pose d = ref_k0_k1 * InverseRigid(raw_k0_k1);
+    const double span = raw_k0_k1.topRightCorner<3, 1>().norm();
+    const double alpha = span > 1e-9 ? r.anchor_from_frame.topRightCorner<3, 1>().norm() / span
+                               : static_cast<double>(i - r.anchor) / static_cast<double>(k1 - r.anchor);
+    out.push_back(k0 * MotionShare(d, std::clamp(alpha, 0.0, 1.0)) * r.anchor_from_frame);
   }
   return out;
 }
@@ -217,7 +260,11 @@ std::string Odometry::SaveState() const {
   j["frames"] = frames;
   json kfs = json::array();
   for (const auto& [frame, k] : keyframes_) {
-    kfs.push_back({{"frame", frame}, {"pose", PoseJson(k.world_from_cam)}, {"a", k.a}, {"b", k.b}});
+    kfs.push_back({{"frame", frame},
+                   {"pose", PoseJson(k.world_from_cam)},
+                   {"a", k.a},
+                   {"b", k.b},
+                   {"log_depth_scale", k.log_depth_scale}});
   }
   j["keyframes"] = kfs;
   json win = json::array();
@@ -262,7 +309,8 @@ void Odometry::RestoreState(const std::string& text,
   keyframes_.clear();
   for (const auto& k : j.at("keyframes")) {
     keyframes_[k.at("frame").get<size_t>()] = {PoseFromJson(k.at("pose")), k.at("a").get<double>(),
-                                               k.at("b").get<double>()};
+                                               k.at("b").get<double>(),
+                                               k.value("log_depth_scale", 0.0)};
   }
   window_.clear();
   const StageTimes saved_times{
@@ -278,6 +326,7 @@ void Odometry::RestoreState(const std::string& text,
     e.data.world_from_cam = k.world_from_cam;
     e.data.a = k.a;
     e.data.b = k.b;
+    e.data.log_depth_scale = k.log_depth_scale;
     e.data.prior_prev_from_this = PoseFromJson(w.at("prior"));
     e.data.has_prior = w.at("has_prior").get<bool>();
     window_.push_back(std::move(e));

@@ -81,6 +81,7 @@ class Odometry {
   struct KeyframeState {
     Pose world_from_cam = Pose::Identity();
     double a = 1, b = 0;
+    double log_depth_scale = 0;  ///< the refinement's scale of its depth map (exp)
   };
   struct WindowEntry {
     size_t frame = 0;

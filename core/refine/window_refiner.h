@@ -11,8 +11,11 @@
 //   r_d = w_d (z_t - D_t(p')) / (z_t + D_t(p'))
 // of the point's depth in t against t's depth map; optionally rho is a variable with a prior
 // rho_0 = 1 / D_h(p) weighted by the depth uncertainty; consecutive keyframes carry a prior
-// towards the pose network's relative pose. The gauge is fixed on purpose: the oldest
-// keyframe's pose and exposure are constant.
+// towards the pose network's relative pose. With `depth_scale`, each keyframe's depth map is
+// trusted up to its own scale exp(s_i) (a monocular network's depth is consistent within a
+// frame more than across frames): X = exp(s_h) ray / rho, D_t becomes exp(s_t) D_t, and s_i
+// has a prior (see RefineOptions::depth_scale). The gauge is fixed on purpose: the oldest
+// keyframe's pose, exposure and depth scale are constant.
 #pragma once
 
 #include <memory>
@@ -34,12 +37,21 @@ struct RefineOptions {
   int pyramid_levels = 2;           ///< coarse-to-fine levels (each halves the images)
   double gradient_threshold = 8;    ///< minimum gradient magnitude (grey levels per pixel)
   double huber = 9;                 ///< Huber threshold of photometric residuals (grey levels)
+  /// Photometric noise sigma (grey levels) dividing those residuals against the priors;
+  /// 0: estimated per window (1.4826 x median |r| at the initial poses); 1: unnormalised.
+  double photometric_sigma = 1;
   double depth_weight = 50;         ///< w_d of the relative depth residual
   double depth_prior_weight = 1;    ///< multiplies (rho - rho_0) / sigma_rho
   double prior_rotation_deg = 0.5;  ///< sigma of the relative-pose prior (rotation)
   double prior_translation_m = 0.1;
   double occlusion_threshold = 0.15;  ///< skip a (point, target) pair whose depths disagree more
   double max_depth_m = 80;            ///< points farther than this are not used
+  /// A log-scale variable per keyframe's depth map: "off" (constant), "window" (prior towards
+  /// the network's scale, 0; the gauge's depth at 0) or "chained" (prior towards the value the
+  /// keyframe starts with, which the odometry hands on from keyframe to keyframe and window to
+  /// window, as a monocular map carries its scale).
+  std::string depth_scale = "off";
+  double depth_scale_prior = 0.1;  ///< sigma of the log-scale prior
 };
 
 struct RefineFrame {
@@ -48,6 +60,7 @@ struct RefineFrame {
   cv::Mat uncertainty_m;  ///< CV_32FC1, standard deviation of depth (may be empty)
   Pose world_from_cam = Pose::Identity();
   double a = 1.0, b = 0.0;  ///< exposure: I = a R + b
+  double log_depth_scale = 0.0;  ///< s: the depth in metres is exp(s) depth_m (with depth_scale)
   /// Pose network's prev_keyframe_from_this (prior to the previous frame in the window);
   /// unused for the first frame.
   Pose prior_prev_from_this = Pose::Identity();

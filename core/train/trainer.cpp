@@ -131,10 +131,6 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
                       "holds a training already: pass --resume to continue it, or "
                       "choose another --out");
   }
-  ConfigWriter writer;
-  WriteTrainConfig(config, &writer);
-  WriteFileAtomically(out / "config.yaml", writer.Yaml());
-
   torch::manual_seed(config.optim.seed);
   net::DevNet model{nullptr};
   ModelSpec spec = config.model;
@@ -154,6 +150,9 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
   }
   spec.storage = "float32";  // checkpoints keep full precision
   spec.note = fmt::format("devo train, data {}, seed {}", dataset->Describe(), config.optim.seed);
+  if (!config.init_model.empty()) {
+    spec.note += fmt::format(", continued from {} (its step {})", config.init_model, spec.step);
+  }
   TrainSummary summary;
   int64_t step = 0;
   const fs::path log_path = out / "train_log.jsonl";
@@ -179,8 +178,15 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
     log::Info(fmt::format("resuming {} from step {}", out.string(), step));
   }
   model->train();
+  // The architecture actually trained: with init_model (or --resume) the model's own, whose
+  // resolution the batches must have, whatever the config's model section says.
+  TrainConfig run = config;
+  run.model = spec;
+  ConfigWriter writer;
+  WriteTrainConfig(run, &writer);
+  WriteFileAtomically(out / "config.yaml", writer.Yaml());
 
-  BatchLoader loader(*dataset, config, step);
+  BatchLoader loader(*dataset, run, step);
   const int64_t total_steps = config.optim.max_steps > 0
                                   ? config.optim.max_steps
                                   : config.optim.epochs * loader.steps_per_epoch();

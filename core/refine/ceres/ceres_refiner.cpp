@@ -6,6 +6,7 @@
 #include <ceres/cubic_interpolation.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -44,13 +45,14 @@ struct PhotometricCost {
 
   template <typename T>
   bool operator()(const T* qh, const T* th, const T* qt, const T* tt, const T* ab_h, const T* ab_t,
-                  const T* rho, T* residual) const {
+                  const T* rho, const T* scale_h, T* residual) const {
     const T ratio = ceres::exp(ab_t[0] - ab_h[0]);
+    const T depth_factor = ceres::exp(scale_h[0]) / rho[0];
     for (size_t i = 0; i < kPattern.size(); ++i) {
       const double u = u_ + kPattern[i][0], v = v_ + kPattern[i][1];
       const Eigen::Matrix<T, 3, 1> ray(T((u - k_.cx) / k_.fx), T((v - k_.cy) / k_.fy), T(1.0));
       const Eigen::Matrix<T, 3, 1> x =
-          HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray / rho[0]));
+          HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray * depth_factor));
       const T z = x.z() < T(1e-3) ? T(1e-3) : x.z();
       const T pu = T(k_.fx) * x.x() / z + T(k_.cx);
       const T pv = T(k_.fy) * x.y() / z + T(k_.cy);
@@ -75,15 +77,16 @@ struct DepthConsistencyCost {
 
   template <typename T>
   bool operator()(const T* qh, const T* th, const T* qt, const T* tt, const T* rho,
-                  T* residual) const {
+                  const T* scale_h, const T* scale_t, T* residual) const {
     const Eigen::Matrix<T, 3, 1> ray(T((u_ - k_.cx) / k_.fx), T((v_ - k_.cy) / k_.fy), T(1.0));
-    const Eigen::Matrix<T, 3, 1> x =
-        HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray / rho[0]));
+    const Eigen::Matrix<T, 3, 1> x = HostToTarget(
+        qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray * (ceres::exp(scale_h[0]) / rho[0])));
     const T z = x.z() < T(1e-3) ? T(1e-3) : x.z();
     const T pu = T(k_.fx) * x.x() / z + T(k_.cx);
     const T pv = T(k_.fy) * x.y() / z + T(k_.cy);
     T d;
     depth_->Evaluate(pv, pu, &d);
+    d *= ceres::exp(scale_t[0]);
     residual[0] = T(w_) * (z - d) / (z + d);
     return true;
   }
@@ -94,8 +97,9 @@ struct DepthConsistencyCost {
   double u_, v_, w_;
 };
 
-struct InverseDepthPrior {
-  InverseDepthPrior(double rho0, double weight) : rho0_(rho0), w_(weight) {}
+// w (x - x0) on one scalar: the inverse-depth prior and the depth-scale prior.
+struct ScalarPrior {
+  ScalarPrior(double rho0, double weight) : rho0_(rho0), w_(weight) {}
   template <typename T>
   bool operator()(const T* rho, T* residual) const {
     residual[0] = T(w_) * (rho[0] - T(rho0_));
@@ -141,10 +145,28 @@ struct RelativePosePrior {
   double sr_, st_;
 };
 
+// Huber on the photometric residuals in grey levels, divided by the variance sigma^2 of the
+// window's photometric noise (set once the residuals at the initial poses are known), so
+// that they weigh against the priors, which are in units of their own sigmas.
+class NormalisedHuber final : public ceres::LossFunction {
+ public:
+  explicit NormalisedHuber(double delta) : huber_(delta) {}
+  void set_sigma(double sigma) { inv_var_ = 1.0 / (sigma * sigma); }
+  void Evaluate(double s, double rho[3]) const override {
+    huber_.Evaluate(s, rho);
+    for (int i = 0; i < 3; ++i) rho[i] *= inv_var_;
+  }
+
+ private:
+  ceres::HuberLoss huber_;
+  double inv_var_ = 1.0;
+};
+
 struct FrameBlocks {
   std::array<double, 4> q{};  // x, y, z, w (Eigen storage)
   std::array<double, 3> t{};
   std::array<double, 2> ab{};  // log a, b
+  double log_scale = 0;        // s of the depth map
 };
 
 struct Point {
@@ -180,6 +202,7 @@ class CeresRefiner final : public WindowRefiner {
       const Eigen::Vector3d t = frames[i].world_from_cam.topRightCorner<3, 1>();
       blocks[i].t = {t.x(), t.y(), t.z()};
       blocks[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
+      blocks[i].log_scale = frames[i].log_depth_scale;
     }
     const std::vector<FrameBlocks> initial = blocks;
     // Coarse to fine: each level halves the images (area) and the intrinsics.
@@ -227,6 +250,7 @@ class CeresRefiner final : public WindowRefiner {
         frames[i].world_from_cam = p;
         frames[i].a = std::exp(blocks[i].ab[0]);
         frames[i].b = blocks[i].ab[1];
+        frames[i].log_depth_scale = blocks[i].log_scale;
       }
     }
     summary.seconds =
@@ -265,14 +289,16 @@ class CeresRefiner final : public WindowRefiner {
     problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     // Outlives the problem, which does not own it: a window may have no photometric residual.
-    ceres::HuberLoss huber_loss(o_.huber);
-    ceres::HuberLoss* huber = &huber_loss;
+    NormalisedHuber huber_loss(o_.huber);
+    NormalisedHuber* huber = &huber_loss;
+    std::vector<double> abs_residuals;  // at the initial poses, for the noise estimate
     ceres::Problem pb(problem_options);
     ceres::EigenQuaternionManifold quaternion_manifold;
     for (auto& b : blocks) {
       pb.AddParameterBlock(b.q.data(), 4, &quaternion_manifold);
       pb.AddParameterBlock(b.t.data(), 3);
       pb.AddParameterBlock(b.ab.data(), 2);
+      pb.AddParameterBlock(&b.log_scale, 1);
     }
     const int rows = frames[0].grey.rows, cols = frames[0].grey.cols;
     for (auto& p : points) {
@@ -282,25 +308,36 @@ class CeresRefiner final : public WindowRefiner {
         if (t == p.host) continue;
         // Visibility and occlusion at the initial poses.
         const Eigen::Vector3d ray((p.u - k.cx) / k.fx, (p.v - k.cy) / k.fy, 1.0);
-        const Eigen::Vector3d x = HostToTarget(h.q.data(), h.t.data(), blocks[t].q.data(),
-                                               blocks[t].t.data(), Eigen::Vector3d(ray / p.rho));
+        const Eigen::Vector3d x =
+            HostToTarget(h.q.data(), h.t.data(), blocks[t].q.data(), blocks[t].t.data(),
+                         Eigen::Vector3d(ray * (std::exp(h.log_scale) / p.rho)));
         if (x.z() < 0.1) continue;
         const double pu = k.fx * x.x() / x.z() + k.cx, pv = k.fy * x.y() / x.z() + k.cy;
         if (pu < 4 || pv < 4 || pu > cols - 5 || pv > rows - 5) continue;
-        const float d = frames[t].depth_m.at<float>(static_cast<int>(std::lround(pv)),
-                                                    static_cast<int>(std::lround(pu)));
+        const double d = std::exp(blocks[t].log_scale) *
+                         frames[t].depth_m.at<float>(static_cast<int>(std::lround(pv)),
+                                                     static_cast<int>(std::lround(pu)));
         if (d <= 0 || std::abs(x.z() - d) / (x.z() + d) > o_.occlusion_threshold) continue;
-        auto* photo = new ceres::AutoDiffCostFunction<PhotometricCost, 8, 4, 3, 4, 3, 2, 2, 1>(
-            new PhotometricCost(images[t].get(), k, p.u, p.v, p.values));
+        auto* functor = new PhotometricCost(images[t].get(), k, p.u, p.v, p.values);
+        if (o_.photometric_sigma <= 0) {
+          std::array<double, 8> r{};
+          (*functor)(h.q.data(), h.t.data(), blocks[t].q.data(), blocks[t].t.data(), h.ab.data(),
+                     blocks[t].ab.data(), &p.rho, &h.log_scale, r.data());
+          for (double v : r) abs_residuals.push_back(std::abs(v));
+        }
+        auto* photo =
+            new ceres::AutoDiffCostFunction<PhotometricCost, 8, 4, 3, 4, 3, 2, 2, 1, 1>(functor);
         pb.AddResidualBlock(photo, huber, blocks[p.host].q.data(), blocks[p.host].t.data(),
                             blocks[t].q.data(), blocks[t].t.data(), blocks[p.host].ab.data(),
-                            blocks[t].ab.data(), &p.rho);
+                            blocks[t].ab.data(), &p.rho, &blocks[p.host].log_scale);
         ++summary.photometric_residuals;
         if (o_.depth_weight > 0) {
-          auto* depth = new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 4, 3, 4, 3, 1>(
-              new DepthConsistencyCost(depths[t].get(), k, p.u, p.v, o_.depth_weight));
+          auto* depth =
+              new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 4, 3, 4, 3, 1, 1, 1>(
+                  new DepthConsistencyCost(depths[t].get(), k, p.u, p.v, o_.depth_weight));
           pb.AddResidualBlock(depth, nullptr, blocks[p.host].q.data(), blocks[p.host].t.data(),
-                              blocks[t].q.data(), blocks[t].t.data(), &p.rho);
+                              blocks[t].q.data(), blocks[t].t.data(), &p.rho,
+                              &blocks[p.host].log_scale, &blocks[t].log_scale);
           ++summary.depth_residuals;
         }
       }
@@ -315,8 +352,8 @@ class CeresRefiner final : public WindowRefiner {
               0.01 * z);
         }
         const double sigma_rho = sigma_z / (z * z);
-        pb.AddResidualBlock(new ceres::AutoDiffCostFunction<InverseDepthPrior, 1, 1>(
-                                new InverseDepthPrior(p.rho, o_.depth_prior_weight / sigma_rho)),
+        pb.AddResidualBlock(new ceres::AutoDiffCostFunction<ScalarPrior, 1, 1>(
+                                new ScalarPrior(p.rho, o_.depth_prior_weight / sigma_rho)),
                             nullptr, &p.rho);
       } else {
         pb.SetParameterBlockConstant(&p.rho);
@@ -331,10 +368,30 @@ class CeresRefiner final : public WindowRefiner {
           nullptr, blocks[i - 1].q.data(), blocks[i - 1].t.data(), blocks[i].q.data(),
           blocks[i].t.data());
     }
-    // The gauge: the oldest keyframe's pose and exposure stay as they are.
+    // Depth scales: free with a prior, or constant.
+    for (size_t i = 1; i < n; ++i) {
+      if (o_.depth_scale != "off") {
+        const double centre = o_.depth_scale == "chained" ? frames[i].log_depth_scale : 0.0;
+        pb.AddResidualBlock(new ceres::AutoDiffCostFunction<ScalarPrior, 1, 1>(
+                                new ScalarPrior(centre, 1.0 / o_.depth_scale_prior)),
+                            nullptr, &blocks[i].log_scale);
+      } else {
+        pb.SetParameterBlockConstant(&blocks[i].log_scale);
+      }
+    }
+    // The gauge: the oldest keyframe's pose, exposure and depth scale stay as they are.
     pb.SetParameterBlockConstant(blocks[0].q.data());
     pb.SetParameterBlockConstant(blocks[0].t.data());
     pb.SetParameterBlockConstant(blocks[0].ab.data());
+    pb.SetParameterBlockConstant(&blocks[0].log_scale);
+    // Photometric noise: given, or robust (1.4826 MAD about 0) from the initial residuals.
+    double sigma = o_.photometric_sigma;
+    if (sigma <= 0 && !abs_residuals.empty()) {
+      auto mid = abs_residuals.begin() + static_cast<std::ptrdiff_t>(abs_residuals.size() / 2);
+      std::nth_element(abs_residuals.begin(), mid, abs_residuals.end());
+      sigma = std::max(1.4826 * *mid, 0.5);
+    }
+    if (sigma > 0) huber->set_sigma(sigma);
     int priors = 0;
     for (size_t i = 1; i < n; ++i) priors += frames[i].has_prior ? 1 : 0;
     if (summary.photometric_residuals == 0 && priors == 0) {

@@ -46,5 +46,22 @@ TEST(Se3, OrthonormalityErrorAndNearestRotation) {
   EXPECT_TRUE(fixed.isApprox(r, 1e-3));
 }
 
+TEST(MotionShare, EndsAreIdentityAndTheMotionAndHalvesCompose) {
+  const Pose m = MakePose(
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, -1).normalized()).toRotationMatrix(),
+      Eigen::Vector3d(0.5, -0.2, 2.0));
+  EXPECT_TRUE(MotionShare(m, 0.0).isApprox(Pose::Identity(), 1e-12));
+  EXPECT_TRUE(MotionShare(m, 1.0).isApprox(m, 1e-12));
+  const Pose half = MotionShare(m, 0.5);
+  EXPECT_NEAR(RotationAngleRad(half.topLeftCorner<3, 3>()), 0.15, 1e-12);
+  EXPECT_TRUE((half.topRightCorner<3, 1>().isApprox(Eigen::Vector3d(0.25, -0.1, 1.0), 1e-12)));
+  // A pure translation or a pure rotation: two halves make the whole exactly.
+  const Pose t = MakePose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(1, 2, 3));
+  EXPECT_TRUE((MotionShare(t, 0.5) * MotionShare(t, 0.5)).isApprox(t, 1e-12));
+  const Pose r = MakePose(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitY()).toRotationMatrix(),
+                          Eigen::Vector3d::Zero());
+  EXPECT_TRUE((MotionShare(r, 0.25) * MotionShare(r, 0.75)).isApprox(r, 1e-12));
+}
+
 }  // namespace
 }  // namespace devo

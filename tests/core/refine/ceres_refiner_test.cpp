@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <string>
+#include <utility>
 
 #include "core/refine/window_refiner.h"
 #include "core/synth/synthetic_sequence.h"
@@ -133,6 +136,67 @@ TEST(CeresRefiner, PriorAloneGivesThePriorMotion) {
   const RefineSummary s = MakeCeresRefiner(o)->Refine(&p);
   ASSERT_TRUE(s.usable) << s.message;
   EXPECT_TRUE(p.frames[1].world_from_cam.isApprox(measured, 1e-3)) << p.frames[1].world_from_cam;
+}
+
+TEST(CeresRefiner, DepthScaleOfAKeyframeIsFoundAndTheMotionWithIt) {
+  // Oracle depth, but keyframe 2's depth map 25 % too far (a network's per-frame scale error):
+  // with a scale variable per keyframe the refinement finds s_2 = -log 1.25 and the true
+  // motion ("off" keeps every scale at 0; there the robust loss and the other keyframes'
+  // points carry the motion, which is why the scale is checked, not the motion without it).
+  const double wrong = 1.25;
+  auto run = [&](const std::string& mode, Window* w) {
+    *w = MakeWindow(4, 23, 0.05, 0.3);
+    w->problem.frames[2].depth_m *= wrong;
+    RefineOptions o;
+    o.max_iterations = 40;
+    o.depth_scale = mode;
+    o.depth_scale_prior = 1.0;  // weak: the data decide
+    const RefineSummary s = MakeCeresRefiner(o)->Refine(&w->problem);
+    EXPECT_TRUE(s.usable) << s.message;
+  };
+  Window w;
+  run("window", &w);
+  EXPECT_NEAR(w.problem.frames[2].log_depth_scale, -std::log(wrong), 0.02);
+  EXPECT_NEAR(w.problem.frames[1].log_depth_scale, 0.0, 0.02);
+  EXPECT_NEAR(w.problem.frames[3].log_depth_scale, 0.0, 0.02);
+  EXPECT_EQ(w.problem.frames[0].log_depth_scale, 0.0);  // the gauge
+  for (const auto& e : Errors(w)) {
+    EXPECT_LT(e.translation_m, 0.01 * e.step_m) << "step " << e.step_m;
+    EXPECT_LT(e.rotation_deg, 0.05);
+  }
+  Window off;
+  run("off", &off);
+  for (const auto& f : off.problem.frames) EXPECT_EQ(f.log_depth_scale, 0.0);
+}
+
+TEST(CeresRefiner, PhotometricSigmaWeighsImagesAgainstThePrior) {
+  // True depth, the relative-pose prior 0.3 m off, no depth residuals: weighted as grey levels
+  // of sigma 1, the images win and the motion is the true one; with a huge sigma, the prior.
+  auto run = [](double sigma) {
+    Window w = MakeWindow(2, 24, 0.0, 0.0);
+    Pose prior = InverseRigid(w.truth[0]) * w.truth[1];
+    prior(0, 3) += 0.3;
+    w.problem.frames[1].prior_prev_from_this = prior;
+    w.problem.frames[1].has_prior = true;
+    RefineOptions o;
+    o.max_iterations = 40;
+    o.depth_weight = 0;
+    o.photometric_sigma = sigma;
+    EXPECT_TRUE(MakeCeresRefiner(o)->Refine(&w.problem).usable);
+    const Pose est = InverseRigid(w.problem.frames[0].world_from_cam) *
+                     w.problem.frames[1].world_from_cam;
+    return std::make_pair((est.topRightCorner<3, 1>() - prior.topRightCorner<3, 1>()).norm(),
+                          Errors(w)[0].translation_m);
+  };
+  const auto [images_to_prior, images_to_truth] = run(1.0);
+  EXPECT_LT(images_to_truth, 0.02);
+  EXPECT_GT(images_to_prior, 0.25);
+  const auto [prior_to_prior, prior_to_truth] = run(1e5);
+  EXPECT_LT(prior_to_prior, 0.02);
+  EXPECT_GT(prior_to_truth, 0.25);
+  // Estimated from the residuals (0): the true depth leaves little noise, the images win.
+  const auto [auto_to_prior, auto_to_truth] = run(0.0);
+  EXPECT_LT(auto_to_truth, 0.05);
 }
 
 }  // namespace
