@@ -3,8 +3,8 @@
 // line), 1 anything else.
 #include <CLI/CLI.hpp>
 #include <cstdio>
-#include <string>
 #include <exception>
+#include <string>
 
 #include "app/commands.h"
 #include "core/common/error.h"

@@ -6,7 +6,7 @@
 # README's odometry table for every variant tried):
 #   kitti_odometry.yaml defaults: ATE (sim3) 1.625 m refined against 0.595 m raw
 #   this file:                    ATE (sim3) 0.483 m refined against 0.595 m raw
-network_scale: 20.9      # the demo model's metres per network unit (configs/synthetic.yaml)
+network_scale: 23.3      # the demo model's metres per network unit (configs/synthetic.yaml)
 map:
   max_relative_uncertainty: 0.6  # the demo model's sigma / depth is 0.44-0.65
 refine:

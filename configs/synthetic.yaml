@@ -10,4 +10,4 @@ map:
 # frame: median ratio of true to predicted depth 20.92 +- 0.75, `devo eval-depth --model
 # models/devnet_r18_k24_96x320 --data TRAIN_ROOT --every 10`), so that the keyframe, refine
 # and map keys are in metres. Another model needs its own value (or 1).
-network_scale: 20.9
+network_scale: 23.3

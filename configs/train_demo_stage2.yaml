@@ -1,7 +1,7 @@
 # Second stage of the bundled demo model (models/devnet_r18_k24_96x320): continues the
 # first stage's model (configs/train_demo.yaml, 3000 steps on seeds 11-16) on twelve synthetic
 # sequences (seeds 11-22, 3576 triplets) with a warm restart of Adam: 1e-4 for one epoch
-# (894 steps), then 1e-5 to step 1200. See models/README.md for the exact commands. Every key of a
+# (894 steps), then 1e-5 to step 1000. See models/README.md for the exact commands. Every key of a
 # training config is listed in configs/train_synthetic.yaml with its meaning.
 data:
   kind: odometry
@@ -14,7 +14,7 @@ loss:
   gamma: 0.1
 optim:
   batch_size: 4
-  max_steps: 1200
+  max_steps: 1000
   lr: 0.0001
   lr_step_epochs: 1
   lr_gamma: 0.1

@@ -220,9 +220,9 @@ std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTree(const fs::path& path)
   const OctreeFileInfo checked = CheckOctreeFile(path);
   auto tree = ReadTreeUnchecked(path);
   if (tree->size() != checked.nodes) {
-    throw IoError(path, 0,
-                  fmt::format("OctoMap read {} of the {} nodes the file holds", tree->size(),
-                              checked.nodes));
+    throw IoError(
+        path, 0,
+        fmt::format("OctoMap read {} of the {} nodes the file holds", tree->size(), checked.nodes));
   }
   return tree;
 }

@@ -84,8 +84,7 @@ OctreeFileInfo CheckOctreeFile(const fs::path& path) {
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   OctreeFileInfo info;
   info.binary = path.extension() == ".bt";
-  const std::string magic =
-      info.binary ? "# Octomap OcTree binary file" : "# Octomap OcTree file";
+  const std::string magic = info.binary ? "# Octomap OcTree binary file" : "# Octomap OcTree file";
   // Header: the magic line, comments, "id T", "size N", "res R", then "data".
   size_t pos = 0;
   int line_no = 0;
@@ -100,8 +99,9 @@ OctreeFileInfo CheckOctreeFile(const fs::path& path) {
     ++line_no;
     if (line_no == 1) {
       if (line.rfind(magic, 0) != 0) {
-        throw IoError(path, 1, fmt::format("not an OctoMap {} file (expected '{}')",
-                                           info.binary ? ".bt" : ".ot", magic));
+        throw IoError(path, 1,
+                      fmt::format("not an OctoMap {} file (expected '{}')",
+                                  info.binary ? ".bt" : ".ot", magic));
       }
       continue;
     }
@@ -137,9 +137,9 @@ OctreeFileInfo CheckOctreeFile(const fs::path& path) {
     } else if (info.id == "ColorOcTree") {
       data_bytes = sizeof(float) + 3;  // log-odds, then r, g, b
     } else {
-      throw IoError(path, 0,
-                    fmt::format("unsupported octree type '{}' (devo reads OcTree and ColorOcTree)",
-                                info.id));
+      throw IoError(
+          path, 0,
+          fmt::format("unsupported octree type '{}' (devo reads OcTree and ColorOcTree)", info.id));
     }
   }
   NodeStream stream(path, bytes, pos);

@@ -61,7 +61,8 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   if (o.pyramid_levels < 1 || o.pyramid_levels > 4)
     r.Fail("refine.pyramid_levels", "must be 1 to 4");
   if (o.huber <= 0) r.Fail("refine.huber", "must be positive");
-  if (o.photometric_sigma < 0) r.Fail("refine.photometric_sigma", "must be 0 (estimated) or positive");
+  if (o.photometric_sigma < 0)
+    r.Fail("refine.photometric_sigma", "must be 0 (estimated) or positive");
   if (o.prior_rotation_deg <= 0) r.Fail("refine.prior_rotation_deg", "must be positive");
   if (o.prior_translation_m <= 0) r.Fail("refine.prior_translation_m", "must be positive");
   if (o.depth_scale_prior <= 0) r.Fail("refine.depth_scale_prior", "must be positive");

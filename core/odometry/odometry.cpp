@@ -234,8 +234,9 @@ std::vector<Pose> Odometry::RefinedPoses() const {
     const Pose ref_k0_k1 = InverseRigid(k0) * keyframes_.at(k1).world_from_cam;
     const Pose d = ref_k0_k1 * InverseRigid(raw_k0_k1);
     const double span = raw_k0_k1.topRightCorner<3, 1>().norm();
-    const double alpha = span > 1e-9 ? r.anchor_from_frame.topRightCorner<3, 1>().norm() / span
-                               : static_cast<double>(i - r.anchor) / static_cast<double>(k1 - r.anchor);
+    const double alpha =
+        span > 1e-9 ? r.anchor_from_frame.topRightCorner<3, 1>().norm() / span
+                    : static_cast<double>(i - r.anchor) / static_cast<double>(k1 - r.anchor);
     out.push_back(k0 * MotionShare(d, std::clamp(alpha, 0.0, 1.0)) * r.anchor_from_frame);
   }
   return out;

@@ -32,11 +32,11 @@ namespace devo {
 struct RefineOptions {
   int max_iterations = 10;
   int threads = 1;
-  bool optimize_depth = false;      ///< inverse depths of the selected points as variables
-  int cell_px = 24;                 ///< one point per cell x cell block (highest gradient)
-  int pyramid_levels = 2;           ///< coarse-to-fine levels (each halves the images)
-  double gradient_threshold = 8;    ///< minimum gradient magnitude (grey levels per pixel)
-  double huber = 9;                 ///< Huber threshold of photometric residuals (grey levels)
+  bool optimize_depth = false;    ///< inverse depths of the selected points as variables
+  int cell_px = 24;               ///< one point per cell x cell block (highest gradient)
+  int pyramid_levels = 2;         ///< coarse-to-fine levels (each halves the images)
+  double gradient_threshold = 8;  ///< minimum gradient magnitude (grey levels per pixel)
+  double huber = 9;               ///< Huber threshold of photometric residuals (grey levels)
   /// Photometric noise sigma (grey levels) dividing those residuals against the priors;
   /// 0: estimated per window (1.4826 x median |r| at the initial poses); 1: unnormalised.
   double photometric_sigma = 1;
@@ -59,7 +59,7 @@ struct RefineFrame {
   cv::Mat depth_m;        ///< CV_32FC1 at the image size (0 = none/sky)
   cv::Mat uncertainty_m;  ///< CV_32FC1, standard deviation of depth (may be empty)
   Pose world_from_cam = Pose::Identity();
-  double a = 1.0, b = 0.0;  ///< exposure: I = a R + b
+  double a = 1.0, b = 0.0;       ///< exposure: I = a R + b
   double log_depth_scale = 0.0;  ///< s: the depth in metres is exp(s) depth_m (with depth_scale)
   /// Pose network's prev_keyframe_from_this (prior to the previous frame in the window);
   /// unused for the first frame.

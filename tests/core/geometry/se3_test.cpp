@@ -47,9 +47,9 @@ TEST(Se3, OrthonormalityErrorAndNearestRotation) {
 }
 
 TEST(MotionShare, EndsAreIdentityAndTheMotionAndHalvesCompose) {
-  const Pose m = MakePose(
-      Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, -1).normalized()).toRotationMatrix(),
-      Eigen::Vector3d(0.5, -0.2, 2.0));
+  const Pose m =
+      MakePose(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, -1).normalized()).toRotationMatrix(),
+               Eigen::Vector3d(0.5, -0.2, 2.0));
   EXPECT_TRUE(MotionShare(m, 0.0).isApprox(Pose::Identity(), 1e-12));
   EXPECT_TRUE(MotionShare(m, 1.0).isApprox(m, 1e-12));
   const Pose half = MotionShare(m, 0.5);

@@ -183,8 +183,8 @@ TEST(CeresRefiner, PhotometricSigmaWeighsImagesAgainstThePrior) {
     o.depth_weight = 0;
     o.photometric_sigma = sigma;
     EXPECT_TRUE(MakeCeresRefiner(o)->Refine(&w.problem).usable);
-    const Pose est = InverseRigid(w.problem.frames[0].world_from_cam) *
-                     w.problem.frames[1].world_from_cam;
+    const Pose est =
+        InverseRigid(w.problem.frames[0].world_from_cam) * w.problem.frames[1].world_from_cam;
     return std::make_pair((est.topRightCorner<3, 1>() - prior.topRightCorner<3, 1>()).norm(),
                           Errors(w)[0].translation_m);
   };
