@@ -59,8 +59,9 @@ TEST_F(OctreeFiles, IntactFilesPassWithOctoMapsNodeCount) {
 }
 
 TEST_F(OctreeFiles, TheOtKeepsItsProbabilitiesWhenTheBtIsWrittenFirst) {
-  // OctoMap's own reader; a .bt written by writeBinary() would have turned every leaf into
-  // the clamping thresholds before the .ot was written.
+  // OctoMap's own reader. OctoMap documents that writeBinary() turns the tree into maximum
+  // likelihood (every leaf at a clamping threshold) before writing; the .bt is written with
+  // writeBinaryConst() so that the .ot written after it keeps its probabilities.
   std::ifstream in(dir_ / "m.ot", std::ios::binary);
   std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::read(in));
   auto* colour = dynamic_cast<octomap::ColorOcTree*>(tree.get());
