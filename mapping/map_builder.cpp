@@ -13,11 +13,13 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
 
 #include <fmt/format.h>
 
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
+#include "core/common/text_parse.h"
 #include "mapping/octree_file_check.h"
 
 namespace devo {
@@ -157,8 +159,8 @@ void SaveTree(const fs::path& path, octomap::AbstractOcTree& tree, bool binary) 
   WriteThroughTemporary(path, [&](const fs::path& tmp) {
     bool ok = false;
     if (binary) {
-      // writeBinaryConst: writeBinary would first turn the live tree into maximum
-      // likelihood (and prune it), losing the probabilities of a .ot written after it.
+      // writeBinaryConst: OctoMap documents that writeBinary first turns the live tree into
+      // maximum likelihood and prunes it, which would strip a .ot written after it.
       const auto* occ = dynamic_cast<const octomap::AbstractOccupancyOcTree*>(&tree);
       ok = occ != nullptr && occ->writeBinaryConst(tmp.string());
     } else {
@@ -212,36 +214,30 @@ MapStats MapBuilder::Save(const fs::path& bt, const fs::path& ot, const fs::path
 
 namespace {
 
-std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTreeUnchecked(const fs::path& path);
-
 std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTree(const fs::path& path) {
+  // OctoMap's readers recurse on whatever bytes they get: check the stream first, then let
+  // OctoMap parse the same bytes.
   if (!fs::exists(path)) throw IoError(path, 0, "map file not found");
-  // OctoMap's readers recurse on whatever bytes they get: check the stream first.
-  const OctreeFileInfo checked = CheckOctreeFile(path);
-  auto tree = ReadTreeUnchecked(path);
+  const std::string bytes = ReadTextFile(path);
+  const OctreeFileInfo checked = CheckOctreeBytes(path, bytes);
+  std::istringstream in(bytes);
+  std::unique_ptr<octomap::AbstractOccupancyOcTree> tree;
+  if (checked.binary) {
+    auto binary = std::make_unique<octomap::OcTree>(0.1);
+    if (binary->readBinary(in)) tree = std::move(binary);
+  } else {
+    std::unique_ptr<octomap::AbstractOcTree> any(octomap::AbstractOcTree::read(in));
+    if (dynamic_cast<octomap::AbstractOccupancyOcTree*>(any.get()) != nullptr) {
+      tree.reset(dynamic_cast<octomap::AbstractOccupancyOcTree*>(any.release()));
+    }
+  }
+  if (!tree) throw IoError(path, 0, "not a readable OctoMap file: corrupt or truncated");
   if (tree->size() != checked.nodes) {
     throw IoError(
         path, 0,
         fmt::format("OctoMap read {} of the {} nodes the file holds", tree->size(), checked.nodes));
   }
   return tree;
-}
-
-std::unique_ptr<octomap::AbstractOccupancyOcTree> ReadTreeUnchecked(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (path.extension() == ".bt") {
-    auto tree = std::make_unique<octomap::OcTree>(0.1);
-    if (!tree->readBinary(in)) {
-      throw IoError(path, 0, "not a readable OctoMap binary file (.bt): corrupt or truncated");
-    }
-    return tree;
-  }
-  std::unique_ptr<octomap::AbstractOcTree> tree(octomap::AbstractOcTree::read(in));
-  if (dynamic_cast<octomap::AbstractOccupancyOcTree*>(tree.get()) == nullptr) {
-    throw IoError(path, 0, "not a readable OctoMap file (.ot): corrupt or truncated");
-  }
-  return std::unique_ptr<octomap::AbstractOccupancyOcTree>(
-      dynamic_cast<octomap::AbstractOccupancyOcTree*>(tree.release()));
 }
 
 Cloud::Ptr ReadCloud(const fs::path& path) {

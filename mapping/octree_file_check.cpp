@@ -1,12 +1,11 @@
 #include "mapping/octree_file_check.h"
 
-#include <fstream>
-#include <iterator>
 #include <string>
 
 #include <fmt/format.h>
 
 #include "core/common/error.h"
+#include "core/common/text_parse.h"
 
 namespace devo {
 namespace fs = std::filesystem;
@@ -45,13 +44,11 @@ class NodeStream {
   // inner children follow depth first in child order.
   void BinaryNode(int depth, size_t* nodes) {
     const unsigned char lo = Byte(), hi = Byte();
-    int inner[8];
     int n_inner = 0;
     for (int i = 0; i < 8; ++i) {
       const unsigned code = ((i < 4 ? lo : hi) >> (2 * (i % 4))) & 3U;
-      if (code == 0) continue;
-      ++*nodes;
-      if (code == 3) inner[n_inner++] = i;
+      if (code != 0) ++*nodes;
+      if (code == 3) ++n_inner;
     }
     if (n_inner > 0 && depth + 1 >= kTreeDepth) TooDeep();
     for (int k = 0; k < n_inner; ++k) BinaryNode(depth + 1, nodes);
@@ -79,9 +76,10 @@ class NodeStream {
 }  // namespace
 
 OctreeFileInfo CheckOctreeFile(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path, 0, "cannot open the map file");
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return CheckOctreeBytes(path, ReadTextFile(path));
+}
+
+OctreeFileInfo CheckOctreeBytes(const fs::path& path, const std::string& bytes) {
   OctreeFileInfo info;
   info.binary = path.extension() == ".bt";
   const std::string magic = info.binary ? "# Octomap OcTree binary file" : "# Octomap OcTree file";

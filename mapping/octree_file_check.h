@@ -22,5 +22,8 @@ struct OctreeFileInfo {
 /// stream deeper than OctoMap's 16 levels, a stream that ends early, trailing bytes, or a node
 /// count that disagrees with the header.
 OctreeFileInfo CheckOctreeFile(const std::filesystem::path& path);
+/// The same on the file's bytes already in memory (`path` names it in errors and tells .bt
+/// from .ot), so that a reader checks and parses one read of the file.
+OctreeFileInfo CheckOctreeBytes(const std::filesystem::path& path, const std::string& bytes);
 
 }  // namespace devo

@@ -225,7 +225,7 @@ std::vector<Pose> Odometry::RefinedPoses() const {
     const FrameRecord& r = records_[i];
     const Pose& k0 = keyframes_.at(r.anchor).world_from_cam;
     const size_t k1 = next_keyframe[i];
-    if (r.anchor == i || k1 >= n || keyframes_.count(k1) == 0) {
+    if (r.anchor == i || k1 >= n) {  // a keyframe, or frames after the last one
       out.push_back(k0 * r.anchor_from_frame);
       continue;
     }

@@ -99,15 +99,15 @@ struct DepthConsistencyCost {
 
 // w (x - x0) on one scalar: the inverse-depth prior and the depth-scale prior.
 struct ScalarPrior {
-  ScalarPrior(double rho0, double weight) : rho0_(rho0), w_(weight) {}
+  ScalarPrior(double x0, double weight) : x0_(x0), w_(weight) {}
   template <typename T>
-  bool operator()(const T* rho, T* residual) const {
-    residual[0] = T(w_) * (rho[0] - T(rho0_));
+  bool operator()(const T* x, T* residual) const {
+    residual[0] = T(w_) * (x[0] - T(x0_));
     return true;
   }
 
  private:
-  double rho0_, w_;
+  double x0_, w_;
 };
 
 // Prior towards the measured prev_from_this: r = [2 vec(q_e) / sigma_r, t_e / sigma_t] with
