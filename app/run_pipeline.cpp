@@ -85,7 +85,7 @@ RunResult RunPipeline(const RunArgs& args) {
     if (!args.config.empty()) reader = ConfigReader::FromFile(args.config);
     config = ReadRunConfig(reader);
   }
-  const DepthPoseModel model = DepthPoseModel::Load(args.model, {config.threads});
+  const DepthPoseModel model = DepthPoseModel::Load(args.model, {InferenceThreads(config)});
   const KittiOdometrySequence seq = KittiOdometrySequence::Open(args.sequence, args.seq);
   fs::path gt_path = args.gt;
   Trajectory gt;

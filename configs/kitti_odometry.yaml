@@ -1,6 +1,7 @@
 # devo run: every key with its default and meaning (KITTI odometry, 1241x376 grey or colour).
 # Unknown keys are errors; remove a key to keep its default.
-threads: 2               # LibTorch threads for DevNet inference
+threads: 0               # LibTorch threads for DevNet; 0: 1 while refine.overlap runs Ceres beside
+                         # it (a core each on 2 cores), else 2
 work_width: 640          # images are processed at most this wide (aspect kept, intrinsics scaled)
 window: 6                # keyframes in the sliding window refined together
 checkpoint_every: 50     # frames between saved states (state.json) for --resume
@@ -12,6 +13,8 @@ keyframe:
   min_rotation_deg: 3.0  # ... or turned this much
 refine:
   enabled: true          # false: the raw pose-network chain (no Ceres)
+  overlap: true          # refine the window on a worker thread while DevNet runs on the next
+                         # frame (same results as one after the other)
   max_iterations: 10     # Levenberg-Marquardt iterations per pyramid level
   threads: 1             # Ceres threads (1 keeps runs bit-exact across --resume)
   optimize_depth: false  # inverse depths of the selected points as variables (prior: DevNet depth

@@ -6,6 +6,14 @@
 
 namespace devo {
 
+int InferenceThreads(const RunConfig& config) {
+  if (config.threads > 0) return config.threads;
+  // Measured (2 cores, 50 synthetic frames): DevNet on 1 thread beside the 1-thread solver
+  // 0.93 frames/s; on 2 threads beside it 0.83 (the three threads contend); one after the
+  // other 0.79.
+  return config.refine && config.overlap ? 1 : 2;
+}
+
 RunConfig ReadRunConfig(ConfigReader& r) {
   RunConfig c;
   r.Read("threads", &c.threads);
@@ -15,6 +23,7 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("keyframe.min_rotation_deg", &c.keyframe.min_rotation_deg);
   r.Read("window", &c.window);
   r.Read("refine.enabled", &c.refine);
+  r.Read("refine.overlap", &c.overlap);
   RefineOptions& o = c.refine_options;
   r.Read("refine.max_iterations", &o.max_iterations);
   r.Read("refine.threads", &o.threads);
@@ -51,7 +60,7 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("map.clamp_max", &m.clamp_max);
   r.Read("map.cloud_voxel_m", &m.cloud_voxel_m);
   r.Read("map.outlier_removal", &m.outlier_removal);
-  if (c.threads < 1) r.Fail("threads", "must be at least 1");
+  if (c.threads < 0) r.Fail("threads", "must be 0 (automatic) or a thread count");
   if (c.work_width < 64) r.Fail("work_width", "must be at least 64");
   if (c.keyframe.max_gap < 1) r.Fail("keyframe.max_gap", "must be at least 1");
   if (c.window < 2) r.Fail("window", "must be at least 2");
@@ -89,6 +98,7 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("window", c.window);
   const RefineOptions& o = c.refine_options;
   w->Add("refine.enabled", c.refine);
+  w->Add("refine.overlap", c.overlap);
   w->Add("refine.max_iterations", o.max_iterations);
   w->Add("refine.threads", o.threads);
   w->Add("refine.optimize_depth", o.optimize_depth);

@@ -32,11 +32,16 @@ struct MapOptions {
 };
 
 struct RunConfig {
-  int threads = 2;       ///< LibTorch threads
+  /// LibTorch threads; 0: one while the refinement overlaps the network (each gets a core of
+  /// two), else two. See InferenceThreads.
+  int threads = 0;
   int work_width = 640;  ///< images are processed at most this wide (aspect kept)
   KeyframeOptions keyframe;
   int window = 6;      ///< keyframes in the sliding window
   bool refine = true;  ///< false: the raw pose-network chain
+  /// Refine the window on a worker thread while the next frame goes through DevNet (the same
+  /// results as one after the other; it uses the core the one-thread solver leaves idle).
+  bool overlap = true;
   RefineOptions refine_options;
   bool oracle_depth = false;  ///< ground-truth depth (synthetic depth_2/) instead of the network's
   /// Metres per network unit: multiplies DevNet's depth, uncertainty and translation. A
@@ -46,6 +51,9 @@ struct RunConfig {
   int checkpoint_every = 50;  ///< frames between saved states (for --resume)
   MapOptions map;
 };
+
+/// The LibTorch thread count a run uses (resolves `threads: 0`).
+int InferenceThreads(const RunConfig& config);
 
 /// Reads every key (then Finish(): unknown keys are errors naming file and line).
 RunConfig ReadRunConfig(ConfigReader& reader);

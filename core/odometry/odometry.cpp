@@ -86,9 +86,11 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
 
 void Odometry::Track(const FrameInput& in) {
   DEVO_CHECK(in.index == records_.size(), "frames must come in order");
+  // First what only the network and the raw chain decide (this may run while the previous
+  // window is still being refined) ...
   FrameRecord rec;
   bool keyframe = false;
-  double a = 1, b = 0;
+  double motion_a = 1, motion_b = 0;  // the pose network's brightness change prev -> cur
   if (records_.empty()) {
     keyframe = true;
   } else {
@@ -103,10 +105,8 @@ void Odometry::Track(const FrameInput& in) {
     rec.raw_world_from_cam = prev.raw_world_from_cam * prev_from_cur;
     rec.anchor = prev.anchor;
     rec.anchor_from_frame = prev.anchor_from_frame * prev_from_cur;
-    // a I_cur + b ~ I_prev (intensities in [0, 1]) with I = a_i R + b_i (grey levels).
-    const double ma = std::max(m.a, 1e-3);
-    a = prev_a_ / ma;
-    b = (prev_b_ - 255.0 * m.b) / ma;
+    motion_a = std::max(m.a, 1e-3);
+    motion_b = m.b;
     const double moved = rec.anchor_from_frame.topRightCorner<3, 1>().norm();
     const double turned =
         RotationAngleRad(rec.anchor_from_frame.topLeftCorner<3, 3>()) * 180.0 / M_PI;
@@ -114,10 +114,20 @@ void Odometry::Track(const FrameInput& in) {
                moved >= config_.keyframe.min_translation_m ||
                turned >= config_.keyframe.min_rotation_deg;
   }
+  WindowEntry e;
   if (keyframe) {
-    WindowEntry e;
     e.frame = in.index;
     PrepareKeyframeImages(in, &e);
+  }
+  // ... then what depends on the refined keyframes.
+  JoinRefine();
+  double a = 1, b = 0;
+  if (!records_.empty()) {
+    // a I_cur + b ~ I_prev (intensities in [0, 1]) with I = a_i R + b_i (grey levels).
+    a = prev_a_ / motion_a;
+    b = (prev_b_ - 255.0 * motion_b) / motion_a;
+  }
+  if (keyframe) {
     Pose world_from_cam = Pose::Identity();
     if (!records_.empty()) {
       world_from_cam = keyframes_.at(rec.anchor).world_from_cam * rec.anchor_from_frame;
@@ -135,25 +145,46 @@ void Odometry::Track(const FrameInput& in) {
     rec.anchor = in.index;
     rec.anchor_from_frame = Pose::Identity();
     while (window_.size() > static_cast<size_t>(config_.window)) FinaliseFront();
-    if (config_.refine && window_.size() >= 2) RefineWindow();
-    a = keyframes_[in.index].a;
-    b = keyframes_[in.index].b;
   }
   records_.push_back(rec);
   prev_bgr_ = in.bgr;
-  prev_a_ = a;
+  prev_a_ = a;  // a refinement of this keyframe's window replaces them when it is joined
   prev_b_ = b;
+  if (keyframe && config_.refine && window_.size() >= 2) {
+    StartRefine();
+    if (!config_.overlap) JoinRefine();
+  }
 }
 
-void Odometry::RefineWindow() {
-  const auto t0 = std::chrono::steady_clock::now();
-  RefineProblem problem;
-  problem.camera = work_camera_;
-  for (const auto& e : window_) problem.frames.push_back(e.data);  // shallow image headers
-  problem.frames.front().has_prior = false;
+void Odometry::StartRefine() {
+  DEVO_CHECK(!pending_.valid(), "one refinement at a time");
+  pending_problem_ = RefineProblem();
+  pending_problem_.camera = work_camera_;
+  for (const auto& e : window_) pending_problem_.frames.push_back(e.data);  // shallow headers
+  pending_problem_.frames.front().has_prior = false;
   // "window": the gauge keyframe's depth is taken at the network's scale, the window's scale.
-  if (config_.refine_options.depth_scale == "window") problem.frames.front().log_depth_scale = 0.0;
-  const RefineSummary s = refiner_->Refine(&problem);
+  if (config_.refine_options.depth_scale == "window") {
+    pending_problem_.frames.front().log_depth_scale = 0.0;
+  }
+  pending_frame_ = window_.back().frame;
+  // Nothing the worker reads (the window's images and depths, the problem) changes until
+  // JoinRefine: new keyframes are prepared outside the window and pushed after the join.
+  pending_ = std::async(std::launch::async, [this] {
+    const auto t0 = std::chrono::steady_clock::now();
+    RefineDone done;
+    done.summary = refiner_->Refine(&pending_problem_);
+    done.ms = MsSince(t0);
+    return done;
+  });
+}
+
+void Odometry::JoinRefine() {
+  if (!pending_.valid()) return;
+  const RefineDone done = pending_.get();
+  const RefineSummary& s = done.summary;
+  const RefineProblem& problem = pending_problem_;
+  DEVO_CHECK(window_.size() == problem.frames.size() && window_.back().frame == pending_frame_,
+             "the window changed while it was being refined");
   if (s.usable) {
     for (size_t i = 0; i < window_.size(); ++i) {
       window_[i].data.world_from_cam = problem.frames[i].world_from_cam;
@@ -165,14 +196,18 @@ void Odometry::RefineWindow() {
                                       problem.frames[i].b, window_[i].data.log_depth_scale};
     }
   }
+  // The refined keyframe is the last frame tracked: the next frame's brightness chains on it.
+  prev_a_ = keyframes_.at(pending_frame_).a;
+  prev_b_ = keyframes_.at(pending_frame_).b;
   log::Debug(
       fmt::format("window ending at frame {}: {} points, cost {:.4g} -> {:.4g}, {} "
                   "iterations{}",
-                  window_.back().frame, s.points, s.initial_cost, s.final_cost, s.iterations,
+                  pending_frame_, s.points, s.initial_cost, s.final_cost, s.iterations,
                   s.usable ? "" : " (not used: " + s.message + ")"));
   summaries_.push_back(s);
-  times_.refine_ms += MsSince(t0);
+  times_.refine_ms += done.ms;
   ++times_.refine_calls;
+  pending_problem_ = RefineProblem();
 }
 
 void Odometry::FinaliseFront() {
@@ -201,6 +236,7 @@ void Odometry::FinaliseFront() {
 }
 
 void Odometry::Finish() {
+  JoinRefine();
   while (!window_.empty()) FinaliseFront();
 }
 
@@ -249,7 +285,8 @@ std::vector<Pose> Odometry::RawPoses() const {
   return out;
 }
 
-std::string Odometry::SaveState() const {
+std::string Odometry::SaveState() {
+  JoinRefine();
   json j;
   j["format"] = "devo-odometry-state-1";
   json frames = json::array();

@@ -1,12 +1,16 @@
 // The per-frame tracker of `devo run`: DevNet pose for every frame, DevNet depth for
 // keyframes, a sliding window of the last N keyframes refined by a WindowRefiner, and poses
 // for every frame (each anchored to its keyframe, so later refinement moves it along).
-// Frames are streamed: only the window's keyframes hold images. The state (everything but
+// Frames are streamed: only the window's keyframes hold images. With `overlap` the window's
+// refinement runs on a worker thread while the next frame goes through DevNet (the network
+// needs nothing the refinement changes; everything that does waits for it), so the results are
+// the same as one after the other. The state (everything but
 // the window's images and depths, which are recomputed from the sequence) serialises to JSON
 // for --resume.
 #pragma once
 
 #include <functional>
+#include <future>
 #include <map>
 #include <memory>
 #include <string>
@@ -67,8 +71,8 @@ class Odometry {
   const StageTimes& times() const { return times_; }
   const PinholeCamera& work_camera() const { return work_camera_; }
 
-  /// JSON of the state after the last tracked frame.
-  std::string SaveState() const;
+  /// JSON of the state after the last tracked frame (waits for a refinement in flight).
+  std::string SaveState();
   /// Restores a state written by SaveState; `load` gives the frames the window needs again.
   void RestoreState(const std::string& json, const std::function<FrameInput(size_t)>& load);
 
@@ -91,7 +95,14 @@ class Odometry {
 
   cv::Mat ToWork(const cv::Mat& bgr) const;
   void PrepareKeyframeImages(const FrameInput& in, WindowEntry* entry);
-  void RefineWindow();
+  struct RefineDone {
+    RefineSummary summary;
+    double ms = 0;
+  };
+  /// Refines the window on a worker thread (joined by JoinRefine).
+  void StartRefine();
+  /// Waits for the refinement in flight, if any, and takes its result.
+  void JoinRefine();
   void FinaliseFront();
 
   RunConfig config_;
@@ -105,6 +116,9 @@ class Odometry {
   double prev_a_ = 1, prev_b_ = 0;
   std::vector<RefineSummary> summaries_;
   StageTimes times_;
+  RefineProblem pending_problem_;  ///< the problem in flight (the worker writes its result here)
+  size_t pending_frame_ = 0;       ///< the keyframe whose window is in flight
+  std::future<RefineDone> pending_;
 };
 
 }  // namespace devo

@@ -117,6 +117,17 @@ TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
   ASSERT_EQ(Devo("run " + common + " --out " + (dir / "whole").string()), 0);
   const std::string whole = Slurp(dir / "whole" / "trajectory.txt");
   ASSERT_FALSE(whole.empty());
+  // The refinement overlapping the next frame's network (the default) gives exactly what the
+  // two one after the other give (same LibTorch threads: the automatic count is 1 here).
+  std::ofstream(dir / "sequential.yaml") << "checkpoint_every: 3\nwindow: 4\nwork_width: 320\n"
+                                            "threads: 1\nrefine:\n  max_iterations: 3\n"
+                                            "  pyramid_levels: 1\n  overlap: false\n"
+                                            "map:\n  pixel_step: 8\n";
+  ASSERT_EQ(Devo("run --sequence " + (dir / "data" / "sequences" / "00").string() + " --model " +
+                 (dir / "model").string() + " --config " + (dir / "sequential.yaml").string() +
+                 " --out " + (dir / "sequential").string()),
+            0);
+  EXPECT_EQ(Slurp(dir / "sequential" / "trajectory.txt"), whole);
 
   std::vector<std::string> args{"run",
                                 "--sequence",

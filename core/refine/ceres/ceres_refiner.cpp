@@ -402,7 +402,11 @@ class CeresRefiner final : public WindowRefiner {
     ceres::Solver::Options options;
     options.max_num_iterations = o_.max_iterations;
     options.num_threads = o_.threads;
-    options.linear_solver_type = o_.optimize_depth ? ceres::DENSE_SCHUR : ceres::DENSE_QR;
+    // Poses alone: a few dozen columns against thousands of rows, so the normal equations
+    // (J^T J, then a small Cholesky) cost a fraction of a Householder QR of J (measured: the QR
+    // was a fifth of the whole run's time).
+    options.linear_solver_type =
+        o_.optimize_depth ? ceres::DENSE_SCHUR : ceres::DENSE_NORMAL_CHOLESKY;
     options.minimizer_progress_to_stdout = false;
     options.logging_type = ceres::SILENT;
     ceres::Solver::Summary s;

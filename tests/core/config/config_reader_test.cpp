@@ -106,6 +106,30 @@ TEST(RunConfig, RangeChecksNameTheKey) {
   EXPECT_INPUT_ERROR(ReadRunConfig(r3), ConfigError, 2, "refine.depth_scale");
   ConfigReader r4 = ConfigReader::FromText("refine:\n  photometric_sigma: -2\n", "run.yaml");
   EXPECT_INPUT_ERROR(ReadRunConfig(r4), ConfigError, 2, "refine.photometric_sigma");
+  ConfigReader r5 = ConfigReader::FromText("work_width: 320\nthreads: -1\n", "run.yaml");
+  EXPECT_INPUT_ERROR(ReadRunConfig(r5), ConfigError, 2, "'threads'");
+}
+
+TEST(RunConfig, AutomaticInferenceThreadsFollowTheOverlap) {
+  ConfigReader r = ConfigReader::FromText("window: 5\n", "run.yaml");
+  RunConfig c = ReadRunConfig(r);
+  EXPECT_EQ(c.threads, 0);
+  EXPECT_TRUE(c.overlap);
+  EXPECT_EQ(InferenceThreads(c), 1);  // DevNet beside the one-thread solver
+  c.overlap = false;
+  EXPECT_EQ(InferenceThreads(c), 2);
+  c.overlap = true;
+  c.refine = false;
+  EXPECT_EQ(InferenceThreads(c), 2);  // no refinement to overlap
+  c.threads = 3;
+  EXPECT_EQ(InferenceThreads(c), 3);  // an explicit count is kept
+  ConfigReader r2 = ConfigReader::FromText("refine:\n  overlap: false\n", "run.yaml");
+  const RunConfig off = ReadRunConfig(r2);
+  EXPECT_FALSE(off.overlap);
+  ConfigWriter w;
+  WriteRunConfig(off, &w);
+  ConfigReader r3 = ConfigReader::FromText(w.Yaml(), "dump.yaml");
+  EXPECT_FALSE(ReadRunConfig(r3).overlap);
 }
 
 }  // namespace
