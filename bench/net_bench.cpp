@@ -5,7 +5,8 @@
 // 3x3 convolution on this machine (the practical limit). tools/bench_devnet_pytorch.py runs
 // the same architecture in PyTorch eager for the side-by-side ratio.
 //
-//   net_bench [--threads N] [--repeat N] [--json FILE] [--channels-last 0|1]
+//   net_bench [--threads N] [--repeat N] [--json FILE] [--channels-last 0|1] [--fold-bn 0|1]
+// (--fold-bn 1, the default: BatchNorm folded into the convolutions, as devo's inference runs.)
 #include <ATen/record_function.h>
 #include <torch/torch.h>
 
@@ -63,13 +64,14 @@ double CountConvFlops(const std::function<void()>& fn) {
 
 int main(int argc, char** argv) {
   int threads = 2, repeat = 10;
-  bool channels_last = false;
+  bool channels_last = false, fold_bn = true;
   std::string json_path;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--repeat")) repeat = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--json")) json_path = argv[i + 1];
     if (!std::strcmp(argv[i], "--channels-last")) channels_last = std::atoi(argv[i + 1]) != 0;
+    if (!std::strcmp(argv[i], "--fold-bn")) fold_bn = std::atoi(argv[i + 1]) != 0;
   }
   torch::set_num_threads(threads);
   torch::InferenceMode guard;
@@ -101,6 +103,7 @@ int main(int argc, char** argv) {
       torch::manual_seed(0);
       devo::net::DevNet model(c);
       model->eval();
+      if (fold_bn) model->FoldBatchNorm();
       torch::Tensor image = torch::rand({1, 3, h, w});
       torch::Tensor pair = torch::rand({1, 6, h, w});
       if (channels_last) {

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The whole pipeline (`devo run`, refinement and mapping on) on synthetic 640x192 sequences:
-# per-frame time of each stage, frames per second, the network-only bound (depth and pose
-# alone, at the calls the pipeline made) and the peak resident memory, for each length given,
-# so that growth with sequence length shows.
+# per-frame time of each stage, frames per second, the network-only bound (a second run with
+# refinement and mapping off: DevNet depth and pose alone on 2 threads, on the first 200
+# frames) and the peak resident memory, for each length given, so that growth with sequence
+# length shows.
 #   bench/run_pipeline_bench.sh [MODEL_DIR] [FRAMES...]     (default: the demo model, 200 2000)
 # Sequences are made once under runs/pipeline_bench/ (seed 301, never used for training).
 set -euo pipefail
@@ -23,6 +24,12 @@ for n in "${lengths[@]}"; do
   /usr/bin/time -f "%M" -o "$out/rss_$n.txt" \
     "$devo" run --sequence "$data/sequences/00" --gt "$data/poses/00.txt" --model "$model" \
     --config configs/synthetic.yaml --out "$out/run_$n" > "$out/run_$n.log" 2>&1
+  rm -rf "$out/net_$n"
+  { grep -E '^(work_width|window|network_scale):' configs/synthetic.yaml
+    printf 'refine:\n  enabled: false\nmap:\n  enabled: false\n'; } > "$out/net_only.yaml"
+  "$devo" run --sequence "$data/sequences/00" --model "$model" --max-frames 200 \
+    --config "$out/net_only.yaml" --out "$out/net_$n" > "$out/net_$n.log" 2>&1 ||
+    { cat "$out/net_$n.log"; exit 1; }
 done
 /usr/bin/python3 - "$out" "${lengths[@]}" <<'EOF'
 import json, sys
@@ -34,10 +41,12 @@ for n in lengths:
     ms, calls, frames = s["stage_ms"], s["stage_calls"], s["frames"]
     # Per frame: each stage's time per call times its calls per frame.
     per_frame = {k: ms[k] * calls[k] / frames for k in ms}
-    net_only = 1000.0 / (per_frame["depth"] + per_frame["pose"])
+    net_only = json.load(open(f"{out}/net_{n}/summary.json"))["fps"]
     rss = int(open(f"{out}/rss_{n}.txt").read().split()[-1]) / 1024
     print(f"{frames:6d} {s['fps']:6.2f} {net_only:12.2f} {per_frame['depth']:9.1f} "
           f"{per_frame['pose']:8.1f} {per_frame['refine']:10.1f} {per_frame['map']:7.1f} "
           f"{s['keyframes']:9d} {rss:11.0f}")
-print("stage times are per frame (time per call x calls per frame); net-only fps: depth + pose alone")
+print("stage times are per frame (time per call x calls per frame; with refine.overlap the\n"
+      "network's run beside the solver); net-only fps: the same frames with refinement and\n"
+      "mapping off (DevNet depth and pose alone, 2 threads, first 200 frames)")
 EOF

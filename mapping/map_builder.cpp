@@ -11,8 +11,10 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -34,15 +36,40 @@ struct MapBuilder::Impl {
     tree.setClampingThresMax(s.clamp_max);
   }
   void Thin() {
-    // Keeps the gathered cloud bounded on long runs: voxel-filter it in place.
+    // Keeps the gathered cloud bounded on long runs: voxel-filter it in place. PCL's VoxelGrid
+    // numbers the voxels of the cloud's bounding box in 32 bits and leaves a cloud unfiltered
+    // (with a warning) when they would overflow, which a long trajectory reaches at 0.1 m
+    // (it did on the 2000-frame synthetic benchmark). So it runs per cube of 1000 leaves on
+    // a side (1e9 voxels, under 2^31): its voxels lie on the global grid of multiples of the
+    // leaf, so the cubes' results are the whole cloud's.
+    const auto leaf = static_cast<float>(settings.cloud_voxel_m);
+    const double tile = 1000.0 * leaf;
+    std::map<std::array<int64_t, 3>, pcl::Indices> tiles;
+    for (size_t i = 0; i < cloud->size(); ++i) {
+      const auto& p = (*cloud)[i];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
+      tiles[{static_cast<int64_t>(std::floor(p.x / tile)),
+             static_cast<int64_t>(std::floor(p.y / tile)),
+             static_cast<int64_t>(std::floor(p.z / tile))}]
+          .push_back(static_cast<pcl::index_t>(i));
+    }
+    Cloud::Ptr out(new Cloud);
     pcl::VoxelGrid<pcl::PointXYZRGB> grid;
     grid.setInputCloud(cloud);
-    const auto leaf = static_cast<float>(settings.cloud_voxel_m);
     grid.setLeafSize(leaf, leaf, leaf);
-    Cloud::Ptr out(new Cloud);
-    grid.filter(*out);
+    for (auto& [key, indices] : tiles) {
+      grid.setIndices(pcl::make_shared<pcl::Indices>(std::move(indices)));
+      Cloud part;
+      grid.filter(part);
+      *out += part;
+    }
     cloud = out;
+    // Thin again once the cloud has doubled (not after every keyframe once a large map keeps
+    // more than the threshold after thinning).
+    thin_above = std::max<size_t>(kThinAbove, 2 * cloud->size());
   }
+  static constexpr size_t kThinAbove = 2000000;
+  size_t thin_above = kThinAbove;
   MapSettings settings;
   octomap::ColorOcTree tree;
   Cloud::Ptr cloud;
@@ -99,7 +126,7 @@ void MapBuilder::Insert(const MapKeyframe& k) {
     p.b = c.b;
     impl_->cloud->push_back(p);
   }
-  if (impl_->cloud->size() > 2000000) impl_->Thin();
+  if (impl_->cloud->size() > impl_->thin_above) impl_->Thin();
 }
 
 MapStats MapBuilder::Stats() const {

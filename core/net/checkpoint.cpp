@@ -105,6 +105,8 @@ void HalveFloatingTensors(torch::nn::Module& module) {
 }  // namespace
 
 void SaveModel(const fs::path& dir, DevNet& model, const ModelSpec& spec_in) {
+  TORCH_CHECK(!model->folded(),
+              "a model whose BatchNorms were folded for inference cannot be saved");
   ModelSpec spec = SpecFromConfig(model->config());
   spec.step = spec_in.step;
   spec.note = spec_in.note;

@@ -18,6 +18,13 @@ class ConvBlockImpl : public nn::Module {
   torch::Tensor ForwardWithConstant(const torch::Tensor& x, const torch::Tensor& constant) {
     return torch::elu(conv_->ForwardWithConstant(x, constant));
   }
+  torch::Tensor ForwardPadded(const torch::Tensor& padded) {
+    return torch::elu(conv_->ForwardPadded(padded));
+  }
+  torch::Tensor ForwardPaddedWithConstant(const torch::Tensor& padded,
+                                          const torch::Tensor& constant) {
+    return torch::elu(conv_->ForwardPaddedWithConstant(padded, constant));
+  }
 
  private:
   Conv3x3 conv_;
@@ -58,35 +65,48 @@ torch::Tensor DensityDecoderImpl::Embed(const torch::Tensor& q) const {
 
 std::vector<torch::Tensor> DensityDecoderImpl::forward(const std::vector<torch::Tensor>& features,
                                                        const torch::Tensor& plane_disparity) {
+  return ForwardScales(features, plane_disparity, 4);
+}
+
+std::vector<torch::Tensor> DensityDecoderImpl::ForwardScales(
+    const std::vector<torch::Tensor>& features, const torch::Tensor& plane_disparity, int scales) {
   TORCH_CHECK(features.size() == 5, "five encoder features expected");
   TORCH_CHECK(plane_disparity.size(1) == options_.planes, "plane count differs from the decoder's");
+  TORCH_CHECK(scales >= 1 && scales <= 4, "scales must be 1..4");
   const bool embed = options_.embedding_frequencies > 0;
   const torch::Tensor e = embed ? Embed(plane_disparity) : torch::Tensor();
-  std::vector<torch::Tensor> sigma(4);
+  std::vector<torch::Tensor> sigma(static_cast<size_t>(scales));
   torch::Tensor x = features[4];
   size_t m = 0;
   for (int i = 4; i >= 0; --i) {
     x = decoder_[m++]->as<ConvBlock>()->forward(x);
-    x = torch::upsample_nearest2d(x, {x.size(2) * 2, x.size(3) * 2});
     auto* block = decoder_[m++]->as<ConvBlock>();
-    if (i > 0) {
-      const torch::Tensor& skip = features[static_cast<size_t>(i - 1)];
-      x = torch::cat({x, skip}, 1);
-      if (embed && options_.fuse_embedding) {
-        x = block->ForwardWithConstant(x, e);
-      } else {
-        if (embed) {
-          x = torch::cat(
-              {x,
-               e.view({e.size(0), e.size(1), 1, 1}).expand({-1, -1, skip.size(2), skip.size(3)})},
-              1);
+    const torch::Tensor skip = i > 0 ? features[static_cast<size_t>(i - 1)] : torch::Tensor();
+    if (FusedInferencePath(x) && (!embed || i == 0 || options_.fuse_embedding)) {
+      // Upsampling, skip and padding written once (inference, channels-last).
+      const torch::Tensor padded = UpsampleConcatReflectPad(x, skip);
+      x = embed && i > 0 ? block->ForwardPaddedWithConstant(padded, e)
+                         : block->ForwardPadded(padded);
+    } else {
+      x = torch::upsample_nearest2d(x, {x.size(2) * 2, x.size(3) * 2});
+      if (i > 0) {
+        x = torch::cat({x, skip}, 1);
+        if (embed && options_.fuse_embedding) {
+          x = block->ForwardWithConstant(x, e);
+        } else {
+          if (embed) {
+            x = torch::cat(
+                {x,
+                 e.view({e.size(0), e.size(1), 1, 1}).expand({-1, -1, skip.size(2), skip.size(3)})},
+                1);
+          }
+          x = block->forward(x);
         }
+      } else {
         x = block->forward(x);
       }
-    } else {
-      x = block->forward(x);
     }
-    if (i < 4) {
+    if (i < scales) {
       const torch::Tensor raw = decoder_[static_cast<size_t>(10 + i)]->as<Conv3x3>()->forward(x);
       sigma[static_cast<size_t>(i)] =
           options_.softplus_density ? torch::softplus(raw) : torch::relu(raw) + 1e-8;

@@ -28,6 +28,10 @@ class DensityDecoderImpl : public torch::nn::Module {
   /// at scales 0..3: [B, K, H / 2^s, W / 2^s], >= 0.
   std::vector<torch::Tensor> forward(const std::vector<torch::Tensor>& features,
                                      const torch::Tensor& plane_disparity);
+  /// The densities at scales 0..scales-1 only (inference needs scale 0): the other heads are
+  /// not run.
+  std::vector<torch::Tensor> ForwardScales(const std::vector<torch::Tensor>& features,
+                                           const torch::Tensor& plane_disparity, int scales);
   const DecoderOptions& options() const { return options_; }
   /// The embedding e(q): [B, K * E].
   torch::Tensor Embed(const torch::Tensor& plane_disparity) const;

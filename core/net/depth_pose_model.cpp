@@ -63,6 +63,8 @@ DepthPoseModel DepthPoseModel::Load(const std::filesystem::path& dir,
   torch::set_num_threads(options.threads);
   DepthPoseModel m;
   m.impl_->model = net::LoadModel(dir, &m.impl_->spec);
+  m.impl_->model->eval();
+  m.impl_->model->FoldBatchNorm();  // inference only: this model is never trained or saved
   const net::Planes planes =
       net::MakePlanes(1, net::ConfigFromSpec(m.impl_->spec).plane_options(), false);
   m.impl_->planes_depth = planes.depth;

@@ -1,5 +1,7 @@
 #include "core/net/devnet.h"
 
+#include "core/net/inference_ops.h"
+
 #include <stdexcept>
 
 namespace devo::net {
@@ -55,14 +57,24 @@ DepthOutputs DevNetImpl::PredictDepth(const torch::Tensor& images, const Planes&
   DepthOutputs out;
   out.planes = planes;
   const auto features = depth_encoder->forward(images);
-  out.sigma = released_decoder ? released_decoder->forward(features)
-                               : depth_decoder->forward(features, planes.disparity);
   const int scales = all_scales ? 4 : 1;
+  out.sigma = released_decoder ? released_decoder->forward(features)
+                               : depth_decoder->ForwardScales(features, planes.disparity, scales);
+  out.sigma.resize(static_cast<size_t>(scales));
   for (int s = 0; s < scales; ++s) {
-    out.render.push_back(RenderDepth(out.sigma[static_cast<size_t>(s)], planes.depth,
-                                     RayFactors(s, fx, fy, cx, cy), config_.render));
+    const torch::Tensor& sigma = out.sigma[static_cast<size_t>(s)];
+    const torch::Tensor ray = RayFactors(s, fx, fy, cx, cy);
+    // Inference (no autograd, channels-last): depth and uncertainty in one pass, no weights.
+    out.render.push_back(FusedInferencePath(sigma)
+                             ? RenderDepthInference(sigma, planes.depth, ray, config_.render)
+                             : RenderDepth(sigma, planes.depth, ray, config_.render));
   }
   return out;
+}
+
+void DevNetImpl::FoldBatchNorm() {
+  depth_encoder->FoldBatchNorm();
+  pose_encoder->FoldBatchNorm();
 }
 
 torch::nn::Module& DevNetImpl::decoder_module() {

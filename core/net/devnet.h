@@ -36,8 +36,10 @@ struct DevNetConfig {
 };
 
 struct DepthOutputs {
-  std::vector<torch::Tensor> sigma;  ///< scales 0..3, [B, K, H / 2^s, W / 2^s]
-  std::vector<RenderOutput> render;  ///< scales rendered (0..3, or 0 only)
+  std::vector<torch::Tensor> sigma;  ///< the scales rendered, [B, K, H / 2^s, W / 2^s]
+  /// Scales 0..3, or 0 only. Without autograd on channels-last tensors `weights` is not made
+  /// (the one-pass renderer gives depth and uncertainty alone).
+  std::vector<RenderOutput> render;
   Planes planes;
 };
 
@@ -46,9 +48,14 @@ class DevNetImpl : public torch::nn::Module {
   explicit DevNetImpl(const DevNetConfig& config);
 
   /// Depth of `images` [B, 3, H, W] in [0, 1] at the network resolution; `fx..cy` in pixels of
-  /// that resolution. Renders scales 0..3 when `all_scales`, else only scale 0.
+  /// that resolution. Renders scales 0..3 when `all_scales`, else only scale 0 (and then only
+  /// the scale-0 density head runs).
   DepthOutputs PredictDepth(const torch::Tensor& images, const Planes& planes, double fx, double fy,
                             double cx, double cy, bool all_scales);
+  /// Inference only (eval mode): folds the encoders' BatchNorms into their convolutions
+  /// (ResnetEncoder::FoldBatchNorm); such a model is refused by SaveModel.
+  void FoldBatchNorm();
+  bool folded() const { return depth_encoder->folded() || pose_encoder->folded(); }
   /// Pose and brightness of the pair [B, 6, H, W] (first image, then second).
   PoseOutput PredictPose(const torch::Tensor& pair);
 

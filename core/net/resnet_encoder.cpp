@@ -39,6 +39,30 @@ void InitWeights(nn::Module& m) {
   }
 }
 
+// conv <- bn(conv) in eval mode (see the header).
+void FoldInto(nn::Conv2d conv,
+              nn::BatchNorm2d bn) {  // NOLINT(performance-unnecessary-value-param): shared handles
+  TORCH_CHECK(!bn->is_training(), "BatchNorm can be folded in eval mode only");
+  torch::NoGradGuard no_grad;
+  const torch::Tensor scale = bn->weight / torch::sqrt(bn->running_var + bn->options.eps());
+  const torch::Tensor bias = conv->bias.defined() ? conv->bias : torch::zeros_like(scale);
+  conv->weight.mul_(scale.view({-1, 1, 1, 1}));
+  conv->bias = bn->bias + (bias - bn->running_mean) * scale;  // not registered: not saved
+}
+
+// The downsample branch: conv then BatchNorm, or the conv alone once folded.
+torch::Tensor Shortcut(nn::Sequential& downsample, bool folded, const torch::Tensor& x) {
+  if (!downsample) return x;
+  return folded ? downsample[0]->as<nn::Conv2d>()->forward(x) : downsample->forward(x);
+}
+
+void FoldDownsample(nn::Sequential& downsample) {
+  if (downsample) {
+    FoldInto(nn::Conv2d(std::dynamic_pointer_cast<nn::Conv2dImpl>(downsample[0])),
+             nn::BatchNorm2d(std::dynamic_pointer_cast<nn::BatchNorm2dImpl>(downsample[1])));
+  }
+}
+
 }  // namespace
 
 BasicBlockImpl::BasicBlockImpl(int64_t in, int64_t planes, int64_t stride)
@@ -51,9 +75,20 @@ BasicBlockImpl::BasicBlockImpl(int64_t in, int64_t planes, int64_t stride)
 }
 
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
+  if (folded_) {
+    return conv2_(conv1_(x).relu_()).add_(Shortcut(downsample_, true, x)).relu_();
+  }
   torch::Tensor out = torch::relu(bn1_(conv1_(x)));
   out = bn2_(conv2_(out));
-  return torch::relu(out + (downsample_ ? downsample_->forward(x) : x));
+  return torch::relu(out + Shortcut(downsample_, false, x));
+}
+
+void BasicBlockImpl::FoldBatchNorm() {
+  if (folded_) return;
+  FoldInto(conv1_, bn1_);
+  FoldInto(conv2_, bn2_);
+  FoldDownsample(downsample_);
+  folded_ = true;
 }
 
 BottleneckImpl::BottleneckImpl(int64_t in, int64_t planes, int64_t stride)
@@ -68,10 +103,22 @@ BottleneckImpl::BottleneckImpl(int64_t in, int64_t planes, int64_t stride)
 }
 
 torch::Tensor BottleneckImpl::forward(const torch::Tensor& x) {
+  if (folded_) {
+    return conv3_(conv2_(conv1_(x).relu_()).relu_()).add_(Shortcut(downsample_, true, x)).relu_();
+  }
   torch::Tensor out = torch::relu(bn1_(conv1_(x)));
   out = torch::relu(bn2_(conv2_(out)));
   out = bn3_(conv3_(out));
-  return torch::relu(out + (downsample_ ? downsample_->forward(x) : x));
+  return torch::relu(out + Shortcut(downsample_, false, x));
+}
+
+void BottleneckImpl::FoldBatchNorm() {
+  if (folded_) return;
+  FoldInto(conv1_, bn1_);
+  FoldInto(conv2_, bn2_);
+  FoldInto(conv3_, bn3_);
+  FoldDownsample(downsample_);
+  folded_ = true;
 }
 
 ResNetTrunkImpl::ResNetTrunkImpl(int layers, int input_channels) {
@@ -94,9 +141,21 @@ ResNetTrunkImpl::ResNetTrunkImpl(int layers, int input_channels) {
   InitWeights(*this);
 }
 
+void ResNetTrunkImpl::FoldBatchNorm() {
+  if (folded_) return;
+  FoldInto(conv1, bn1);
+  for (const auto& layer : {layer1, layer2, layer3, layer4}) {
+    for (const auto& block : layer->children()) {
+      if (auto* b = block->as<BasicBlock>()) b->FoldBatchNorm();
+      if (auto* b = block->as<Bottleneck>()) b->FoldBatchNorm();
+    }
+  }
+  folded_ = true;
+}
+
 std::vector<torch::Tensor> ResNetTrunkImpl::forward(const torch::Tensor& x) {
   std::vector<torch::Tensor> f;
-  f.push_back(torch::relu(bn1(conv1(x))));
+  f.push_back(folded_ ? conv1(x).relu_() : torch::relu(bn1(conv1(x))));
   f.push_back(layer1->forward(torch::max_pool2d(f.back(), 3, 2, 1)));
   f.push_back(layer2->forward(f.back()));
   f.push_back(layer3->forward(f.back()));

@@ -2,6 +2,9 @@
 // wraps them: every parameter lives under "encoder." (encoder.conv1.weight,
 // encoder.layer1.0.bn1.running_mean, ...), so PyTorch state dicts map onto them key for key.
 // Input: images in [0, 1], normalised inside as Monodepth2 does, (x - 0.45) / 0.225.
+// FoldBatchNorm() (inference only, eval mode) folds every BatchNorm into the convolution before
+// it (w' = w g / sqrt(v + eps), b' = beta - mean g / sqrt(v + eps)): the same function without
+// the normalisation passes; the folded weights are not the checkpoint's any more.
 // Torch-facing: only core/net and core/train include this header.
 #pragma once
 
@@ -16,8 +19,10 @@ class BasicBlockImpl : public torch::nn::Module {
   static constexpr int kExpansion = 1;
   BasicBlockImpl(int64_t in, int64_t planes, int64_t stride);
   torch::Tensor forward(const torch::Tensor& x);
+  void FoldBatchNorm();
 
  private:
+  bool folded_ = false;
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr};
   torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr};
   torch::nn::Sequential downsample_{nullptr};
@@ -29,8 +34,10 @@ class BottleneckImpl : public torch::nn::Module {
   static constexpr int kExpansion = 4;
   BottleneckImpl(int64_t in, int64_t planes, int64_t stride);
   torch::Tensor forward(const torch::Tensor& x);
+  void FoldBatchNorm();
 
  private:
+  bool folded_ = false;
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, conv3_{nullptr};
   torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr}, bn3_{nullptr};
   torch::nn::Sequential downsample_{nullptr};
@@ -43,10 +50,15 @@ class ResNetTrunkImpl : public torch::nn::Module {
   ResNetTrunkImpl(int layers, int input_channels);
   /// Features at 1/2 (relu(bn1(conv1))), 1/4, 1/8, 1/16, 1/32 of the input size.
   std::vector<torch::Tensor> forward(const torch::Tensor& x);
+  void FoldBatchNorm();
+  bool folded() const { return folded_; }
 
   torch::nn::Conv2d conv1{nullptr};
   torch::nn::BatchNorm2d bn1{nullptr};
   torch::nn::Sequential layer1{nullptr}, layer2{nullptr}, layer3{nullptr}, layer4{nullptr};
+
+ private:
+  bool folded_ = false;
 };
 TORCH_MODULE(ResNetTrunk);
 
@@ -57,6 +69,9 @@ class ResnetEncoderImpl : public torch::nn::Module {
   /// `images` [B, 3 * input_images, H, W] in [0, 1]; returns the five feature maps.
   std::vector<torch::Tensor> forward(const torch::Tensor& images);
   const std::vector<int64_t>& num_ch_enc() const { return num_ch_enc_; }
+  /// See the file comment: for inference only, in eval mode.
+  void FoldBatchNorm() { encoder_->FoldBatchNorm(); }
+  bool folded() const { return encoder_->folded(); }
 
  private:
   ResNetTrunk encoder_{nullptr};

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -147,6 +148,41 @@ TEST(MapFiles, AnEmptyMapIsSavedNotACrash) {
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
   }
   EXPECT_EQ(ReadMapFile(dir / "m.ot").occupied, 0u);
+}
+
+TEST(MapFiles, TheCloudIsThinnedOnAnyExtent) {
+  // Two keyframes 10 km apart: at 0.1 m the bounding box has more voxels than PCL's VoxelGrid
+  // can number in 32 bits (it then returns the cloud unfiltered); the map's thinning still
+  // leaves one point per occupied 0.1 m voxel.
+  devo::testing::TempDir dir;
+  MapSettings s;
+  s.pixel_step = 1;
+  s.outlier_removal = false;
+  MapBuilder map(s);
+  std::set<std::array<int, 3>> voxels;
+  const float inverse_leaf = 1.0f / static_cast<float>(s.cloud_voxel_m);
+  for (const double offset : {0.0, 10000.0}) {
+    MapKeyframe k;
+    k.bgr = cv::Mat(24, 32, CV_8UC3, cv::Scalar(40, 90, 140));
+    k.depth_m = cv::Mat(24, 32, CV_32FC1, cv::Scalar(5.0f));
+    k.camera = {300, 300, 15.37, 11.61, 32, 24};
+    k.world_from_cam.topRightCorner<3, 1>() = Eigen::Vector3d(offset, 0.0, offset);
+    map.Insert(k);
+    for (int v = 0; v < 24; ++v) {
+      for (int u = 0; u < 32; ++u) {
+        const std::array<float, 3> p{static_cast<float>((u - 15.37) / 300.0 * 5.0 + offset),
+                                     static_cast<float>((v - 11.61) / 300.0 * 5.0),
+                                     static_cast<float>(5.0 + offset)};
+        voxels.insert({static_cast<int>(std::floor(p[0] * inverse_leaf)),
+                       static_cast<int>(std::floor(p[1] * inverse_leaf)),
+                       static_cast<int>(std::floor(p[2] * inverse_leaf))});
+      }
+    }
+  }
+  const MapStats st = map.Save({}, {}, dir / "c.pcd", {});
+  EXPECT_EQ(st.points_inserted, 2u * 24u * 32u);
+  EXPECT_EQ(st.cloud_points, voxels.size());  // unfiltered it would be 1536
+  EXPECT_LT(voxels.size(), 200u);
 }
 
 TEST(MapFiles, CorruptOrTruncatedFilesAreClearErrors) {
