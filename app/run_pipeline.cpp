@@ -3,6 +3,8 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <fstream>
+#include <string>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -28,6 +30,22 @@
 
 namespace devo::app {
 namespace fs = std::filesystem;
+
+namespace {
+
+// The process's resident memory (VmRSS) or its peak so far (VmHWM) in MB; 0 where
+// /proc/self/status does not exist.
+double ProcMemoryMb(const char* field) {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  const std::string key = std::string(field) + ":";
+  while (std::getline(in, line)) {
+    if (line.rfind(key, 0) == 0) return std::stod(line.substr(key.size())) / 1024.0;  // kB
+  }
+  return 0.0;
+}
+
+}  // namespace
 using nlohmann::json;
 namespace {
 
@@ -181,16 +199,26 @@ RunResult RunPipeline(const RunArgs& args) {
   };
 
   const auto start = std::chrono::steady_clock::now();
+  // Resident memory as the run goes (every checkpoint_every frames), beside the map's share:
+  // what the streaming itself holds is the difference.
+  json memory_trace = json::array();
+  auto trace_memory = [&](size_t frames) {
+    const double map_mb = map ? static_cast<double>(map->MemoryBytes()) / (1024.0 * 1024.0) : 0.0;
+    memory_trace.push_back(
+        {{"frames", frames}, {"rss_mb", ProcMemoryMb("VmRSS")}, {"map_mb", map_mb}});
+  };
   {
     Progress progress("frames", total - first);
     for (size_t i = first; i < total; ++i) {
       odometry.Track(load(i));
       progress.Advance();
+      if ((i + 1) % static_cast<size_t>(config.checkpoint_every) == 0) trace_memory(i + 1);
       if ((i + 1) % static_cast<size_t>(config.checkpoint_every) == 0 && i + 1 < total)
         save_state();
     }
   }
   odometry.Finish();
+  const double peak_tracking_mb = ProcMemoryMb("VmHWM");
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -283,6 +311,10 @@ RunResult RunPipeline(const RunArgs& args) {
                  {"map", t.map_calls}}},
                {"refine", {{"windows", odometry.refine_summaries().size()}, {"usable", usable}}},
                {"keyframes", finals.size()},
+               {"memory",
+                {{"peak_rss_tracking_mb", peak_tracking_mb},
+                 {"peak_rss_mb", ProcMemoryMb("VmHWM")},
+                 {"trace", memory_trace}}},
                {"model", args.model.string()},
                {"sequence", seq.sequence_dir().string()},
                {"map", map_json}};

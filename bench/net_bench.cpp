@@ -24,8 +24,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double MedianMs(const std::function<void()>& fn, int repeat) {
-  for (int i = 0; i < 2; ++i) fn();  // warm-up (allocator, oneDNN primitive caches)
+struct Timing {
+  double median_ms = 0, best_ms = 0;
+};
+
+// Median and best of `repeat` runs after 2 warm-ups (allocator, oneDNN primitive caches). On a
+// shared machine other load only ever adds time, so the best run is the steadier figure.
+Timing TimeMs(const std::function<void()>& fn, int repeat) {
+  for (int i = 0; i < 2; ++i) fn();
   std::vector<double> ms;
   for (int i = 0; i < repeat; ++i) {
     const auto t0 = Clock::now();
@@ -33,7 +39,7 @@ double MedianMs(const std::function<void()>& fn, int repeat) {
     ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
   }
   std::sort(ms.begin(), ms.end());
-  return ms[ms.size() / 2];
+  return {ms[ms.size() / 2], ms.front()};
 }
 
 // Convolution FLOPs (2 x multiply-adds) of one call of `fn`, from aten::conv2d's shapes.
@@ -77,20 +83,17 @@ int main(int argc, char** argv) {
   torch::InferenceMode guard;
   std::string json = "{\n  \"threads\": " + std::to_string(threads) + ",\n  \"runs\": [\n";
 
-  // The practical limit: one large 3x3 convolution, 256 -> 256 channels at 48 x 160.
-  {
-    torch::nn::Conv2d conv(torch::nn::Conv2dOptions(256, 256, 3).padding(1));
-    const torch::Tensor x = torch::randn({1, 256, 48, 160});
-    auto run = [&] { conv(x); };
-    const double ms = MedianMs(run, repeat);
-    const double gflop = CountConvFlops(run) / 1e9;
-    std::printf("plain 3x3 conv 256->256 @48x160: %.2f ms, %.2f GFLOP, %.1f GFLOP/s\n", ms, gflop,
-                gflop / ms * 1e3);
-    json += "    {\"net\": \"conv3x3\", \"ms\": " + std::to_string(ms) +
-            ", \"gflop\": " + std::to_string(gflop) + "},\n";
-  }
-  std::printf("%-6s %-9s %-6s %10s %8s %9s %10s\n", "resnet", "size", "net", "ms/frame", "GFLOP",
-              "GFLOP/s", "params(M)");
+  // The practical limit: one large 3x3 convolution, 256 -> 256 channels at 48 x 160, timed
+  // before and after the networks (the better of the two: the machine's best).
+  torch::nn::Conv2d conv(torch::nn::Conv2dOptions(256, 256, 3).padding(1));
+  const torch::Tensor conv_x = torch::randn({1, 256, 48, 160});
+  auto conv_run = [&] { conv(conv_x); };
+  const double conv_gflop = CountConvFlops(conv_run) / 1e9;
+  Timing conv_t = TimeMs(conv_run, repeat);
+  std::printf("plain 3x3 conv 256->256 @48x160: %.2f ms (best %.2f), %.2f GFLOP, %.1f GFLOP/s\n",
+              conv_t.median_ms, conv_t.best_ms, conv_gflop, conv_gflop / conv_t.best_ms * 1e3);
+  std::printf("%-6s %-9s %-6s %10s %8s %8s %9s %10s\n", "resnet", "size", "net", "ms/frame", "best",
+              "GFLOP", "GFLOP/s", "params(M)");
   bool first = true;
   for (const int layers : {18, 50}) {
     for (const auto& [h, w] : std::vector<std::pair<int, int>>{{192, 640}, {320, 1024}}) {
@@ -122,19 +125,28 @@ int main(int argc, char** argv) {
       for (const auto& [name, fn, params] :
            {std::make_tuple("depth", std::function<void()>(depth), depth_params),
             std::make_tuple("pose", std::function<void()>(pose), pose_params)}) {
-        const double ms = MedianMs(fn, repeat);
+        const Timing t = TimeMs(fn, repeat);
+        const double ms = t.median_ms;
         const double gflop = CountConvFlops(fn) / 1e9;
-        std::printf("R%-5d %4dx%-4d %-6s %10.1f %8.2f %9.1f %10.2f\n", layers, w, h, name, ms,
-                    gflop, gflop / ms * 1e3, params / 1e6);
+        std::printf("R%-5d %4dx%-4d %-6s %10.1f %8.1f %8.2f %9.1f %10.2f\n", layers, w, h, name, ms,
+                    t.best_ms, gflop, gflop / t.best_ms * 1e3, params / 1e6);
         json += std::string(first ? "" : ",\n") + "    {\"net\": \"" + name +
                 "\", \"resnet\": " + std::to_string(layers) + ", \"height\": " + std::to_string(h) +
                 ", \"width\": " + std::to_string(w) + ", \"ms\": " + std::to_string(ms) +
+                ", \"best_ms\": " + std::to_string(t.best_ms) +
                 ", \"gflop\": " + std::to_string(gflop) +
                 ", \"params\": " + std::to_string(params) + "}";
         first = false;
       }
     }
   }
+  const Timing conv_after = TimeMs(conv_run, repeat);
+  if (conv_after.best_ms < conv_t.best_ms) conv_t = conv_after;
+  std::printf("plain 3x3 conv again: best %.2f ms; limit %.1f GFLOP/s\n", conv_after.best_ms,
+              conv_gflop / conv_t.best_ms * 1e3);
+  json += ",\n    {\"net\": \"conv3x3\", \"ms\": " + std::to_string(conv_t.median_ms) +
+          ", \"best_ms\": " + std::to_string(conv_t.best_ms) +
+          ", \"gflop\": " + std::to_string(conv_gflop) + "}";
   json += "\n  ]\n}\n";
   if (!json_path.empty()) std::ofstream(json_path) << json;
   return 0;

@@ -129,6 +129,10 @@ void MapBuilder::Insert(const MapKeyframe& k) {
   if (impl_->cloud->size() > impl_->thin_above) impl_->Thin();
 }
 
+size_t MapBuilder::MemoryBytes() const {
+  return impl_->tree.memoryUsage() + impl_->cloud->size() * sizeof(pcl::PointXYZRGB);
+}
+
 MapStats MapBuilder::Stats() const {
   MapStats st;
   auto& tree = impl_->tree;
@@ -138,7 +142,7 @@ MapStats MapBuilder::Stats() const {
   }
   st.points_inserted = impl_->inserted;
   st.cloud_points = impl_->cloud->size();
-  st.memory_bytes = tree.memoryUsage() + impl_->cloud->size() * sizeof(pcl::PointXYZRGB);
+  st.memory_bytes = MemoryBytes();
   st.resolution_m = tree.getResolution();
   return st;
 }

@@ -65,6 +65,8 @@ class MapBuilder {
 
   void Insert(const MapKeyframe& keyframe);
   MapStats Stats() const;
+  /// The map's memory (octree and gathered cloud) without walking the tree.
+  size_t MemoryBytes() const;
   /// Centres of the occupied leaves (world frame).
   std::vector<Eigen::Vector3d> OccupiedCentres() const;
 

@@ -64,7 +64,7 @@ class Decoder(nn.Module):
             self.up1.append(Conv3x3(dec[i] + (enc_ch[i - 1] + embed if i > 0 else 0), dec[i]))
         self.heads = nn.ModuleList([Conv3x3(dec[s], planes) for s in range(4)])
 
-    def forward(self, f, q):
+    def forward(self, f, q, scales=4):
         parts = [q] + [g(2 ** l * math.pi * q) for l in range(self.freqs) for g in (torch.sin, torch.cos)]
         e = torch.cat(parts, 1)
         x, out = f[4], {}
@@ -75,7 +75,7 @@ class Decoder(nn.Module):
                 s = f[i - 1]
                 x = torch.cat([x, s, e[:, :, None, None].expand(-1, -1, s.shape[2], s.shape[3])], 1)
             x = F.elu(self.up1[n](x))
-            if i < 4:
+            if i < scales:
                 out[i] = F.relu(self.heads[i](x)) + 1e-8
         return out
 
@@ -106,7 +106,8 @@ class PoseDecoder(nn.Module):
         return self.net[3](x).mean((2, 3)) * 0.01
 
 
-def median_ms(fn, repeat):
+def time_ms(fn, repeat):
+    """Median and best of `repeat` runs after 2 warm-ups (as bench/net_bench)."""
     for _ in range(2):
         fn()
     times = []
@@ -114,7 +115,7 @@ def median_ms(fn, repeat):
         t0 = time.perf_counter()
         fn()
         times.append((time.perf_counter() - t0) * 1e3)
-    return statistics.median(times)
+    return statistics.median(times), min(times)
 
 
 def main():
@@ -126,7 +127,7 @@ def main():
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     runs = []
-    print(f"{'resnet':6s} {'size':9s} {'net':6s} {'ms/frame':>10s}")
+    print(f"{'resnet':6s} {'size':9s} {'net':6s} {'ms/frame':>10s} {'best':>8s}")
     with torch.inference_mode():
         for layers in (18, 50):
             for h, w in ((192, 640), (320, 1024)):
@@ -147,16 +148,17 @@ def main():
                 v = torch.arange(h, dtype=torch.float64)[:, None]
                 ray = torch.sqrt(((u - cx) / fx) ** 2 + ((v - cy) / fy) ** 2 + 1).float()[None, None]
 
-                def depth():
-                    return render(dec(enc(img), q)[0], z, ray)
+                def depth():  # inference renders scale 0 only, so only its head runs (as devo)
+                    return render(dec(enc(img), q, scales=1)[0], z, ray)
 
                 def pose():
                     return pdec(penc(pair)[-1])
 
                 for name, fn in (("depth", depth), ("pose", pose)):
-                    ms = median_ms(fn, a.repeat)
-                    print(f"R{layers:<5d} {w:4d}x{h:<4d} {name:6s} {ms:10.1f}")
-                    runs.append({"net": name, "resnet": layers, "height": h, "width": w, "ms": ms})
+                    ms, best = time_ms(fn, a.repeat)
+                    print(f"R{layers:<5d} {w:4d}x{h:<4d} {name:6s} {ms:10.1f} {best:8.1f}")
+                    runs.append({"net": name, "resnet": layers, "height": h, "width": w, "ms": ms,
+                                 "best_ms": best})
     if a.json:
         with open(a.json, "w") as fh:
             json.dump({"threads": a.threads, "runs": runs}, fh, indent=2)
