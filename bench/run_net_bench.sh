@@ -6,7 +6,7 @@
 # channels-last layout that devo's inference uses.
 # The three run in turn for ROUNDS rounds (default 3) and each figure is the lowest of its
 # rounds' medians: on a shared machine other load only ever adds time, and it comes and goes
-# by the minute (seen here: the same binary 100 ms and 227 ms a frame an hour apart).
+# by the minute (seen here: one binary's median 109-163 ms a frame within the hour).
 #   bench/run_net_bench.sh [threads] [repeat]        (ROUNDS=N in the environment)
 set -euo pipefail
 cd "$(dirname "$0")/.."
