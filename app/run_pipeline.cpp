@@ -212,9 +212,9 @@ RunResult RunPipeline(const RunArgs& args) {
     for (size_t i = first; i < total; ++i) {
       odometry.Track(load(i));
       progress.Advance();
-      if ((i + 1) % static_cast<size_t>(config.checkpoint_every) == 0) trace_memory(i + 1);
-      if ((i + 1) % static_cast<size_t>(config.checkpoint_every) == 0 && i + 1 < total)
-        save_state();
+      if ((i + 1) % static_cast<size_t>(config.checkpoint_every) != 0) continue;
+      trace_memory(i + 1);
+      if (i + 1 < total) save_state();
     }
   }
   odometry.Finish();

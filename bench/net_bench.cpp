@@ -6,7 +6,10 @@
 // the same architecture in PyTorch eager for the side-by-side ratio.
 //
 //   net_bench [--threads N] [--repeat N] [--json FILE] [--channels-last 0|1] [--fold-bn 0|1]
-// (--fold-bn 1, the default: BatchNorm folded into the convolutions, as devo's inference runs.)
+//             [--profile N]
+// (--fold-bn 1, the default: BatchNorm folded into the convolutions, as devo's inference runs;
+// --profile N: after the timings, each network's N most expensive operators by self time per
+// frame, with their output shapes, from ATen's RecordFunction hooks on the calling thread.)
 #include <ATen/record_function.h>
 #include <torch/torch.h>
 
@@ -15,6 +18,9 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -66,10 +72,67 @@ double CountConvFlops(const std::function<void()>& fn) {
   return flops;
 }
 
+// Self time of every ATen operator that `fn` calls on this thread (intra-op worker threads
+// are inside their operator's time), summed by operator name and output shape over `runs`
+// calls; prints the `top` largest in ms per call.
+void ProfileOps(const std::function<void()>& fn, int runs, int top) {
+  struct Frame {
+    Clock::time_point start;
+    double children_ms = 0;
+  };
+  struct Context : at::ObserverContext {
+    size_t depth = 0;
+  };
+  static thread_local std::vector<Frame> stack;
+  static thread_local std::map<std::string, std::pair<double, int>> self_ms;
+  stack.clear();
+  self_ms.clear();
+  auto handle = at::addThreadLocalCallback(
+      at::RecordFunctionCallback(
+          [](const at::RecordFunction&) -> std::unique_ptr<at::ObserverContext> {
+            stack.push_back({Clock::now(), 0.0});
+            auto c = std::make_unique<Context>();
+            c->depth = stack.size();
+            return c;
+          },
+          [](const at::RecordFunction& f, at::ObserverContext* ctx) {
+            if (ctx == nullptr || stack.size() != static_cast<Context*>(ctx)->depth) return;
+            const Frame frame = stack.back();
+            stack.pop_back();
+            const double ms =
+                std::chrono::duration<double, std::milli>(Clock::now() - frame.start).count();
+            if (!stack.empty()) stack.back().children_ms += ms;
+            std::string key = f.name();
+            const auto& outputs = f.outputs();
+            if (!outputs.empty() && outputs[0].isTensor()) {
+              key += " ->";
+              for (const int64_t d : outputs[0].toTensor().sizes()) key += " " + std::to_string(d);
+            }
+            auto& entry = self_ms[key];
+            entry.first += ms - frame.children_ms;
+            ++entry.second;
+          })
+          .needsOutputs(true)
+          .scopes({at::RecordScope::FUNCTION}));
+  for (int i = 0; i < runs; ++i) fn();
+  at::removeCallback(handle);
+  std::vector<std::pair<double, std::string>> rows;
+  double total = 0;
+  for (const auto& [key, v] : self_ms) {
+    rows.emplace_back(v.first / runs, key + " (x" + std::to_string(v.second / runs) + ")");
+    total += v.first / runs;
+  }
+  std::sort(rows.rbegin(), rows.rend());
+  std::printf("    operators' self time: %.1f ms a call in all\n", total);
+  for (size_t i = 0; i < rows.size() && i < static_cast<size_t>(top); ++i) {
+    std::printf("    %8.2f ms  %s\n", rows[i].first, rows[i].second.c_str());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  int threads = 2, repeat = 10;
+  int threads = 2, repeat = 10, profile = 0;
   bool channels_last = false, fold_bn = true;
   std::string json_path;
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -78,6 +141,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--json")) json_path = argv[i + 1];
     if (!std::strcmp(argv[i], "--channels-last")) channels_last = std::atoi(argv[i + 1]) != 0;
     if (!std::strcmp(argv[i], "--fold-bn")) fold_bn = std::atoi(argv[i + 1]) != 0;
+    if (!std::strcmp(argv[i], "--profile")) profile = std::atoi(argv[i + 1]);
   }
   torch::set_num_threads(threads);
   torch::InferenceMode guard;
@@ -130,6 +194,7 @@ int main(int argc, char** argv) {
         const double gflop = CountConvFlops(fn) / 1e9;
         std::printf("R%-5d %4dx%-4d %-6s %10.1f %8.1f %8.2f %9.1f %10.2f\n", layers, w, h, name, ms,
                     t.best_ms, gflop, gflop / t.best_ms * 1e3, params / 1e6);
+        if (profile > 0) ProfileOps(fn, repeat, profile);
         json += std::string(first ? "" : ",\n") + "    {\"net\": \"" + name +
                 "\", \"resnet\": " + std::to_string(layers) + ", \"height\": " + std::to_string(h) +
                 ", \"width\": " + std::to_string(w) + ", \"ms\": " + std::to_string(ms) +

@@ -70,6 +70,9 @@ struct PhotometricCost {
   std::array<double, 8> host_;
 };
 
+// Interpolated depths below this (metres, before the depth scale) count as "no depth".
+constexpr double kMinDepthM = 0.05;
+
 struct DepthConsistencyCost {
   DepthConsistencyCost(const Interpolator* target_depth, const Intrinsics& k, double u, double v,
                        double weight)
@@ -86,6 +89,13 @@ struct DepthConsistencyCost {
     const T pv = T(k_.fy) * x.y() / z + T(k_.cy);
     T d;
     depth_->Evaluate(pv, pu, &d);
+    // Where the point moved next to a pixel without depth (0: sky, or none), the bicubic
+    // interpolation swings towards 0 or below and the relative difference has no meaning (its
+    // denominator can reach 0): no constraint there.
+    if (d < T(kMinDepthM)) {
+      residual[0] = T(0.0);
+      return true;
+    }
     d *= ceres::exp(scale_t[0]);
     residual[0] = T(w_) * (z - d) / (z + d);
     return true;

@@ -199,5 +199,41 @@ TEST(CeresRefiner, PhotometricSigmaWeighsImagesAgainstThePrior) {
   EXPECT_LT(auto_to_truth, 0.05);
 }
 
+TEST(CeresRefiner, FreeInverseDepthsUndoTheNetworksDepthErrors) {
+  // Every keyframe's depth wrong by a left-to-right ramp (-15 % to +15 %: an error that differs
+  // across the image, as a network's does, not a scale), the uncertainty saying 20 %. Held
+  // fixed, those depths pull the motion off (measured: 0.033 deg, 11 % of the step); with the
+  // points' inverse depths free under that prior (optimize_depth), the images across the
+  // window correct them (0.017 deg, 3.6 %).
+  auto run = [](bool optimize_depth) {
+    Window w = MakeWindow(5, 25, 0.05, 0.3);
+    for (auto& f : w.problem.frames) {
+      for (int r = 0; r < f.depth_m.rows; ++r) {
+        for (int c = 0; c < f.depth_m.cols; ++c) {
+          f.depth_m.at<float>(r, c) *= static_cast<float>(1.0 + 0.3 * (c / 640.0 - 0.5));
+        }
+      }
+      f.uncertainty_m = 0.2 * f.depth_m;
+    }
+    RefineOptions o;
+    o.max_iterations = 30;
+    o.optimize_depth = optimize_depth;
+    const RefineSummary s = MakeCeresRefiner(o)->Refine(&w.problem);
+    EXPECT_TRUE(s.usable) << s.message;
+    double rotation = 0, translation = 0;
+    for (const auto& e : Errors(w)) {
+      rotation = std::max(rotation, e.rotation_deg);
+      translation = std::max(translation, e.translation_m / e.step_m);
+    }
+    return std::make_pair(rotation, translation);
+  };
+  const auto [fixed_rot, fixed_t] = run(false);
+  const auto [free_rot, free_t] = run(true);
+  EXPECT_LT(free_rot, 0.05);
+  EXPECT_LT(free_t, 0.05);
+  EXPECT_LT(free_rot, 0.6 * fixed_rot) << "fixed depths: " << fixed_rot << " deg";
+  EXPECT_LT(free_t, 0.5 * fixed_t) << "fixed depths: " << fixed_t << " of the step";
+}
+
 }  // namespace
 }  // namespace devo
