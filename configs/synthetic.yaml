@@ -2,12 +2,6 @@
 # map tuned to the synthetic street. Every other key keeps its default.
 work_width: 640
 window: 6
-refine:
-  # The network's depth at the selected (high-gradient, mostly edge) points biases the poses
-  # when it is held fixed: on the 2000-frame bench sequence the refined yaw drifted -0.02 deg a
-  # keyframe (300 frames: mean per-frame yaw error -0.016 deg with depth_weight 0, none with
-  # exact depth); with the points' inverse depths free under their DevNet prior it is -0.0025.
-  optimize_depth: true
 map:
   resolution_m: 0.25
   max_range_m: 25
