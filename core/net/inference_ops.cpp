@@ -78,37 +78,31 @@ RenderOutput RenderDepthInference(const torch::Tensor& sigma_in, const torch::Te
   out.depth =
       torch::empty({b, 1, h, w}, sigma.options().memory_format(torch::MemoryFormat::Contiguous));
   out.uncertainty = torch::empty_like(out.depth);
-  const float* s = sigma.data_ptr<float>();
   const double* zp = z.data_ptr<double>();
-  const float* rp = ray.data_ptr<float>();
   float* dp = out.depth.data_ptr<float>();
   float* up = out.uncertainty.data_ptr<float>();
   const int64_t pixels = h * w;
   const bool normalise = options.normalize_weights;
-  const double last = options.last_interval_m;
+  // alpha_k = 1 - exp(-sigma_k delta_k), delta_k = (z_{k+1} - z_k) |ray| (in float, as the
+  // renderer), as -expm1: exact for the thin densities an empty volume has, where 1 - exp
+  // loses every digit in float. Computed for all pixels at once by ATen's vectorised expm1
+  // (a scalar expm1 per plane and pixel was a fifth of the depth net's time).
+  const torch::Tensor gap = torch::cat({z.narrow(1, 1, k - 1) - z.narrow(1, 0, k - 1),
+                                        torch::full({b, 1}, options.last_interval_m, z.options())},
+                                       1)
+                                .to(torch::kFloat32);
+  torch::Tensor alpha = torch::empty_like(sigma);  // channels-last, as sigma
+  torch::mul_out(alpha, gap.view({b, k, 1, 1}), ray.view({1, 1, h, w}));
+  alpha.mul_(sigma).neg_().expm1_().neg_();
+  const float* ap_all = alpha.data_ptr<float>();
   at::parallel_for(0, b * pixels, 2048, [&](int64_t begin, int64_t end) {
-    std::vector<float> gap(static_cast<size_t>(k)), alpha(static_cast<size_t>(k));
     std::vector<double> wk(static_cast<size_t>(k));
-    int64_t batch = -1;
-    const double* zb = nullptr;
     for (int64_t i = begin; i < end; ++i) {
-      if (i / pixels != batch) {
-        batch = i / pixels;
-        zb = zp + batch * k;
-        for (int64_t j = 0; j + 1 < k; ++j)
-          gap[static_cast<size_t>(j)] = static_cast<float>(zb[j + 1] - zb[j]);
-        gap[static_cast<size_t>(k - 1)] = static_cast<float>(last);
-      }
-      const float r = rp[i % pixels];
-      const float* sp = s + i * k;  // channels-last: the K densities of a pixel are adjacent
-      // alpha_k = 1 - exp(-sigma_k delta_k) as -expm1: exact for the thin densities an empty
-      // volume has, where 1 - exp loses every digit in float.
-      for (int64_t j = 0; j < k; ++j) {
-        alpha[static_cast<size_t>(j)] = -std::expm1(-sp[j] * (gap[static_cast<size_t>(j)] * r));
-      }
+      const double* zb = zp + (i / pixels) * k;
+      const float* ap = ap_all + i * k;  // channels-last: a pixel's K planes are adjacent
       double t = 1.0, wsum = 0.0, wz = 0.0;
       for (int64_t j = 0; j < k; ++j) {
-        const double a = alpha[static_cast<size_t>(j)];
+        const double a = ap[j];
         const double wj = t * a;
         wk[static_cast<size_t>(j)] = wj;
         wsum += wj;
