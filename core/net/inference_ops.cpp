@@ -86,7 +86,7 @@ RenderOutput RenderDepthInference(const torch::Tensor& sigma_in, const torch::Te
   // alpha_k = 1 - exp(-sigma_k delta_k), delta_k = (z_{k+1} - z_k) |ray| (in float, as the
   // renderer), as -expm1: exact for the thin densities an empty volume has, where 1 - exp
   // loses every digit in float. Computed for all pixels at once by ATen's vectorised expm1
-  // (a scalar expm1 per plane and pixel was a fifth of the depth net's time).
+  // (a scalar expm1 per plane and pixel was measured at ~4 % of the R18 depth net's call).
   const torch::Tensor gap = torch::cat({z.narrow(1, 1, k - 1) - z.narrow(1, 0, k - 1),
                                         torch::full({b, 1}, options.last_interval_m, z.options())},
                                        1)
