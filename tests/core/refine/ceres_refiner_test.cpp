@@ -208,9 +208,10 @@ TEST(CeresRefiner, FreeInverseDepthsUndoTheNetworksDepthErrors) {
   auto run = [](bool optimize_depth) {
     Window w = MakeWindow(5, 25, 0.05, 0.3);
     for (auto& f : w.problem.frames) {
+      const double width = f.depth_m.cols;
       for (int r = 0; r < f.depth_m.rows; ++r) {
         for (int c = 0; c < f.depth_m.cols; ++c) {
-          f.depth_m.at<float>(r, c) *= static_cast<float>(1.0 + 0.3 * (c / 640.0 - 0.5));
+          f.depth_m.at<float>(r, c) *= static_cast<float>(1.0 + 0.3 * (c / width - 0.5));
         }
       }
       f.uncertainty_m = 0.2 * f.depth_m;
