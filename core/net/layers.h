@@ -27,13 +27,44 @@ class Conv3x3Impl : public torch::nn::Module {
                                           const torch::Tensor& constant) {
     const int64_t c = padded.size(1);
     const torch::Tensor& w = conv_->weight;
-    const torch::Tensor y = torch::conv2d(padded, w.narrow(1, 0, c), conv_->bias);
     const torch::Tensor tap_sum = w.narrow(1, c, w.size(1) - c).sum({2, 3});  // [out, C_c]
-    return y + torch::matmul(constant, tap_sum.t()).unsqueeze(2).unsqueeze(3);
+    const torch::Tensor extra = torch::matmul(constant, tap_sum.t());         // [B, out]
+    if (padded.size(0) == 1) {
+      // One image: the constant's share is a bias of its own, added inside the convolution.
+      return torch::conv2d(padded, MainWeight(c), conv_->bias + extra.squeeze(0));
+    }
+    return torch::conv2d(padded, MainWeight(c), conv_->bias) + extra.unsqueeze(2).unsqueeze(3);
   }
 
  private:
+  // The weights of the first c input channels. Without autograd they are kept in the layout
+  // of the full weight (channels-last at inference), made again whenever the weight changes
+  // (its storage or its version counter): a narrowed view would be gathered into a fresh
+  // tensor on every call. An inference tensor has no version counter and is keyed by its
+  // storage alone (devo changes weights in place only under NoGradGuard, never in
+  // InferenceMode, where they are inference tensors).
+  torch::Tensor MainWeight(int64_t c) {
+    const torch::Tensor& w = conv_->weight;
+    if (torch::GradMode::is_enabled()) return w.narrow(1, 0, c);
+    const auto format = w.is_contiguous(torch::MemoryFormat::ChannelsLast)
+                            ? torch::MemoryFormat::ChannelsLast
+                            : torch::MemoryFormat::Contiguous;
+    const int64_t version = w.is_inference() ? -1 : static_cast<int64_t>(w._version());
+    if (!main_weight_.defined() || main_weight_c_ != c || main_weight_ptr_ != w.data_ptr() ||
+        main_weight_version_ != version || !main_weight_.is_contiguous(format)) {
+      main_weight_ = w.narrow(1, 0, c).contiguous(format);
+      main_weight_c_ = c;
+      main_weight_ptr_ = w.data_ptr();
+      main_weight_version_ = version;
+    }
+    return main_weight_;
+  }
+
   torch::nn::Conv2d conv_;
+  torch::Tensor main_weight_;
+  int64_t main_weight_c_ = -1;
+  const void* main_weight_ptr_ = nullptr;
+  int64_t main_weight_version_ = -2;
 };
 TORCH_MODULE(Conv3x3);
 

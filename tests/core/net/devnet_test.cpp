@@ -113,11 +113,21 @@ TEST(DensityDecoder, FusedEmbeddingEqualsTheConcatenation) {
   DensityDecoder a(encoder->num_ch_enc(), fused), b(encoder->num_ch_enc(), plain);
   torch::NoGradGuard no_grad;
   for (auto& p : b->named_parameters()) p.value().copy_(a->named_parameters()[p.key()]);
-  const auto features = encoder->forward(torch::rand({2, 3, 64, 96}));
-  const Planes planes = MakePlanes(2, {8, 0.1, 100.0}, true);
-  const auto sa = a->forward(features, planes.disparity),
-             sb = b->forward(features, planes.disparity);
-  for (size_t s = 0; s < 4; ++s) EXPECT_TRUE(torch::allclose(sa[s], sb[s], 1e-4, 1e-5)) << s;
+  const auto expect_equal = [&](int64_t batch, const char* what) {
+    const auto features = encoder->forward(torch::rand({batch, 3, 64, 96}));
+    const Planes planes = MakePlanes(batch, {8, 0.1, 100.0}, true);
+    const auto sa = a->forward(features, planes.disparity),
+               sb = b->forward(features, planes.disparity);
+    for (size_t s = 0; s < 4; ++s)
+      EXPECT_TRUE(torch::allclose(sa[s], sb[s], 1e-4, 1e-5)) << what << ", scale " << s;
+  };
+  expect_equal(2, "two images");  // the constant's share added after the convolution
+  expect_equal(1, "one image");   // ... and as the convolution's bias
+  // Weights changed in place (as an optimiser step or a checkpoint load does): the fused
+  // decoder's kept copy of the convolution weights must follow.
+  for (auto& p : a->parameters()) p.mul_(1.5).add_(0.01);
+  for (auto& p : b->named_parameters()) p.value().copy_(a->named_parameters()[p.key()]);
+  expect_equal(1, "after an in-place weight change");
 }
 
 TEST(PoseNet, AxisAngleMatchesEigenAndInverts) {
