@@ -30,6 +30,7 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("refine.optimize_depth", &o.optimize_depth);
   r.Read("refine.cell_px", &o.cell_px);
   r.Read("refine.pyramid_levels", &o.pyramid_levels);
+  r.Read("refine.init_search_deg", &o.init_search_deg);
   r.Read("refine.gradient_threshold", &o.gradient_threshold);
   r.Read("refine.huber", &o.huber);
   r.Read("refine.photometric_sigma", &o.photometric_sigma);
@@ -69,6 +70,8 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   if (o.cell_px < 4) r.Fail("refine.cell_px", "must be at least 4");
   if (o.pyramid_levels < 1 || o.pyramid_levels > 4)
     r.Fail("refine.pyramid_levels", "must be 1 to 4");
+  if (!(o.init_search_deg >= 0 && o.init_search_deg <= 10))
+    r.Fail("refine.init_search_deg", "must be 0 (off) to 10 degrees");
   if (o.huber <= 0) r.Fail("refine.huber", "must be positive");
   if (o.photometric_sigma < 0)
     r.Fail("refine.photometric_sigma", "must be 0 (estimated) or positive");
@@ -104,6 +107,7 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("refine.optimize_depth", o.optimize_depth);
   w->Add("refine.cell_px", o.cell_px);
   w->Add("refine.pyramid_levels", o.pyramid_levels);
+  w->Add("refine.init_search_deg", o.init_search_deg);
   w->Add("refine.gradient_threshold", o.gradient_threshold);
   w->Add("refine.huber", o.huber);
   w->Add("refine.photometric_sigma", o.photometric_sigma);

@@ -199,11 +199,14 @@ void Odometry::JoinRefine() {
   // The refined keyframe is the last frame tracked: the next frame's brightness chains on it.
   prev_a_ = keyframes_.at(pending_frame_).a;
   prev_b_ = keyframes_.at(pending_frame_).b;
-  log::Debug(
-      fmt::format("window ending at frame {}: {} points, cost {:.4g} -> {:.4g}, {} "
-                  "iterations{}",
-                  pending_frame_, s.points, s.initial_cost, s.final_cost, s.iterations,
-                  s.usable ? "" : " (not used: " + s.message + ")"));
+  log::Debug(fmt::format(
+      "window ending at frame {}: {} points, cost {:.4g} -> {:.4g}, {} "
+      "iterations{}{}",
+      pending_frame_, s.points, s.initial_cost, s.final_cost, s.iterations,
+      s.init_offset_deg != 0
+          ? fmt::format(", started {:+g} deg of yaw from the pose network's", s.init_offset_deg)
+          : "",
+      s.usable ? "" : " (not used: " + s.message + ")"));
   summaries_.push_back(s);
   times_.refine_ms += done.ms;
   ++times_.refine_calls;
@@ -324,7 +327,8 @@ std::string Odometry::SaveState() {
                     {"final_cost", s.final_cost},
                     {"iterations", s.iterations},
                     {"usable", s.usable},
-                    {"points", s.points}});
+                    {"points", s.points},
+                    {"init_offset_deg", s.init_offset_deg}});
   }
   j["refine_summaries"] = sums;
   return j.dump();
@@ -380,6 +384,7 @@ void Odometry::RestoreState(const std::string& text,
     r.iterations = s.at("iterations").get<int>();
     r.usable = s.at("usable").get<bool>();
     r.points = s.at("points").get<int>();
+    r.init_offset_deg = s.value("init_offset_deg", 0.0);  // absent in states before it existed
     summaries_.push_back(r);
   }
   if (!records_.empty()) prev_bgr_ = load(records_.size() - 1).bgr;

@@ -32,9 +32,14 @@ namespace devo {
 struct RefineOptions {
   int max_iterations = 10;
   int threads = 1;
-  bool optimize_depth = false;    ///< inverse depths of the selected points as variables
-  int cell_px = 24;               ///< one point per cell x cell block (highest gradient)
-  int pyramid_levels = 2;         ///< coarse-to-fine levels (each halves the images)
+  bool optimize_depth = false;  ///< inverse depths of the selected points as variables
+  int cell_px = 24;             ///< one point per cell x cell block (highest gradient)
+  int pyramid_levels = 2;       ///< coarse-to-fine levels (each halves the images)
+  /// Before the solve, the newest keyframe's rotation relative to the previous one is tried
+  /// at offsets of yaw (every 1 deg up to this many degrees either way) and pitch (+-1 deg)
+  /// on the coarsest level, and the solve starts from the lowest photometric cost (DSO's
+  /// tracker tries motion hypotheses in the same way). 0: off.
+  double init_search_deg = 0;
   double gradient_threshold = 8;  ///< minimum gradient magnitude (grey levels per pixel)
   double huber = 9;               ///< Huber threshold of photometric residuals (grey levels)
   /// Photometric noise sigma (grey levels) dividing those residuals against the priors;
@@ -78,6 +83,7 @@ struct RefineSummary {
   bool usable = false;  ///< false: the poses were left as they came
   int points = 0, photometric_residuals = 0, depth_residuals = 0;
   double seconds = 0;
+  double init_offset_deg = 0;  ///< yaw offset the initialisation search started from (0: none)
   std::string message;
 };
 

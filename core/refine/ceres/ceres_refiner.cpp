@@ -214,26 +214,18 @@ class CeresRefiner final : public WindowRefiner {
       blocks[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
       blocks[i].log_scale = frames[i].log_depth_scale;
     }
-    const std::vector<FrameBlocks> initial = blocks;
     // Coarse to fine: each level halves the images (area) and the intrinsics.
+    const int coarsest = std::max(o_.pyramid_levels, 1) - 1;
+    if (o_.init_search_deg > 0) {
+      const RefineProblem level = Downscaled(*problem, coarsest);
+      summary.init_offset_deg = SearchNewestRotation(level, coarsest, &blocks);
+    }
     bool ok = true;
-    for (int level = std::max(o_.pyramid_levels, 1) - 1; level >= 0 && ok; --level) {
+    for (int level = coarsest; level >= 0 && ok; --level) {
       RefineProblem scaled;
       const RefineProblem* current = problem;
       if (level > 0) {
-        const double f = 1.0 / static_cast<double>(1 << level);
-        const int w = static_cast<int>(std::lround(problem->camera.width * f));
-        const int h = static_cast<int>(std::lround(problem->camera.height * f));
-        scaled.camera = problem->camera.Resized(w, h);
-        for (const auto& fr : frames) {
-          RefineFrame c = fr;
-          cv::resize(fr.grey, c.grey, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-          cv::resize(fr.depth_m, c.depth_m, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
-          if (!fr.uncertainty_m.empty()) {
-            cv::resize(fr.uncertainty_m, c.uncertainty_m, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
-          }
-          scaled.frames.push_back(c);
-        }
+        scaled = Downscaled(*problem, level);
         current = &scaled;
       }
       RefineSummary level_summary;
@@ -269,6 +261,112 @@ class CeresRefiner final : public WindowRefiner {
   }
 
  private:
+  // The problem at pyramid level `level` (> 0): images area-averaged, depth maps sampled,
+  // intrinsics scaled by 2^-level.
+  static RefineProblem Downscaled(const RefineProblem& problem, int level) {
+    if (level <= 0) return problem;
+    RefineProblem scaled;
+    const double f = 1.0 / static_cast<double>(1 << level);
+    const int w = static_cast<int>(std::lround(problem.camera.width * f));
+    const int h = static_cast<int>(std::lround(problem.camera.height * f));
+    scaled.camera = problem.camera.Resized(w, h);
+    for (const auto& fr : problem.frames) {
+      RefineFrame c = fr;
+      cv::resize(fr.grey, c.grey, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+      cv::resize(fr.depth_m, c.depth_m, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
+      if (!fr.uncertainty_m.empty()) {
+        cv::resize(fr.uncertainty_m, c.uncertainty_m, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
+      }
+      scaled.frames.push_back(c);
+    }
+    return scaled;
+  }
+
+  // Tries rotations of the newest keyframe about its predecessor (yaw every degree up to
+  // init_search_deg either way, pitch -1, 0, +1 deg; the relative translation kept) and keeps
+  // the one whose points of the older keyframes, seen in the newest, cost least (mean Huber
+  // per residual at the level's resolution). A hypothesis must see at least half the points
+  // the current pose sees and beat it by 2 %, so that noise alone never moves the start.
+  // Returns the yaw offset taken (0: none).
+  double SearchNewestRotation(const RefineProblem& problem, int level,
+                              std::vector<FrameBlocks>* blocks) const {
+    const size_t n = problem.frames.size();
+    const size_t last = n - 1;
+    const PinholeCamera& cam = problem.camera;
+    const Intrinsics k{cam.fx, cam.fy, cam.cx, cam.cy};
+    cv::Mat grey = problem.frames[last].grey.isContinuous() ? problem.frames[last].grey
+                                                            : problem.frames[last].grey.clone();
+    const Grid grid(grey.ptr<float>(), 0, grey.rows, 0, grey.cols);
+    const Interpolator image(grid);
+    // As many points as at full resolution: the cell shrinks with the level.
+    const std::vector<Point> all = SelectPoints(problem, std::max(o_.cell_px >> level, 4));
+    std::vector<Point> points;
+    for (const auto& p : all) {
+      if (p.host != last) points.push_back(p);
+    }
+    const ceres::HuberLoss huber(o_.huber);
+    const FrameBlocks& prev = (*blocks)[last - 1];
+    const Eigen::Quaterniond q_prev(prev.q[3], prev.q[0], prev.q[1], prev.q[2]);
+    const Eigen::Vector3d t_prev(prev.t[0], prev.t[1], prev.t[2]);
+    const FrameBlocks start = (*blocks)[last];
+    const Eigen::Quaterniond q_start(start.q[3], start.q[0], start.q[1], start.q[2]);
+    const Eigen::Quaterniond q_rel = q_prev.conjugate() * q_start;  // prev_from_newest
+    const int cols = grey.cols, rows = grey.rows;
+    // Mean robust cost and the number of points seen, for the newest keyframe at `b`.
+    const auto cost = [&](const FrameBlocks& b) {
+      double sum = 0;
+      int seen = 0;
+      for (const auto& p : points) {
+        const FrameBlocks& h = (*blocks)[p.host];
+        const Eigen::Vector3d ray((p.u - k.cx) / k.fx, (p.v - k.cy) / k.fy, 1.0);
+        const Eigen::Vector3d x =
+            HostToTarget(h.q.data(), h.t.data(), b.q.data(), b.t.data(),
+                         Eigen::Vector3d(ray * (std::exp(h.log_scale) / p.rho)));
+        if (x.z() < 0.1) continue;
+        const double pu = k.fx * x.x() / x.z() + k.cx, pv = k.fy * x.y() / x.z() + k.cy;
+        if (pu < 2 || pv < 2 || pu > cols - 3 || pv > rows - 3) continue;
+        std::array<double, 8> r{};
+        PhotometricCost(&image, k, p.u, p.v, p.values)(h.q.data(), h.t.data(), b.q.data(),
+                                                       b.t.data(), h.ab.data(), b.ab.data(), &p.rho,
+                                                       &h.log_scale, r.data());
+        for (double v : r) {
+          double rho[3];
+          huber.Evaluate(v * v, rho);
+          sum += rho[0];
+        }
+        ++seen;
+      }
+      return std::make_pair(seen > 0 ? sum / (8.0 * seen) : HUGE_VAL, seen);
+    };
+    const auto [start_cost, start_seen] = cost(start);
+    double best_cost = start_cost, best_yaw = 0;
+    FrameBlocks best = start;
+    const double step = M_PI / 180.0;
+    const int steps = static_cast<int>(std::floor(o_.init_search_deg));
+    for (int yaw = -steps; yaw <= steps; ++yaw) {
+      for (int pitch = -1; pitch <= 1; ++pitch) {
+        if (yaw == 0 && pitch == 0) continue;
+        // The offset acts in the previous keyframe's camera axes (y down: yaw; x: pitch).
+        const Eigen::Quaterniond offset = Eigen::AngleAxisd(yaw * step, Eigen::Vector3d::UnitY()) *
+                                          Eigen::AngleAxisd(pitch * step, Eigen::Vector3d::UnitX());
+        const Eigen::Quaterniond q = (q_prev * offset * q_rel).normalized();
+        FrameBlocks b = start;
+        b.q = {q.x(), q.y(), q.z(), q.w()};
+        const auto [c, seen] = cost(b);
+        if (2 * seen >= start_seen && c < best_cost) {
+          best_cost = c;
+          best_yaw = yaw;
+          best = b;
+        }
+      }
+    }
+    if (best_cost < 0.98 * start_cost) {
+      (*blocks)[last] = best;
+      return best_yaw;
+    }
+    return 0;
+  }
+
   // One Gauss-Newton/LM solve at one pyramid level; updates `blocks` when usable.
   bool SolveLevel(const RefineProblem& problem, std::vector<FrameBlocks>* blocks_io,
                   RefineSummary* summary_out) const {
@@ -293,7 +391,7 @@ class CeresRefiner final : public WindowRefiner {
       images.push_back(std::make_unique<Interpolator>(image_grids[i]));
       depths.push_back(std::make_unique<Interpolator>(depth_grids[i]));
     }
-    std::vector<Point> points = SelectPoints(problem);
+    std::vector<Point> points = SelectPoints(problem, o_.cell_px);
     summary.points = static_cast<int>(points.size());
     ceres::Problem::Options problem_options;
     problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -431,7 +529,7 @@ class CeresRefiner final : public WindowRefiner {
     return true;
   }
 
-  std::vector<Point> SelectPoints(const RefineProblem& problem) const {
+  std::vector<Point> SelectPoints(const RefineProblem& problem, int cell_px) const {
     std::vector<Point> points;
     for (size_t h = 0; h < problem.frames.size(); ++h) {
       const RefineFrame& f = problem.frames[h];
@@ -439,7 +537,7 @@ class CeresRefiner final : public WindowRefiner {
       cv::Sobel(f.grey, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
       cv::Sobel(f.grey, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
       cv::magnitude(gx, gy, mag);
-      const int cell = std::max(o_.cell_px, 4);
+      const int cell = std::max(cell_px, 4);
       for (int y0 = 4; y0 + 4 < f.grey.rows; y0 += cell) {
         for (int x0 = 4; x0 + 4 < f.grey.cols; x0 += cell) {
           float best = static_cast<float>(o_.gradient_threshold);

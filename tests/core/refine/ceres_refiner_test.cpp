@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <string>
@@ -234,6 +235,55 @@ TEST(CeresRefiner, FreeInverseDepthsUndoTheNetworksDepthErrors) {
   EXPECT_LT(free_t, 0.05);
   EXPECT_LT(free_rot, 0.6 * fixed_rot) << "fixed depths: " << fixed_rot << " deg";
   EXPECT_LT(free_t, 0.5 * fixed_t) << "fixed depths: " << fixed_t << " of the step";
+}
+
+TEST(CeresRefiner, InitSearchStartsATurnedNewestKeyframeInsideTheBasin) {
+  // Exact poses and depth, except that the newest keyframe's rotation about its predecessor
+  // is off by kTurnDeg of yaw (its translation right): a pose network missing a curve. The
+  // coarse-to-fine solve alone does not reach it from there; trying rotations on the
+  // coarsest level first does, and the solve then recovers the motion to the usual bars.
+  constexpr double kTurnDeg = 4.0;
+  auto run = [](double init_search_deg, RefineSummary* summary) {
+    Window w = MakeWindow(5, 23, 0.0, 0.0);
+    auto& frames = w.problem.frames;
+    const Pose prev = frames[3].world_from_cam;
+    Pose rel = InverseRigid(prev) * frames[4].world_from_cam;
+    rel.topLeftCorner<3, 3>() =
+        Eigen::AngleAxisd(kTurnDeg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+        rel.topLeftCorner<3, 3>();
+    frames[4].world_from_cam = prev * rel;
+    RefineOptions o;
+    o.max_iterations = 30;
+    o.init_search_deg = init_search_deg;
+    *summary = MakeCeresRefiner(o)->Refine(&w.problem);
+    return Errors(w);
+  };
+  RefineSummary without, with;
+  const auto before = run(0.0, &without);
+  ASSERT_GT(before.back().rotation_deg, 1.0) << "the plain solve reached it: not a test";
+  EXPECT_EQ(without.init_offset_deg, 0.0);
+  const auto after = run(5.0, &with);
+  ASSERT_TRUE(with.usable) << with.message;
+  std::printf(
+      "newest keyframe turned %.1f deg: %.3f deg off after the plain solve, %.4f deg "
+      "after the search (offset %+.0f deg) and the solve\n",
+      kTurnDeg, before.back().rotation_deg, after.back().rotation_deg, with.init_offset_deg);
+  EXPECT_EQ(with.init_offset_deg, -kTurnDeg);  // the offset that undoes the turn
+  for (const auto& e : after) {
+    EXPECT_LT(e.translation_m, 0.01 * e.step_m) << "step " << e.step_m;
+    EXPECT_LT(e.rotation_deg, 0.05);
+  }
+}
+
+TEST(CeresRefiner, InitSearchLeavesAGoodStartAlone) {
+  // Exact poses: no hypothesis beats the start, so the search moves nothing.
+  Window w = MakeWindow(4, 24, 0.0, 0.0);
+  RefineOptions o;
+  o.init_search_deg = 5;
+  const RefineSummary s = MakeCeresRefiner(o)->Refine(&w.problem);
+  ASSERT_TRUE(s.usable) << s.message;
+  EXPECT_EQ(s.init_offset_deg, 0.0);
+  for (const auto& e : Errors(w)) EXPECT_LT(e.rotation_deg, 0.02);
 }
 
 }  // namespace
