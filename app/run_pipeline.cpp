@@ -293,8 +293,11 @@ RunResult RunPipeline(const RunArgs& args) {
 
   const StageTimes& t = odometry.times();
   auto per = [](double ms, int n) { return n > 0 ? ms / n : 0.0; };
-  int usable = 0;
-  for (const auto& s : odometry.refine_summaries()) usable += s.usable ? 1 : 0;
+  int usable = 0, restarted = 0;
+  for (const auto& s : odometry.refine_summaries()) {
+    usable += s.usable ? 1 : 0;
+    restarted += s.init_yaw_deg != 0 || s.init_pitch_deg != 0 ? 1 : 0;
+  }
   json summary{{"frames", total},
                {"fps", result.fps},
                {"seconds", seconds},
@@ -309,7 +312,10 @@ RunResult RunPipeline(const RunArgs& args) {
                  {"pose", t.pose_calls},
                  {"refine", t.refine_calls},
                  {"map", t.map_calls}}},
-               {"refine", {{"windows", odometry.refine_summaries().size()}, {"usable", usable}}},
+               {"refine",
+                {{"windows", odometry.refine_summaries().size()},
+                 {"usable", usable},
+                 {"search_restarted", restarted}}},
                {"keyframes", finals.size()},
                {"memory",
                 {{"peak_rss_tracking_mb", peak_tracking_mb},

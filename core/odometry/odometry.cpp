@@ -203,8 +203,9 @@ void Odometry::JoinRefine() {
       "window ending at frame {}: {} points, cost {:.4g} -> {:.4g}, {} "
       "iterations{}{}",
       pending_frame_, s.points, s.initial_cost, s.final_cost, s.iterations,
-      s.init_offset_deg != 0
-          ? fmt::format(", started {:+g} deg of yaw from the pose network's", s.init_offset_deg)
+      s.init_yaw_deg != 0 || s.init_pitch_deg != 0
+          ? fmt::format(", started {:+g} deg of yaw and {:+g} of pitch off the prediction",
+                        s.init_yaw_deg, s.init_pitch_deg)
           : "",
       s.usable ? "" : " (not used: " + s.message + ")"));
   summaries_.push_back(s);
@@ -328,7 +329,8 @@ std::string Odometry::SaveState() {
                     {"iterations", s.iterations},
                     {"usable", s.usable},
                     {"points", s.points},
-                    {"init_offset_deg", s.init_offset_deg}});
+                    {"init_yaw_deg", s.init_yaw_deg},
+                    {"init_pitch_deg", s.init_pitch_deg}});
   }
   j["refine_summaries"] = sums;
   return j.dump();
@@ -384,7 +386,8 @@ void Odometry::RestoreState(const std::string& text,
     r.iterations = s.at("iterations").get<int>();
     r.usable = s.at("usable").get<bool>();
     r.points = s.at("points").get<int>();
-    r.init_offset_deg = s.value("init_offset_deg", 0.0);  // absent in states before it existed
+    r.init_yaw_deg = s.value("init_yaw_deg", 0.0);  // absent in states written before them
+    r.init_pitch_deg = s.value("init_pitch_deg", 0.0);
     summaries_.push_back(r);
   }
   if (!records_.empty()) prev_bgr_ = load(records_.size() - 1).bgr;

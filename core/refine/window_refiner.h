@@ -83,7 +83,9 @@ struct RefineSummary {
   bool usable = false;  ///< false: the poses were left as they came
   int points = 0, photometric_residuals = 0, depth_residuals = 0;
   double seconds = 0;
-  double init_offset_deg = 0;  ///< yaw offset the initialisation search started from (0: none)
+  /// Rotation offset (degrees, of the newest keyframe about its predecessor) the
+  /// initialisation search started the solve from; 0, 0: it kept the given start.
+  double init_yaw_deg = 0, init_pitch_deg = 0;
   std::string message;
 };
 

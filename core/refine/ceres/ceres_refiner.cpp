@@ -11,6 +11,8 @@
 #include <chrono>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <tuple>
+#include <utility>
 
 #include "core/common/error.h"
 #include "core/refine/window_refiner.h"
@@ -218,7 +220,8 @@ class CeresRefiner final : public WindowRefiner {
     const int coarsest = std::max(o_.pyramid_levels, 1) - 1;
     if (o_.init_search_deg > 0) {
       const RefineProblem level = Downscaled(*problem, coarsest);
-      summary.init_offset_deg = SearchNewestRotation(level, coarsest, &blocks);
+      std::tie(summary.init_yaw_deg, summary.init_pitch_deg) =
+          SearchNewestRotation(level, coarsest, &blocks);
     }
     bool ok = true;
     for (int level = coarsest; level >= 0 && ok; --level) {
@@ -287,9 +290,9 @@ class CeresRefiner final : public WindowRefiner {
   // the one whose points of the older keyframes, seen in the newest, cost least (mean Huber
   // per residual at the level's resolution). A hypothesis must see at least half the points
   // the current pose sees and beat it by 2 %, so that noise alone never moves the start.
-  // Returns the yaw offset taken (0: none).
-  double SearchNewestRotation(const RefineProblem& problem, int level,
-                              std::vector<FrameBlocks>* blocks) const {
+  // Returns the (yaw, pitch) offset taken in degrees ((0, 0): none).
+  std::pair<double, double> SearchNewestRotation(const RefineProblem& problem, int level,
+                                                 std::vector<FrameBlocks>* blocks) const {
     const size_t n = problem.frames.size();
     const size_t last = n - 1;
     const PinholeCamera& cam = problem.camera;
@@ -339,7 +342,7 @@ class CeresRefiner final : public WindowRefiner {
       return std::make_pair(seen > 0 ? sum / (8.0 * seen) : HUGE_VAL, seen);
     };
     const auto [start_cost, start_seen] = cost(start);
-    double best_cost = start_cost, best_yaw = 0;
+    double best_cost = start_cost, best_yaw = 0, best_pitch = 0;
     FrameBlocks best = start;
     const double step = M_PI / 180.0;
     const int steps = static_cast<int>(std::floor(o_.init_search_deg));
@@ -356,15 +359,16 @@ class CeresRefiner final : public WindowRefiner {
         if (2 * seen >= start_seen && c < best_cost) {
           best_cost = c;
           best_yaw = yaw;
+          best_pitch = pitch;
           best = b;
         }
       }
     }
     if (best_cost < 0.98 * start_cost) {
       (*blocks)[last] = best;
-      return best_yaw;
+      return {best_yaw, best_pitch};
     }
-    return 0;
+    return {0.0, 0.0};
   }
 
   // One Gauss-Newton/LM solve at one pyramid level; updates `blocks` when usable.

@@ -261,14 +261,15 @@ TEST(CeresRefiner, InitSearchStartsATurnedNewestKeyframeInsideTheBasin) {
   RefineSummary without, with;
   const auto before = run(0.0, &without);
   ASSERT_GT(before.back().rotation_deg, 1.0) << "the plain solve reached it: not a test";
-  EXPECT_EQ(without.init_offset_deg, 0.0);
+  EXPECT_EQ(without.init_yaw_deg, 0.0);
   const auto after = run(5.0, &with);
   ASSERT_TRUE(with.usable) << with.message;
   std::printf(
       "newest keyframe turned %.1f deg: %.3f deg off after the plain solve, %.4f deg "
       "after the search (offset %+.0f deg) and the solve\n",
-      kTurnDeg, before.back().rotation_deg, after.back().rotation_deg, with.init_offset_deg);
-  EXPECT_EQ(with.init_offset_deg, -kTurnDeg);  // the offset that undoes the turn
+      kTurnDeg, before.back().rotation_deg, after.back().rotation_deg, with.init_yaw_deg);
+  EXPECT_EQ(with.init_yaw_deg, -kTurnDeg);  // the offset that undoes the turn
+  EXPECT_EQ(with.init_pitch_deg, 0.0);
   for (const auto& e : after) {
     EXPECT_LT(e.translation_m, 0.01 * e.step_m) << "step " << e.step_m;
     EXPECT_LT(e.rotation_deg, 0.05);
@@ -282,7 +283,8 @@ TEST(CeresRefiner, InitSearchLeavesAGoodStartAlone) {
   o.init_search_deg = 5;
   const RefineSummary s = MakeCeresRefiner(o)->Refine(&w.problem);
   ASSERT_TRUE(s.usable) << s.message;
-  EXPECT_EQ(s.init_offset_deg, 0.0);
+  EXPECT_EQ(s.init_yaw_deg, 0.0);
+  EXPECT_EQ(s.init_pitch_deg, 0.0);
   for (const auto& e : Errors(w)) EXPECT_LT(e.rotation_deg, 0.02);
 }
 
