@@ -21,7 +21,7 @@ refine:
                          # weighted by its uncertainty)
   cell_px: 24            # one point per cell x cell block: the highest gradient above the threshold
   pyramid_levels: 2      # coarse-to-fine levels, each halving the images
-  init_search_deg: 0     # before the solve, try the newest keyframe's rotation at yaw offsets
+  init_search_deg: 4     # before the solve, try the newest keyframe's rotation at yaw offsets
                          # of every degree up to this (and pitch +-1 deg) on the coarsest
                          # level and start from the cheapest (DSO-style hypotheses); 0: off
   gradient_threshold: 8  # minimum gradient magnitude of a point (grey levels per pixel)

@@ -39,7 +39,7 @@ struct RefineOptions {
   /// at offsets of yaw (every 1 deg up to this many degrees either way) and pitch (+-1 deg)
   /// on the coarsest level, and the solve starts from the lowest photometric cost (DSO's
   /// tracker tries motion hypotheses in the same way). 0: off.
-  double init_search_deg = 0;
+  double init_search_deg = 4;
   double gradient_threshold = 8;  ///< minimum gradient magnitude (grey levels per pixel)
   double huber = 9;               ///< Huber threshold of photometric residuals (grey levels)
   /// Photometric noise sigma (grey levels) dividing those residuals against the priors;
