@@ -51,7 +51,7 @@ class Conv3x3Impl : public torch::nn::Module {
                             : torch::MemoryFormat::Contiguous;
     const int64_t version = w.is_inference() ? -1 : static_cast<int64_t>(w._version());
     if (!main_weight_.defined() || main_weight_c_ != c || main_weight_ptr_ != w.data_ptr() ||
-        main_weight_version_ != version || !main_weight_.is_contiguous(format)) {
+        main_weight_version_ != version) {
       main_weight_ = w.narrow(1, 0, c).contiguous(format);
       main_weight_c_ = c;
       main_weight_ptr_ = w.data_ptr();

@@ -218,17 +218,17 @@ class CeresRefiner final : public WindowRefiner {
     }
     // Coarse to fine: each level halves the images (area) and the intrinsics.
     const int coarsest = std::max(o_.pyramid_levels, 1) - 1;
+    // The coarsest level serves the rotation search and then the first solve.
+    RefineProblem scaled = coarsest > 0 ? Downscaled(*problem, coarsest) : RefineProblem();
     if (o_.init_search_deg > 0) {
-      const RefineProblem level = Downscaled(*problem, coarsest);
       std::tie(summary.init_yaw_deg, summary.init_pitch_deg) =
-          SearchNewestRotation(level, coarsest, &blocks);
+          SearchNewestRotation(coarsest > 0 ? scaled : *problem, coarsest, &blocks);
     }
     bool ok = true;
     for (int level = coarsest; level >= 0 && ok; --level) {
-      RefineProblem scaled;
       const RefineProblem* current = problem;
       if (level > 0) {
-        scaled = Downscaled(*problem, level);
+        if (level < coarsest) scaled = Downscaled(*problem, level);
         current = &scaled;
       }
       RefineSummary level_summary;
@@ -267,7 +267,6 @@ class CeresRefiner final : public WindowRefiner {
   // The problem at pyramid level `level` (> 0): images area-averaged, depth maps sampled,
   // intrinsics scaled by 2^-level.
   static RefineProblem Downscaled(const RefineProblem& problem, int level) {
-    if (level <= 0) return problem;
     RefineProblem scaled;
     const double f = 1.0 / static_cast<double>(1 << level);
     const int w = static_cast<int>(std::lround(problem.camera.width * f));
@@ -293,8 +292,7 @@ class CeresRefiner final : public WindowRefiner {
   // Returns the (yaw, pitch) offset taken in degrees ((0, 0): none).
   std::pair<double, double> SearchNewestRotation(const RefineProblem& problem, int level,
                                                  std::vector<FrameBlocks>* blocks) const {
-    const size_t n = problem.frames.size();
-    const size_t last = n - 1;
+    const size_t last = problem.frames.size() - 1;
     const PinholeCamera& cam = problem.camera;
     const Intrinsics k{cam.fx, cam.fy, cam.cx, cam.cy};
     cv::Mat grey = problem.frames[last].grey.isContinuous() ? problem.frames[last].grey
@@ -310,7 +308,6 @@ class CeresRefiner final : public WindowRefiner {
     const ceres::HuberLoss huber(o_.huber);
     const FrameBlocks& prev = (*blocks)[last - 1];
     const Eigen::Quaterniond q_prev(prev.q[3], prev.q[0], prev.q[1], prev.q[2]);
-    const Eigen::Vector3d t_prev(prev.t[0], prev.t[1], prev.t[2]);
     const FrameBlocks start = (*blocks)[last];
     const Eigen::Quaterniond q_start(start.q[3], start.q[0], start.q[1], start.q[2]);
     const Eigen::Quaterniond q_rel = q_prev.conjugate() * q_start;  // prev_from_newest
