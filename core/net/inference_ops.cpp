@@ -1,10 +1,10 @@
 #include "core/net/inference_ops.h"
 
+#include "core/net/render_kernel.h"
+
 #include <ATen/Parallel.h>
 
 #include <algorithm>
-#include <cmath>
-#include <vector>
 
 namespace devo::net {
 namespace {
@@ -78,46 +78,40 @@ RenderOutput RenderDepthInference(const torch::Tensor& sigma_in, const torch::Te
   out.depth =
       torch::empty({b, 1, h, w}, sigma.options().memory_format(torch::MemoryFormat::Contiguous));
   out.uncertainty = torch::empty_like(out.depth);
-  const double* zp = z.data_ptr<double>();
-  float* dp = out.depth.data_ptr<float>();
-  float* up = out.uncertainty.data_ptr<float>();
   const int64_t pixels = h * w;
-  const bool normalise = options.normalize_weights;
-  // alpha_k = 1 - exp(-sigma_k delta_k), delta_k = (z_{k+1} - z_k) |ray| (in float, as the
-  // renderer), as -expm1: exact for the thin densities an empty volume has, where 1 - exp
-  // loses every digit in float. Computed for all pixels at once by ATen's vectorised expm1
-  // (a scalar expm1 per plane and pixel was measured at ~4 % of the R18 depth net's call).
+  // The interval to the next plane, in float as the renderer computes it (the last: the far
+  // interval).
   const torch::Tensor gap = torch::cat({z.narrow(1, 1, k - 1) - z.narrow(1, 0, k - 1),
                                         torch::full({b, 1}, options.last_interval_m, z.options())},
                                        1)
-                                .to(torch::kFloat32);
-  torch::Tensor alpha = torch::empty_like(sigma);  // channels-last, as sigma
-  torch::mul_out(alpha, gap.view({b, k, 1, 1}), ray.view({1, 1, h, w}));
-  alpha.mul_(sigma).neg_().expm1_().neg_();
-  const float* ap_all = alpha.data_ptr<float>();
+                                .to(torch::kFloat32)
+                                .contiguous();
+  const auto kernel =
+      detail::Avx2Available() ? detail::RenderPixelsAvx2 : detail::RenderPixelsScalar;
+  detail::RenderPixelsArgs args;
+  args.planes = k;
+  args.normalise = options.normalize_weights;
+  const float* sp = sigma.data_ptr<float>();
+  const float* gp = gap.data_ptr<float>();
+  const double* zp = z.data_ptr<double>();
+  const float* rp = ray.data_ptr<float>();
+  float* dp = out.depth.data_ptr<float>();
+  float* up = out.uncertainty.data_ptr<float>();
+  // Pixel ranges of 2048, cut where one image of the batch ends.
   at::parallel_for(0, b * pixels, 2048, [&](int64_t begin, int64_t end) {
-    std::vector<double> wk(static_cast<size_t>(k));
-    for (int64_t i = begin; i < end; ++i) {
-      const double* zb = zp + (i / pixels) * k;
-      const float* ap = ap_all + i * k;  // channels-last: a pixel's K planes are adjacent
-      double t = 1.0, wsum = 0.0, wz = 0.0;
-      for (int64_t j = 0; j < k; ++j) {
-        const double a = ap[j];
-        const double wj = t * a;
-        wk[static_cast<size_t>(j)] = wj;
-        wsum += wj;
-        wz += wj * zb[j];
-        t *= 1.0 - a;
-      }
-      const double norm = std::max(wsum, 1e-5);
-      const double mean = wz / norm;
-      double var = 0.0;
-      for (int64_t j = 0; j < k; ++j) {
-        const double d = zb[j] - mean;
-        var += wk[static_cast<size_t>(j)] * d * d;
-      }
-      dp[i] = static_cast<float>(normalise ? wz / (wsum + 1e-5) : wz);
-      up[i] = static_cast<float>(std::sqrt(std::max(var / norm, 1e-12)));
+    while (begin < end) {
+      const int64_t image = begin / pixels;
+      const int64_t stop = std::min(end, (image + 1) * pixels);
+      detail::RenderPixelsArgs part = args;
+      part.sigma = sp + begin * k;  // channels-last: a pixel's K planes are adjacent
+      part.gap = gp + image * k;
+      part.depth_m = zp + image * k;
+      part.ray = rp + (begin - image * pixels);
+      part.count = stop - begin;
+      part.depth_out = dp + begin;
+      part.uncertainty_out = up + begin;
+      kernel(part);
+      begin = stop;
     }
   });
   return out;

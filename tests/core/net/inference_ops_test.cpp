@@ -5,6 +5,7 @@
 
 #include "core/net/checkpoint.h"
 #include "core/net/devnet.h"
+#include "core/net/render_kernel.h"
 #include "tests/support/temp_dir.h"
 
 namespace devo::net {
@@ -89,6 +90,62 @@ TEST(InferenceOps, OnePassRenderingEqualsTheRenderer) {
   const RenderOutput one = RenderDepthInference(opaque, mid.depth, torch::ones({1, 1, 1, 1}), {});
   EXPECT_NEAR(one.depth.item<double>(), mid.depth[0][5].item<double>() / (1.0 + 1e-5), 1e-6);
   EXPECT_LT(one.uncertainty.item<double>(), 1e-5);
+}
+
+// The per-pixel loop's two forms (AVX2 and scalar) against each other and against the
+// differentiable renderer in double precision, for plane counts on and off the vector loop's
+// multiple of eight, and pixel counts on and off its block of sixteen.
+TEST(InferenceOps, VectorAndScalarRenderLoopsAgreeWithTheDoubleRenderer) {
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(8);
+  if (!detail::Avx2Available()) GTEST_SKIP() << "no AVX2 in this build or CPU: scalar loop only";
+  for (const int64_t k : {8, 12, 24, 32}) {
+    for (const int64_t count : {1, 15, 16, 37, 250}) {
+      const Planes planes = MakePlanes(1, {k, 0.1, 100.0}, true);
+      const torch::Tensor sigma = torch::exp(torch::randn({1, k, 1, count}) * 3.0 - 2.0);
+      const torch::Tensor ray = 1.0 + 0.3 * torch::rand({1, 1, 1, count});
+      const torch::Tensor z = planes.depth.to(torch::kFloat64).contiguous();
+      const torch::Tensor gap = torch::cat({z.narrow(1, 1, k - 1) - z.narrow(1, 0, k - 1),
+                                            torch::full({1, 1}, 1e3, z.options())},
+                                           1)
+                                    .to(torch::kFloat32)
+                                    .contiguous();
+      const torch::Tensor sigma_nhwc = sigma.contiguous(kNhwc);
+      for (const bool normalise : {true, false}) {
+        RenderOptions o;
+        o.normalize_weights = normalise;
+        const RenderOutput ref =
+            RenderDepth(sigma.to(torch::kFloat64), z, ray.to(torch::kFloat64), o);
+        torch::Tensor depth[2], unc[2];
+        for (int form = 0; form < 2; ++form) {
+          depth[form] = torch::full({count}, -1.0f);
+          unc[form] = torch::full({count}, -1.0f);
+          detail::RenderPixelsArgs args;
+          args.sigma = sigma_nhwc.data_ptr<float>();
+          args.gap = gap.data_ptr<float>();
+          args.depth_m = z.data_ptr<double>();
+          args.ray = ray.data_ptr<float>();
+          args.planes = k;
+          args.count = count;
+          args.normalise = normalise;
+          args.depth_out = depth[form].data_ptr<float>();
+          args.uncertainty_out = unc[form].data_ptr<float>();
+          (form == 0 ? detail::RenderPixelsAvx2 : detail::RenderPixelsScalar)(args);
+        }
+        const torch::Tensor ref_depth = ref.depth.flatten();
+        const torch::Tensor ref_unc = ref.uncertainty.flatten();
+        SCOPED_TRACE(::testing::Message()
+                     << "K " << k << ", " << count << " pixels, normalise " << normalise);
+        for (int form = 0; form < 2; ++form) {
+          EXPECT_LT((depth[form].to(torch::kFloat64) - ref_depth).abs().max().item<double>(), 1e-4);
+          EXPECT_LT((unc[form].to(torch::kFloat64) - ref_unc).abs().max().item<double>(), 1e-4);
+        }
+        // The two forms differ only by rounding (float results, a few ulp of 100 m).
+        EXPECT_LT((depth[0] - depth[1]).abs().max().item<double>(), 2e-5);
+        EXPECT_LT((unc[0] - unc[1]).abs().max().item<double>(), 2e-5);
+      }
+    }
+  }
 }
 
 TEST(InferenceOps, ChannelsLastInferenceGivesThePlainPathsDepth) {
