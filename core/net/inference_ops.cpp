@@ -5,19 +5,55 @@
 #include <ATen/Parallel.h>
 
 #include <algorithm>
+#include <cstring>
 
 namespace devo::net {
 namespace {
 
 constexpr auto kNhwc = torch::MemoryFormat::ChannelsLast;
 
-// p: [B, C, H + 2, W + 2] whose interior holds the image; writes the reflected border.
-void FillReflectedBorder(const torch::Tensor& p) {
-  const int64_t h = p.size(2) - 2, w = p.size(3) - 2;
-  p.narrow(2, 0, 1).copy_(p.narrow(2, 2, 1));
-  p.narrow(2, h + 1, 1).copy_(p.narrow(2, h - 1, 1));
-  p.narrow(3, 0, 1).copy_(p.narrow(3, 2, 1));  // the rows first, so the corners follow
-  p.narrow(3, w + 1, 1).copy_(p.narrow(3, w - 1, 1));
+// Index of padded position i (0 .. n + 1) in an axis of n with a reflected border of one.
+inline int64_t Reflected(int64_t i, int64_t n) {
+  if (i == 0) return 1;
+  if (i == n + 1) return n - 2;
+  return i - 1;
+}
+
+inline void CopyFloats(float* __restrict dst, const float* __restrict src, int64_t n) {
+  for (int64_t c = 0; c < n; ++c) dst[c] = src[c];
+}
+
+// Writes `dst`, channels-last [B, cx + cs, H + 2, W + 2]: the reflection-padded
+// concatenation of x (channels-last [B, cx, H / up, W / up], nearest-upsampled by up = 1 or 2)
+// and skip (channels-last [B, cs, H, W], or none when cs = 0). One pass, each output row once,
+// rows spread over the threads.
+void WritePadded(const float* x, int64_t cx, int64_t up, const float* skip, int64_t cs, int64_t b,
+                 int64_t h, int64_t w, float* dst) {
+  const int64_t c = cx + cs, hx = h / up, wx = w / up, wp = w + 2;
+  const int64_t rows = b * (h + 2);
+  const int64_t grain = std::max<int64_t>(1, 16384 / std::max<int64_t>(1, wp * c));
+  at::parallel_for(0, rows, grain, [&](int64_t begin, int64_t end) {
+    for (int64_t row = begin; row < end; ++row) {
+      const int64_t image = row / (h + 2);
+      const int64_t y = Reflected(row % (h + 2), h);
+      const float* xr = x + ((image * hx + y / up) * wx) * cx;
+      float* dr = dst + row * wp * c;
+      if (up == 1 && cs == 0) {
+        // The interior is the source row as it is; then the two border pixels.
+        std::memcpy(dr + c, xr, static_cast<size_t>(w * c) * sizeof(float));
+        CopyFloats(dr, xr + c, c);
+        CopyFloats(dr + (w + 1) * c, xr + (w - 2) * c, c);
+        continue;
+      }
+      const float* sr = cs > 0 ? skip + ((image * h + y) * w) * cs : nullptr;
+      for (int64_t col = 0; col < wp; ++col) {
+        const int64_t u = Reflected(col, w);
+        float* d = dr + col * c;
+        CopyFloats(d, xr + (u / up) * cx, cx);
+        if (cs > 0) CopyFloats(d + cx, sr + u * cs, cs);
+      }
+    }
+  });
 }
 
 }  // namespace
@@ -32,15 +68,14 @@ torch::Tensor ReflectPad1(const torch::Tensor& x) {
   const int64_t h = x.size(2), w = x.size(3);
   torch::Tensor p =
       torch::empty({x.size(0), x.size(1), h + 2, w + 2}, x.options().memory_format(kNhwc));
-  p.narrow(2, 1, h).narrow(3, 1, w).copy_(x);
-  FillReflectedBorder(p);
+  WritePadded(x.data_ptr<float>(), x.size(1), 1, nullptr, 0, x.size(0), h, w, p.data_ptr<float>());
   return p;
 }
 
 torch::Tensor UpsampleConcatReflectPad(const torch::Tensor& x, const torch::Tensor& skip) {
   const int64_t b = x.size(0), cx = x.size(1), h = x.size(2), w = x.size(3);
   const bool has_skip = skip.defined();
-  if (!FusedInferencePath(x) || (has_skip && !skip.is_contiguous(kNhwc))) {
+  if (!FusedInferencePath(x) || (has_skip && !FusedInferencePath(skip))) {
     torch::Tensor up = torch::upsample_nearest2d(x, {2 * h, 2 * w});
     if (has_skip) up = torch::cat({up, skip}, 1);
     return torch::reflection_pad2d(up, {1, 1, 1, 1});
@@ -50,15 +85,8 @@ torch::Tensor UpsampleConcatReflectPad(const torch::Tensor& x, const torch::Tens
               "skip features must be twice the size of the upsampled input");
   torch::Tensor p =
       torch::empty({b, cx + cs, 2 * h + 2, 2 * w + 2}, x.options().memory_format(kNhwc));
-  const torch::Tensor inner = p.narrow(2, 1, 2 * h).narrow(3, 1, 2 * w);
-  // The upsampled part as [B, C, H, 2, W, 2]: each input pixel written to its 2 x 2 block.
-  const torch::Tensor up = inner.narrow(1, 0, cx);
-  const auto st = up.strides();
-  up.as_strided({b, cx, h, 2, w, 2}, {st[0], st[1], 2 * st[2], st[2], 2 * st[3], st[3]},
-                up.storage_offset())
-      .copy_(x.unsqueeze(3).unsqueeze(5).expand({b, cx, h, 2, w, 2}));
-  if (has_skip) inner.narrow(1, cx, cs).copy_(skip);
-  FillReflectedBorder(p);
+  WritePadded(x.data_ptr<float>(), cx, 2, has_skip ? skip.data_ptr<float>() : nullptr, cs, b, 2 * h,
+              2 * w, p.data_ptr<float>());
   return p;
 }
 
