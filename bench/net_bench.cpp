@@ -2,7 +2,8 @@
 // rendering at scale 0) and pose, at 192x640 and 320x1024, ResNet-18 and -50, K = 24, on the
 // thread count asked for (default 2); the FLOPs of each network (convolutions, counted from
 // the shapes LibTorch reports) and the achieved GFLOP/s, beside the GFLOP/s of one plain large
-// 3x3 convolution on this machine (the practical limit). tools/bench_devnet_pytorch.py runs
+// 3x3 convolution on this machine (the practical limit: the fastest of LibTorch's NCHW and
+// channels-last convolutions and devo's packed oneDNN one). tools/bench_devnet_pytorch.py runs
 // the same architecture in PyTorch eager for the side-by-side ratio.
 //
 //   net_bench [--threads N] [--repeat N] [--json FILE] [--channels-last 0|1] [--fold-bn 0|1]
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "core/net/devnet.h"
+#include "core/net/packed_conv.h"
 
 namespace {
 
@@ -48,7 +50,8 @@ Timing TimeMs(const std::function<void()>& fn, int repeat) {
   return {ms[ms.size() / 2], ms.front()};
 }
 
-// Convolution FLOPs (2 x multiply-adds) of one call of `fn`, from aten::conv2d's shapes.
+// Convolution FLOPs (2 x multiply-adds) of one call of `fn`, from the shapes of aten::conv2d and
+// of devo's packed inference convolutions (devo::packed_conv, core/net/packed_conv.h).
 double CountConvFlops(const std::function<void()>& fn) {
   static thread_local double flops = 0.0;
   flops = 0.0;
@@ -56,7 +59,9 @@ double CountConvFlops(const std::function<void()>& fn) {
       at::RecordFunctionCallback(
           nullptr,
           [](const at::RecordFunction& f, at::ObserverContext*) {
-            if (std::strcmp(f.name(), "aten::conv2d") != 0) return;
+            if (std::strcmp(f.name(), "aten::conv2d") != 0 &&
+                std::strcmp(f.name(), "devo::packed_conv") != 0)
+              return;
             const auto& inputs = f.inputs();
             const auto& outputs = f.outputs();
             if (inputs.size() < 2 || outputs.empty() || !outputs[0].isTensor()) return;
@@ -147,15 +152,35 @@ int main(int argc, char** argv) {
   torch::InferenceMode guard;
   std::string json = "{\n  \"threads\": " + std::to_string(threads) + ",\n  \"runs\": [\n";
 
-  // The practical limit: one large 3x3 convolution, 256 -> 256 channels at 48 x 160, timed
-  // before and after the networks (the better of the two: the machine's best).
+  // The practical limit: one large 3x3 convolution, 256 -> 256 channels at 48 x 160, in three
+  // forms (LibTorch NCHW, LibTorch channels-last, devo's packed oneDNN convolution), each timed
+  // before and after the networks; the limit is the fastest form's better time.
   torch::nn::Conv2d conv(torch::nn::Conv2dOptions(256, 256, 3).padding(1));
   const torch::Tensor conv_x = torch::randn({1, 256, 48, 160});
-  auto conv_run = [&] { conv(conv_x); };
-  const double conv_gflop = CountConvFlops(conv_run) / 1e9;
-  Timing conv_t = TimeMs(conv_run, repeat);
-  std::printf("plain 3x3 conv 256->256 @48x160: %.2f ms (best %.2f), %.2f GFLOP, %.1f GFLOP/s\n",
-              conv_t.median_ms, conv_t.best_ms, conv_gflop, conv_gflop / conv_t.best_ms * 1e3);
+  const torch::Tensor conv_x_cl = conv_x.contiguous(torch::MemoryFormat::ChannelsLast);
+  const torch::Tensor conv_w_cl = conv->weight.contiguous(torch::MemoryFormat::ChannelsLast);
+  devo::net::PackedConv packed_conv;
+  struct ConvForm {
+    const char* name;
+    std::function<void()> run;
+    Timing t;
+  };
+  std::vector<ConvForm> forms = {
+      {"torch-nchw", [&] { conv(conv_x); }, {}},
+      {"torch-nhwc", [&] { torch::conv2d(conv_x_cl, conv_w_cl, conv->bias, 1, 1); }, {}},
+      {"packed-nhwc",
+       [&] {
+         packed_conv.Run(conv_x_cl, conv->weight, conv->bias, 1, 1,
+                         devo::net::ConvActivation::kNone);
+       },
+       {}}};
+  const double conv_gflop = CountConvFlops(forms[0].run) / 1e9;
+  for (auto& f : forms) {
+    f.t = TimeMs(f.run, repeat);
+    std::printf(
+        "plain 3x3 conv 256->256 @48x160, %-11s: %.2f ms (best %.2f), %.2f GFLOP, %.1f GFLOP/s\n",
+        f.name, f.t.median_ms, f.t.best_ms, conv_gflop, conv_gflop / f.t.best_ms * 1e3);
+  }
   std::printf("%-6s %-9s %-6s %10s %8s %8s %9s %10s\n", "resnet", "size", "net", "ms/frame", "best",
               "GFLOP", "GFLOP/s", "params(M)");
   bool first = true;
@@ -205,12 +230,18 @@ int main(int argc, char** argv) {
       }
     }
   }
-  const Timing conv_after = TimeMs(conv_run, repeat);
-  if (conv_after.best_ms < conv_t.best_ms) conv_t = conv_after;
-  std::printf("plain 3x3 conv again: best %.2f ms; limit %.1f GFLOP/s\n", conv_after.best_ms,
-              conv_gflop / conv_t.best_ms * 1e3);
-  json += ",\n    {\"net\": \"conv3x3\", \"ms\": " + std::to_string(conv_t.median_ms) +
-          ", \"best_ms\": " + std::to_string(conv_t.best_ms) +
+  const ConvForm* fastest = nullptr;
+  for (auto& f : forms) {
+    const Timing again = TimeMs(f.run, repeat);
+    std::printf("plain 3x3 conv again, %-11s: best %.2f ms\n", f.name, again.best_ms);
+    if (again.best_ms < f.t.best_ms) f.t.best_ms = again.best_ms;
+    if (again.median_ms < f.t.median_ms) f.t.median_ms = again.median_ms;
+    if (fastest == nullptr || f.t.best_ms < fastest->t.best_ms) fastest = &f;
+  }
+  std::printf("limit %.1f GFLOP/s (%s)\n", conv_gflop / fastest->t.best_ms * 1e3, fastest->name);
+  json += ",\n    {\"net\": \"conv3x3\", \"form\": \"" + std::string(fastest->name) +
+          "\", \"ms\": " + std::to_string(fastest->t.median_ms) +
+          ", \"best_ms\": " + std::to_string(fastest->t.best_ms) +
           ", \"gflop\": " + std::to_string(conv_gflop) + "}";
   json += "\n  ]\n}\n";
   if (!json_path.empty()) std::ofstream(json_path) << json;

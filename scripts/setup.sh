@@ -10,7 +10,7 @@ PACKAGES=(
   libtorch-dev python3-torch python3-torchvision
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libgoogle-perftools-dev libsleef-dev
+  libgoogle-perftools-dev libsleef-dev libdnnl-dev
   libplplot-dev plplot-driver-cairo
   clang libclang-rt-14-dev clang-format clang-tidy
   python3-numpy

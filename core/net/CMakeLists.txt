@@ -4,7 +4,7 @@
 devo_library(net
   SOURCES resnet_encoder.cpp depth_decoder.cpp volume_renderer.cpp pose_net.cpp devnet.cpp checkpoint.cpp
           depth_pose_model.cpp weight_import.cpp released_decoder.cpp inference_ops.cpp
-          render_kernel.cpp
+          render_kernel.cpp packed_conv.cpp
   PUBLIC devo_geometry opencv_core
   PRIVATE devo_common opencv_imgproc fmt::fmt nlohmann_json::nlohmann_json)
 # The torch-facing headers need torch's include paths and ABI flag where they are used
@@ -29,5 +29,12 @@ target_include_directories(devo_net SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 # with OpenMP (LibTorch's own backend): without it, devo's loops over pixels ran on one thread.
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 target_link_libraries(devo_net PRIVATE OpenMP::OpenMP_CXX)
+# oneDNN (Debian's libdnnl-dev: the same libdnnl.so.2 LibTorch runs its convolutions with)
+# for the packed inference convolutions (packed_conv.cpp).
+# (found by hand: Debian's dnnl-config.cmake asks for OpenCL, which the CPU engine never uses).
+find_path(DNNL_INCLUDE_DIR oneapi/dnnl/dnnl.hpp REQUIRED)
+find_library(DNNL_LIBRARY dnnl REQUIRED)
+target_include_directories(devo_net SYSTEM PRIVATE ${DNNL_INCLUDE_DIR})
+target_link_libraries(devo_net PRIVATE ${DNNL_LIBRARY})
 add_library(devo_net_torch INTERFACE)
 target_link_libraries(devo_net_torch INTERFACE devo_net ${TORCH_LIBRARIES})

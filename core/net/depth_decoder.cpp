@@ -10,25 +10,20 @@ namespace {
 
 const std::vector<int64_t> kDecoderChannels = {16, 32, 64, 128, 256};
 
-// ELU of a convolution's fresh output: in place when no autograd records it.
-torch::Tensor Elu(torch::Tensor y) {
-  return torch::GradMode::is_enabled() ? torch::elu(y) : torch::elu_(y);
-}
-
-// Monodepth2's ConvBlock: Conv3x3 ("conv") then ELU.
+// Monodepth2's ConvBlock: Conv3x3 ("conv") then ELU (fused into the convolution at inference).
 class ConvBlockImpl : public nn::Module {
  public:
   ConvBlockImpl(int64_t in, int64_t out) : conv_(register_module("conv", Conv3x3(in, out))) {}
-  torch::Tensor forward(const torch::Tensor& x) { return Elu(conv_(x)); }
+  torch::Tensor forward(const torch::Tensor& x) { return conv_->Forward(x, ConvActivation::kElu); }
   torch::Tensor ForwardWithConstant(const torch::Tensor& x, const torch::Tensor& constant) {
-    return Elu(conv_->ForwardWithConstant(x, constant));
+    return conv_->ForwardWithConstant(x, constant, ConvActivation::kElu);
   }
   torch::Tensor ForwardPadded(const torch::Tensor& padded) {
-    return Elu(conv_->ForwardPadded(padded));
+    return conv_->ForwardPadded(padded, ConvActivation::kElu);
   }
   torch::Tensor ForwardPaddedWithConstant(const torch::Tensor& padded,
                                           const torch::Tensor& constant) {
-    return Elu(conv_->ForwardPaddedWithConstant(padded, constant));
+    return conv_->ForwardPaddedWithConstant(padded, constant, ConvActivation::kElu);
   }
 
  private:
@@ -112,13 +107,10 @@ std::vector<torch::Tensor> DensityDecoderImpl::ForwardScales(
       }
     }
     if (i < scales) {
-      torch::Tensor raw = decoder_[static_cast<size_t>(10 + i)]->as<Conv3x3>()->forward(x);
-      if (options_.softplus_density)
-        sigma[static_cast<size_t>(i)] = torch::softplus(raw);
-      else if (torch::GradMode::is_enabled())
-        sigma[static_cast<size_t>(i)] = torch::relu(raw) + 1e-8;
-      else
-        sigma[static_cast<size_t>(i)] = torch::relu_(raw).add_(1e-8);
+      auto* head = decoder_[static_cast<size_t>(10 + i)]->as<Conv3x3>();
+      sigma[static_cast<size_t>(i)] = options_.softplus_density
+                                          ? torch::softplus(head->forward(x))
+                                          : head->Forward(x, ConvActivation::kReluPlusEpsilon);
     }
   }
   return sigma;

@@ -4,13 +4,17 @@
 // Input: images in [0, 1], normalised inside as Monodepth2 does, (x - 0.45) / 0.225.
 // FoldBatchNorm() (inference only, eval mode) folds every BatchNorm into the convolution before
 // it (w' = w g / sqrt(v + eps), b' = beta - mean g / sqrt(v + eps)): the same function without
-// the normalisation passes; the folded weights are not the checkpoint's any more.
+// the normalisation passes; the folded weights are not the checkpoint's any more. Folded and
+// fed channels-last tensors without autograd, the convolutions run as PackedConv (oneDNN,
+// weights packed once, ReLU and the residual addition fused).
 // Torch-facing: only core/net and core/train include this header.
 #pragma once
 
 #include <torch/torch.h>
 
 #include <vector>
+
+#include "core/net/packed_conv.h"
 
 namespace devo::net {
 
@@ -26,6 +30,7 @@ class BasicBlockImpl : public torch::nn::Module {
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr};
   torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr};
   torch::nn::Sequential downsample_{nullptr};
+  PackedConv packed1_, packed2_, packed_down_;  // folded, channels-last inference
 };
 TORCH_MODULE(BasicBlock);
 
@@ -41,6 +46,7 @@ class BottleneckImpl : public torch::nn::Module {
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, conv3_{nullptr};
   torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr}, bn3_{nullptr};
   torch::nn::Sequential downsample_{nullptr};
+  PackedConv packed1_, packed2_, packed3_, packed_down_;  // folded, channels-last inference
 };
 TORCH_MODULE(Bottleneck);
 
@@ -59,6 +65,7 @@ class ResNetTrunkImpl : public torch::nn::Module {
 
  private:
   bool folded_ = false;
+  PackedConv packed_conv1_;
 };
 TORCH_MODULE(ResNetTrunk);
 

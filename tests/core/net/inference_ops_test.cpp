@@ -235,6 +235,18 @@ TEST(FoldBatchNorm, FoldedEncodersGiveTheSameFeaturesAndPose) {
     const PoseOutput pose_after = model->PredictPose(pair);
     EXPECT_TRUE(torch::allclose(pose_after.axis_angle, pose_before.axis_angle, 1e-4, 1e-6));
     EXPECT_TRUE(torch::allclose(pose_after.translation, pose_before.translation, 1e-4, 1e-6));
+    // Folded and channels-last: the packed convolutions (oneDNN, ReLU and residual fused).
+    ToChannelsLast(*model);
+    const auto packed = model->depth_encoder->forward(images.contiguous(kNhwc));
+    for (size_t i = 0; i < packed.size(); ++i) {
+      EXPECT_TRUE(packed[i].is_contiguous(kNhwc));
+      const double scale = before[i].abs().max().item<double>();
+      EXPECT_LT((packed[i] - before[i]).abs().max().item<double>(), 1e-5 * scale + 1e-6)
+          << "ResNet-" << layers << " packed feature " << i;
+    }
+    const PoseOutput pose_packed = model->PredictPose(pair.contiguous(kNhwc));
+    EXPECT_TRUE(torch::allclose(pose_packed.axis_angle, pose_before.axis_angle, 1e-4, 1e-6));
+    EXPECT_TRUE(torch::allclose(pose_packed.translation, pose_before.translation, 1e-4, 1e-6));
     // A folded model's weights are not its checkpoint's: saving it is refused.
     devo::testing::TempDir dir;
     EXPECT_THROW(SaveModel(dir / "m", model, SpecFromConfig(c)), c10::Error);
