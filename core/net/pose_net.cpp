@@ -12,9 +12,17 @@ PoseDecoderImpl::PoseDecoderImpl(int64_t encoder_channels) {
 }
 
 PoseOutput PoseDecoderImpl::forward(const torch::Tensor& last_feature) {
-  torch::Tensor x = torch::relu(net_[0]->as<nn::Conv2d>()->forward(last_feature));
-  x = torch::relu(net_[1]->as<nn::Conv2d>()->forward(x));
-  x = torch::relu(net_[2]->as<nn::Conv2d>()->forward(x));
+  torch::Tensor x = last_feature;
+  for (size_t i = 0; i < 3; ++i) {
+    auto* conv = net_[i]->as<nn::Conv2d>();
+    if (PackedConv::Usable(x)) {
+      x = packed_[i].Run(x, conv->weight, conv->bias, 1,
+                         c10::get<torch::ExpandingArray<2>>(conv->options.padding())->at(0),
+                         ConvActivation::kRelu);
+    } else {
+      x = torch::relu(conv->forward(x));
+    }
+  }
   x = net_[3]->as<nn::Conv2d>()->forward(x).mean({2, 3}) * 0.01;  // [B, 8]
   PoseOutput out;
   out.axis_angle = x.narrow(1, 0, 3);

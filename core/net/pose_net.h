@@ -7,6 +7,10 @@
 
 #include <torch/torch.h>
 
+#include <array>
+
+#include "core/net/packed_conv.h"
+
 namespace devo::net {
 
 struct PoseOutput {
@@ -26,6 +30,7 @@ class PoseDecoderImpl : public torch::nn::Module {
 
  private:
   torch::nn::ModuleList net_;
+  std::array<PackedConv, 3> packed_;  // the ReLU convolutions at inference (channels-last)
 };
 TORCH_MODULE(PoseDecoder);
 
