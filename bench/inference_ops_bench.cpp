@@ -6,7 +6,9 @@
 // - the decoder's last level at 640x192: nearest upsampling of 16 channels at 320x96 with
 //   reflection padding (UpsampleConcatReflectPad, no skip), and with the 64-channel skip one
 //   level up (32 channels at 160x48 upsampled to 320x96); the reflection padding of the
-//   16-channel 640x192 features before the density head (ReflectPad1).
+//   16-channel 640x192 features before the density head (ReflectPad1);
+// - the ResNet stem's 3x3 / 2 max pooling of 64 channels at 320x96 (MaxPool3x3Stride2, oneDNN,
+//   against max_pool2d, which computes indices along).
 #include <benchmark/benchmark.h>
 
 #include <torch/torch.h>
@@ -112,6 +114,25 @@ void BM_ReflectPad(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ReflectPad)
+    ->ArgNames({"fused"})
+    ->Arg(1)
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(1.0);
+
+void BM_MaxPool(benchmark::State& state) {
+  torch::InferenceMode guard;
+  torch::set_num_threads(2);
+  const bool fused = state.range(0) != 0;
+  const torch::Tensor x = Features(64, 96, 320);
+  for (auto _ : state) {
+    const torch::Tensor out =
+        fused ? devo::net::MaxPool3x3Stride2(x) : torch::max_pool2d(x, 3, 2, 1);
+    benchmark::DoNotOptimize(out.data_ptr<float>());
+  }
+}
+BENCHMARK(BM_MaxPool)
     ->ArgNames({"fused"})
     ->Arg(1)
     ->Arg(0)

@@ -4,7 +4,7 @@
 devo_library(net
   SOURCES resnet_encoder.cpp depth_decoder.cpp volume_renderer.cpp pose_net.cpp devnet.cpp checkpoint.cpp
           depth_pose_model.cpp weight_import.cpp released_decoder.cpp inference_ops.cpp
-          render_kernel.cpp packed_conv.cpp
+          render_kernel.cpp packed_conv.cpp max_pool.cpp onednn_engine.cpp
   PUBLIC devo_geometry opencv_core
   PRIVATE devo_common opencv_imgproc fmt::fmt nlohmann_json::nlohmann_json)
 # The torch-facing headers need torch's include paths and ABI flag where they are used

@@ -23,6 +23,10 @@ torch::Tensor ReflectPad1(const torch::Tensor& x);
 /// undefined (no concatenation). `skip` must be [B, C_s, 2H, 2W].
 torch::Tensor UpsampleConcatReflectPad(const torch::Tensor& x, const torch::Tensor& skip);
 
+/// max_pool2d(x, 3, 2, 1), the ResNet stem's pooling, by oneDNN's inference pooling (no
+/// indices; max_pool.cpp). Other inputs: LibTorch's max_pool2d.
+torch::Tensor MaxPool3x3Stride2(const torch::Tensor& x);
+
 /// Depth and uncertainty as RenderDepth gives them (its `weights` left undefined), in one pass
 /// over `sigma` [B, K, H, W] (any layout; fastest channels-last). alpha by expm1, the
 /// transmittance as the running product of 1 - alpha, sums in double: closer to a double

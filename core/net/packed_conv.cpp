@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/net/inference_ops.h"
+#include "core/net/onednn_engine.h"
 
 namespace devo::net {
 namespace {
@@ -16,11 +17,6 @@ using dnnl::memory;
 using Dims = memory::dims;
 constexpr auto kF32 = memory::data_type::f32;
 constexpr auto kNhwc = torch::MemoryFormat::ChannelsLast;
-
-dnnl::engine& Engine() {
-  static dnnl::engine engine(dnnl::engine::kind::cpu, 0);
-  return engine;
-}
 
 Dims DimsOf(const torch::Tensor& t) { return Dims(t.sizes().begin(), t.sizes().end()); }
 
@@ -94,7 +90,7 @@ torch::Tensor PackedConv::Run(const torch::Tensor& x, const torch::Tensor& weigh
                        s.padding != padding || s.activation != activation ||
                        s.has_bias != b.defined() || s.has_residual != residual.defined();
   if (rebuild) {
-    dnnl::engine& engine = Engine();
+    dnnl::engine& engine = OnednnEngine();
     s.src_md = memory::desc(DimsOf(x), kF32, memory::format_tag::nhwc);
     s.dst_dims = {x.size(0), out_c, ho, wo};
     s.dst_md = memory::desc(s.dst_dims, kF32, memory::format_tag::nhwc);
@@ -148,7 +144,7 @@ torch::Tensor PackedConv::Run(const torch::Tensor& x, const torch::Tensor& weigh
   }
 
   torch::Tensor out = torch::empty(s.dst_dims, x.options().memory_format(kNhwc));
-  dnnl::engine& engine = Engine();
+  dnnl::engine& engine = OnednnEngine();
   std::unordered_map<int, memory> args{
       {DNNL_ARG_SRC, memory(s.src_md, engine, x.data_ptr<float>())},
       {DNNL_ARG_WEIGHTS, s.packed_weights},

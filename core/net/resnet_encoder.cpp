@@ -1,5 +1,7 @@
 #include "core/net/resnet_encoder.h"
 
+#include "core/net/inference_ops.h"
+
 #include <stdexcept>
 
 namespace devo::net {
@@ -188,7 +190,7 @@ std::vector<torch::Tensor> ResNetTrunkImpl::forward(const torch::Tensor& x) {
   } else {
     f.push_back(folded_ ? conv1(x).relu_() : torch::relu(bn1(conv1(x))));
   }
-  f.push_back(layer1->forward(torch::max_pool2d(f.back(), 3, 2, 1)));
+  f.push_back(layer1->forward(MaxPool3x3Stride2(f.back())));
   f.push_back(layer2->forward(f.back()));
   f.push_back(layer3->forward(f.back()));
   f.push_back(layer4->forward(f.back()));

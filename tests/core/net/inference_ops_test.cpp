@@ -54,6 +54,22 @@ TEST(InferenceOps, UpsampleConcatPadEqualsTheThreeOpsExactly) {
                c10::Error);
 }
 
+TEST(InferenceOps, MaxPoolEqualsLibTorchExactly) {
+  torch::NoGradGuard no_grad;
+  torch::manual_seed(5);
+  // Odd and even sizes, the smallest input, and the first shape again (its kept primitive).
+  for (const auto& shape : std::vector<std::vector<int64_t>>{
+           {2, 5, 7, 9}, {1, 64, 8, 10}, {1, 3, 2, 2}, {1, 16, 3, 5}, {2, 5, 7, 9}}) {
+    const torch::Tensor x = torch::randn(shape).contiguous(kNhwc);
+    const torch::Tensor fused = MaxPool3x3Stride2(x);
+    EXPECT_TRUE(fused.is_contiguous(kNhwc));
+    EXPECT_TRUE(torch::equal(fused, torch::max_pool2d(x, 3, 2, 1)));
+  }
+  // NCHW or autograd: LibTorch's pooling.
+  const torch::Tensor nchw = torch::randn({1, 4, 6, 6});
+  EXPECT_TRUE(torch::equal(MaxPool3x3Stride2(nchw), torch::max_pool2d(nchw, 3, 2, 1)));
+}
+
 TEST(InferenceOps, OnePassRenderingEqualsTheRenderer) {
   torch::NoGradGuard no_grad;
   torch::manual_seed(6);
