@@ -37,10 +37,11 @@ Inputs MakeInputs(int64_t width, int64_t height, int64_t planes) {
   return in;
 }
 
-void Run(benchmark::State& state, bool fused) {
+void BM_Render(benchmark::State& state) {
   torch::InferenceMode guard;
   torch::set_num_threads(2);
-  const Inputs in = MakeInputs(state.range(0), state.range(1), 24);
+  const bool fused = state.range(0) != 0;
+  const Inputs in = MakeInputs(state.range(1), state.range(2), 24);
   const devo::net::RenderOptions options;
   for (auto _ : state) {
     auto out = fused ? devo::net::RenderDepthInference(in.sigma, in.depth, in.ray, options)
@@ -48,21 +49,12 @@ void Run(benchmark::State& state, bool fused) {
     benchmark::DoNotOptimize(out.depth.data_ptr<float>());
   }
 }
-
-void BM_RenderFused(benchmark::State& state) { Run(state, true); }
-void BM_RenderPlain(benchmark::State& state) { Run(state, false); }
-
-BENCHMARK(BM_RenderFused)
-    ->ArgNames({"w", "h"})
-    ->Args({640, 192})
-    ->Args({1024, 320})
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->MinTime(2.0);
-BENCHMARK(BM_RenderPlain)
-    ->ArgNames({"w", "h"})
-    ->Args({640, 192})
-    ->Args({1024, 320})
+BENCHMARK(BM_Render)
+    ->ArgNames({"fused", "w", "h"})
+    ->Args({1, 640, 192})
+    ->Args({0, 640, 192})
+    ->Args({1, 1024, 320})
+    ->Args({0, 1024, 320})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);
@@ -101,44 +93,39 @@ BENCHMARK(BM_UpsampleConcatPad)
     ->UseRealTime()
     ->MinTime(1.0);
 
-void BM_ReflectPad(benchmark::State& state) {
+// One op of one input, devo's form (fused:1) or LibTorch's (fused:0).
+using Op = torch::Tensor (*)(const torch::Tensor&);
+void RunOp(benchmark::State& state, const torch::Tensor& x, Op fused, Op plain) {
   torch::InferenceMode guard;
   torch::set_num_threads(2);
-  const bool fused = state.range(0) != 0;
-  const torch::Tensor x = Features(16, 192, 640);
-  for (auto _ : state) {
-    const torch::Tensor out = fused ? devo::net::ReflectPad1(x)
-                                    : torch::reflection_pad2d(x, {1, 1, 1, 1})
-                                          .contiguous(torch::MemoryFormat::ChannelsLast);
-    benchmark::DoNotOptimize(out.data_ptr<float>());
-  }
+  const Op op = state.range(0) != 0 ? fused : plain;
+  for (auto _ : state) benchmark::DoNotOptimize(op(x).data_ptr<float>());
 }
-BENCHMARK(BM_ReflectPad)
-    ->ArgNames({"fused"})
-    ->Arg(1)
-    ->Arg(0)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->MinTime(1.0);
+
+void BM_ReflectPad(benchmark::State& state) {
+  RunOp(state, Features(16, 192, 640), devo::net::ReflectPad1, [](const torch::Tensor& x) {
+    return torch::reflection_pad2d(x, {1, 1, 1, 1}).contiguous(torch::MemoryFormat::ChannelsLast);
+  });
+}
 
 void BM_MaxPool(benchmark::State& state) {
-  torch::InferenceMode guard;
-  torch::set_num_threads(2);
-  const bool fused = state.range(0) != 0;
-  const torch::Tensor x = Features(64, 96, 320);
-  for (auto _ : state) {
-    const torch::Tensor out =
-        fused ? devo::net::MaxPool3x3Stride2(x) : torch::max_pool2d(x, 3, 2, 1);
-    benchmark::DoNotOptimize(out.data_ptr<float>());
-  }
+  RunOp(state, Features(64, 96, 320), devo::net::MaxPool3x3Stride2,
+        [](const torch::Tensor& x) { return torch::max_pool2d(x, 3, 2, 1); });
 }
-BENCHMARK(BM_MaxPool)
-    ->ArgNames({"fused"})
-    ->Arg(1)
-    ->Arg(0)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime()
-    ->MinTime(1.0);
+
+// Both with the same arguments: devo's form, then LibTorch's.
+const bool kRegistered = [] {
+  for (auto* b : {benchmark::RegisterBenchmark("BM_ReflectPad", BM_ReflectPad),
+                  benchmark::RegisterBenchmark("BM_MaxPool", BM_MaxPool)}) {
+    b->ArgNames({"fused"})
+        ->Arg(1)
+        ->Arg(0)
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->MinTime(1.0);
+  }
+  return true;
+}();
 
 }  // namespace
 
