@@ -27,8 +27,15 @@ endif()
 target_include_directories(devo_net SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 # at::parallel_for is a header template that runs in parallel only where the caller is built
 # with OpenMP (LibTorch's own backend): without it, devo's loops over pixels ran on one thread.
-find_package(OpenMP REQUIRED COMPONENTS CXX)
-target_link_libraries(devo_net PRIVATE OpenMP::OpenMP_CXX)
+# (gcc's libgomp, the runtime LibTorch uses, always comes with gcc; another compiler without an
+# OpenMP runtime, such as the clang build of the fuzz targets, which never runs these loops,
+# builds them serial.)
+find_package(OpenMP COMPONENTS CXX)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(devo_net PRIVATE OpenMP::OpenMP_CXX)
+else()
+  message(WARNING "devo: no OpenMP for ${CMAKE_CXX_COMPILER_ID}: devo_net's pixel loops run on one thread")
+endif()
 # oneDNN (Debian's libdnnl-dev: the same libdnnl.so.2 LibTorch runs its convolutions with)
 # for the packed inference convolutions (packed_conv.cpp).
 # (found by hand: Debian's dnnl-config.cmake asks for OpenCL, which the CPU engine never uses).
