@@ -34,7 +34,7 @@ struct PackedConv::State {
   // What oneDNN runs.
   dnnl::convolution_forward primitive;
   memory packed_weights;
-  memory::desc src_md, dst_md, bias_md, residual_md;
+  memory::desc src_md, dst_md, bias_md;  // the residual has the output's
   Dims dst_dims;
 };
 
@@ -95,10 +95,9 @@ torch::Tensor PackedConv::Run(const torch::Tensor& x, const torch::Tensor& weigh
     s.dst_dims = {x.size(0), out_c, ho, wo};
     s.dst_md = memory::desc(s.dst_dims, kF32, memory::format_tag::nhwc);
     s.bias_md = b.defined() ? memory::desc({out_c}, kF32, memory::format_tag::a) : memory::desc();
-    s.residual_md = residual.defined() ? s.dst_md : memory::desc();
     const memory::desc weights_any(DimsOf(weight), kF32, memory::format_tag::any);
     dnnl::post_ops ops;
-    if (residual.defined()) ops.append_binary(dnnl::algorithm::binary_add, s.residual_md);
+    if (residual.defined()) ops.append_binary(dnnl::algorithm::binary_add, s.dst_md);
     switch (activation) {
       case ConvActivation::kNone:
         break;
@@ -152,7 +151,7 @@ torch::Tensor PackedConv::Run(const torch::Tensor& x, const torch::Tensor& weigh
   if (b.defined()) args.emplace(DNNL_ARG_BIAS, memory(s.bias_md, engine, b.data_ptr<float>()));
   if (residual.defined()) {
     args.emplace(DNNL_ARG_ATTR_MULTIPLE_POST_OP(0) | DNNL_ARG_SRC_1,
-                 memory(s.residual_md, engine, residual.data_ptr<float>()));
+                 memory(s.dst_md, engine, residual.data_ptr<float>()));
   }
   dnnl::stream stream(engine);
   s.primitive.execute(stream, args);
