@@ -46,6 +46,13 @@ PackedConv& PackedConv::operator=(const PackedConv& other) {
   return *this;
 }
 
+torch::Tensor PackedConv::Run(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv,
+                              ConvActivation activation, const torch::Tensor& residual) {
+  return Run(x, conv.weight, conv.bias, conv.options.stride()->at(0),
+             c10::get<torch::ExpandingArray<2>>(conv.options.padding())->at(0), activation,
+             residual);
+}
+
 bool PackedConv::Usable(const torch::Tensor& x, const torch::Tensor& residual) {
   return FusedInferencePath(x) && (!residual.defined() || FusedInferencePath(residual));
 }

@@ -33,6 +33,10 @@ class PackedConv {
                     int64_t stride, int64_t padding, ConvActivation activation,
                     const torch::Tensor& residual = {});
 
+  /// Run with `conv`'s weight, bias, stride and padding (square, as every devo convolution).
+  torch::Tensor Run(const torch::Tensor& x, const torch::nn::Conv2dImpl& conv,
+                    ConvActivation activation, const torch::Tensor& residual = {});
+
   /// True when the inputs can take Run (channels-last float, no autograd).
   static bool Usable(const torch::Tensor& x, const torch::Tensor& residual = {});
 

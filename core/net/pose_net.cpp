@@ -16,9 +16,7 @@ PoseOutput PoseDecoderImpl::forward(const torch::Tensor& last_feature) {
   for (size_t i = 0; i < 3; ++i) {
     auto* conv = net_[i]->as<nn::Conv2d>();
     if (PackedConv::Usable(x)) {
-      x = packed_[i].Run(x, conv->weight, conv->bias, 1,
-                         c10::get<torch::ExpandingArray<2>>(conv->options.padding())->at(0),
-                         ConvActivation::kRelu);
+      x = packed_[i].Run(x, *conv, ConvActivation::kRelu);
     } else {
       x = torch::relu(conv->forward(x));
     }

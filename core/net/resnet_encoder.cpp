@@ -58,20 +58,11 @@ torch::Tensor Shortcut(nn::Sequential& downsample, bool folded, const torch::Ten
   return folded ? downsample[0]->as<nn::Conv2d>()->forward(x) : downsample->forward(x);
 }
 
-// conv(x) with its activation (and residual) by PackedConv: folded convolutions only.
-torch::Tensor Packed(PackedConv& packed, const nn::Conv2d& conv, const torch::Tensor& x,
-                     ConvActivation activation, const torch::Tensor& residual = {}) {
-  return packed.Run(x, conv->weight, conv->bias, conv->options.stride()->at(0),
-                    c10::get<torch::ExpandingArray<2>>(conv->options.padding())->at(0), activation,
-                    residual);
-}
-
 // The downsample branch of a folded block, packed.
 torch::Tensor PackedShortcut(nn::Sequential& downsample, PackedConv& packed,
                              const torch::Tensor& x) {
   if (!downsample) return x;
-  return Packed(packed, nn::Conv2d(std::dynamic_pointer_cast<nn::Conv2dImpl>(downsample[0])), x,
-                ConvActivation::kNone);
+  return packed.Run(x, *downsample[0]->as<nn::Conv2d>(), ConvActivation::kNone);
 }
 
 void FoldDownsample(nn::Sequential& downsample) {
@@ -95,8 +86,8 @@ BasicBlockImpl::BasicBlockImpl(int64_t in, int64_t planes, int64_t stride)
 torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
   if (folded_ && PackedConv::Usable(x)) {
     const torch::Tensor shortcut = PackedShortcut(downsample_, packed_down_, x);
-    return Packed(packed2_, conv2_, Packed(packed1_, conv1_, x, ConvActivation::kRelu),
-                  ConvActivation::kRelu, shortcut);
+    return packed2_.Run(packed1_.Run(x, *conv1_, ConvActivation::kRelu), *conv2_,
+                        ConvActivation::kRelu, shortcut);
   }
   if (folded_) {
     return conv2_(conv1_(x).relu_()).add_(Shortcut(downsample_, true, x)).relu_();
@@ -128,10 +119,9 @@ BottleneckImpl::BottleneckImpl(int64_t in, int64_t planes, int64_t stride)
 torch::Tensor BottleneckImpl::forward(const torch::Tensor& x) {
   if (folded_ && PackedConv::Usable(x)) {
     const torch::Tensor shortcut = PackedShortcut(downsample_, packed_down_, x);
-    const torch::Tensor y =
-        Packed(packed2_, conv2_, Packed(packed1_, conv1_, x, ConvActivation::kRelu),
-               ConvActivation::kRelu);
-    return Packed(packed3_, conv3_, y, ConvActivation::kRelu, shortcut);
+    const torch::Tensor y = packed2_.Run(packed1_.Run(x, *conv1_, ConvActivation::kRelu), *conv2_,
+                                         ConvActivation::kRelu);
+    return packed3_.Run(y, *conv3_, ConvActivation::kRelu, shortcut);
   }
   if (folded_) {
     return conv3_(conv2_(conv1_(x).relu_()).relu_()).add_(Shortcut(downsample_, true, x)).relu_();
@@ -186,7 +176,7 @@ void ResNetTrunkImpl::FoldBatchNorm() {
 std::vector<torch::Tensor> ResNetTrunkImpl::forward(const torch::Tensor& x) {
   std::vector<torch::Tensor> f;
   if (folded_ && PackedConv::Usable(x)) {
-    f.push_back(Packed(packed_conv1_, conv1, x, ConvActivation::kRelu));
+    f.push_back(packed_conv1_.Run(x, *conv1, ConvActivation::kRelu));
   } else {
     f.push_back(folded_ ? conv1(x).relu_() : torch::relu(bn1(conv1(x))));
   }
