@@ -138,7 +138,8 @@ RunResult RunPipeline(const RunArgs& args) {
     return in;
   };
 
-  Odometry odometry(config, &model, seq.camera(), MakeCeresRefiner(config.refine_options));
+  Odometry odometry(config, &model, seq.camera(), MakeCeresRefiner(config.refine_options),
+                    MakeCeresTracker(config.tracking));
   std::unique_ptr<MapBuilder> map;
   const fs::path keyframe_dir = out / "keyframes";
   if (config.map.enabled) map = std::make_unique<MapBuilder>(ToMapSettings(config.map));
@@ -293,11 +294,12 @@ RunResult RunPipeline(const RunArgs& args) {
 
   const StageTimes& t = odometry.times();
   auto per = [](double ms, int n) { return n > 0 ? ms / n : 0.0; };
-  int usable = 0, restarted = 0;
+  int usable = 0, marginalized = 0;
   for (const auto& s : odometry.refine_summaries()) {
     usable += s.usable ? 1 : 0;
-    restarted += s.init_yaw_deg != 0 || s.init_pitch_deg != 0 ? 1 : 0;
+    marginalized += s.marginalized ? 1 : 0;
   }
+  const TrackingStats& tracking = odometry.tracking();
   json summary{{"frames", total},
                {"fps", result.fps},
                {"seconds", seconds},
@@ -305,17 +307,26 @@ RunResult RunPipeline(const RunArgs& args) {
                {"stage_ms",
                 {{"depth", per(t.depth_ms, t.depth_calls)},
                  {"pose", per(t.pose_ms, t.pose_calls)},
+                 {"track", per(t.track_ms, t.track_calls)},
                  {"refine", per(t.refine_ms, t.refine_calls)},
                  {"map", per(t.map_ms, t.map_calls)}}},
                {"stage_calls",
                 {{"depth", t.depth_calls},
                  {"pose", t.pose_calls},
+                 {"track", t.track_calls},
                  {"refine", t.refine_calls},
                  {"map", t.map_calls}}},
                {"refine",
                 {{"windows", odometry.refine_summaries().size()},
                  {"usable", usable},
-                 {"search_restarted", restarted}}},
+                 {"marginalized", marginalized}}},
+               {"tracking",
+                {{"tracked", tracking.tracked},
+                 {"failed", tracking.failed},
+                 {"failed_frames", tracking.failed_frames},
+                 {"search_moved", tracking.search_moved},
+                 {"mean_rmse",
+                  tracking.tracked > 0 ? tracking.rmse_sum / tracking.tracked : 0.0}}},
                {"keyframes", finals.size()},
                {"memory",
                 {{"peak_rss_tracking_mb", peak_tracking_mb},

@@ -7,38 +7,48 @@ window: 6                # keyframes in the sliding window refined together
 checkpoint_every: 50     # frames between saved states (state.json) for --resume
 oracle_depth: false      # use the sequence's ground-truth depth (synthetic depth_2/) instead of DevNet
 network_scale: 1.0       # metres per network unit (DevNet depth and translation are multiplied by it)
-keyframe:
-  max_gap: 2             # a keyframe at least every this many frames
-  min_translation_m: 1.0 # ... or when the camera moved this far since the last keyframe
-  min_rotation_deg: 3.0  # ... or turned this much
+keyframe:                # a keyframe when the newest keyframe's points, moved by the frame's
+                         # predicted motion, flow far enough (DSO): the shares below add to >= 1
+  max_gap: 8             # ... or at least every this many frames
+  flow_t: 0.0223         # rms flow without rotation (parallax) that alone makes a keyframe, as a
+                         # share of width + height (DSO: 25 px at 640x480)
+  flow: 0.0446           # the same for the whole flow (DSO: 50 px at 640x480)
+  exposure_log: 0.5      # |log| of the exposure ratio to the keyframe that alone makes one
+  rmse_ratio: 2.0        # tracking error this many times the first on the keyframe: next is one
+tracking:
+  enabled: true          # every frame tracked directly against the newest keyframe (with refine);
+                         # false: frames between keyframes take the pose network's chain
+  levels: 3              # coarse-to-fine pyramid levels (each halves the image)
+  max_iterations: 8      # Levenberg-Marquardt iterations per level
+  huber: 9               # Huber threshold of its photometric residuals (grey levels)
+  search_deg: 4          # before the solve, try the network's rotation at yaw offsets of every
+                         # degree up to this (and pitch +-1 deg) on the coarsest level and start
+                         # from the cheapest (DSO-style hypotheses); 0: off
+  min_inlier_share: 0.5  # fewer pattern pixels under huber: tracking failed, the network's
+                         # motion is kept (summary.json tracking.failed)
+  min_points: 20         # fewer points seen: failed likewise
 refine:
-  enabled: true          # false: the raw pose-network chain (no Ceres)
+  enabled: true          # false: the raw pose-network chain (no tracking, no Ceres)
   overlap: true          # refine the window on a worker thread while DevNet runs on the next
                          # frame (same results as one after the other)
-  max_iterations: 10     # Levenberg-Marquardt iterations per pyramid level
+  max_iterations: 6      # Levenberg-Marquardt iterations per pyramid level
   threads: 1             # Ceres threads (1 keeps runs bit-exact across --resume)
-  optimize_depth: false  # inverse depths of the selected points as variables (prior: DevNet depth
-                         # weighted by its uncertainty)
+  optimize_depth: true   # the points' inverse depths as variables (Schur-eliminated), each with
+                         # a prior from DevNet's depth weighted by its uncertainty (D3VO)
   cell_px: 24            # one point per cell x cell block: the highest gradient above the threshold
-  pyramid_levels: 2      # coarse-to-fine levels, each halving the images
-  init_search_deg: 4     # before the solve, try the newest keyframe's rotation at yaw offsets
-                         # of every degree up to this (and pitch +-1 deg) on the coarsest
-                         # level and start from the cheapest (DSO-style hypotheses); 0: off
+  pyramid_levels: 1      # coarse-to-fine levels of the window solve, each halving the images
   gradient_threshold: 8  # minimum gradient magnitude of a point (grey levels per pixel)
   huber: 9               # Huber threshold of the photometric residuals (grey levels)
-  photometric_sigma: 1   # grey levels dividing them against the priors; 0: estimated per window
+  photometric_sigma: 0   # grey levels dividing them against the priors; 0: estimated per window
                          # (1.4826 x median |residual| at the initial poses)
-  depth_weight: 50       # weight of the relative depth-consistency residual
-  depth_prior_weight: 1  # weight of the inverse-depth prior (with optimize_depth)
+  depth_weight: 0        # weight of the relative depth-consistency residual (0: none)
+  depth_prior_weight: 1  # weight of the inverse-depth prior
   prior_rotation_deg: 0.5    # sigma of the prior towards the pose network's relative rotation
   prior_translation_m: 0.1   # sigma of the prior towards its relative translation
   occlusion_threshold: 0.15  # a point/keyframe pair whose depths disagree more is skipped
   max_depth_m: 80        # farther points are not used
-  depth_scale: off       # a log-scale variable per keyframe's depth map: off | window (prior
-                         # towards the network's scale; the window's scale is its oldest
-                         # keyframe's) | chained (prior towards the scale handed on from the
-                         # previous keyframe: the pose prior then sets the translation's scale)
-  depth_scale_prior: 0.1 # sigma of that log-scale's prior
+  marginalize: true      # the keyframe leaving the window and its points become a Gaussian prior
+                         # on the keyframes that stay (Schur complement); false: dropped
 map:
   enabled: true          # fuse final keyframes into map.bt / map.ot and cloud.pcd / cloud.ply
   resolution_m: 0.25     # OctoMap leaf size

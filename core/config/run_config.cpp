@@ -19,8 +19,10 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("threads", &c.threads);
   r.Read("work_width", &c.work_width);
   r.Read("keyframe.max_gap", &c.keyframe.max_gap);
-  r.Read("keyframe.min_translation_m", &c.keyframe.min_translation_m);
-  r.Read("keyframe.min_rotation_deg", &c.keyframe.min_rotation_deg);
+  r.Read("keyframe.flow_t", &c.keyframe.flow_t);
+  r.Read("keyframe.flow", &c.keyframe.flow);
+  r.Read("keyframe.exposure_log", &c.keyframe.exposure_log);
+  r.Read("keyframe.rmse_ratio", &c.keyframe.rmse_ratio);
   r.Read("window", &c.window);
   r.Read("refine.enabled", &c.refine);
   r.Read("refine.overlap", &c.overlap);
@@ -30,7 +32,6 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("refine.optimize_depth", &o.optimize_depth);
   r.Read("refine.cell_px", &o.cell_px);
   r.Read("refine.pyramid_levels", &o.pyramid_levels);
-  r.Read("refine.init_search_deg", &o.init_search_deg);
   r.Read("refine.gradient_threshold", &o.gradient_threshold);
   r.Read("refine.huber", &o.huber);
   r.Read("refine.photometric_sigma", &o.photometric_sigma);
@@ -40,8 +41,15 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("refine.prior_translation_m", &o.prior_translation_m);
   r.Read("refine.occlusion_threshold", &o.occlusion_threshold);
   r.Read("refine.max_depth_m", &o.max_depth_m);
-  r.Read("refine.depth_scale", &o.depth_scale);
-  r.Read("refine.depth_scale_prior", &o.depth_scale_prior);
+  r.Read("refine.marginalize", &o.marginalize);
+  TrackOptions& t = c.tracking;
+  r.Read("tracking.enabled", &t.enabled);
+  r.Read("tracking.levels", &t.levels);
+  r.Read("tracking.max_iterations", &t.max_iterations);
+  r.Read("tracking.huber", &t.huber);
+  r.Read("tracking.search_deg", &t.search_deg);
+  r.Read("tracking.min_inlier_share", &t.min_inlier_share);
+  r.Read("tracking.min_points", &t.min_points);
   r.Read("oracle_depth", &c.oracle_depth);
   r.Read("network_scale", &c.network_scale);
   if (!(c.network_scale > 0) || !std::isfinite(c.network_scale)) {
@@ -70,17 +78,22 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   if (o.cell_px < 4) r.Fail("refine.cell_px", "must be at least 4");
   if (o.pyramid_levels < 1 || o.pyramid_levels > 4)
     r.Fail("refine.pyramid_levels", "must be 1 to 4");
-  if (!(o.init_search_deg >= 0 && o.init_search_deg <= 10))
-    r.Fail("refine.init_search_deg", "must be 0 (off) to 10 degrees");
+  if (!(t.search_deg >= 0 && t.search_deg <= 10))
+    r.Fail("tracking.search_deg", "must be 0 (off) to 10 degrees");
+  if (t.levels < 1 || t.levels > 5) r.Fail("tracking.levels", "must be 1 to 5");
+  if (t.max_iterations < 1) r.Fail("tracking.max_iterations", "must be at least 1");
+  if (t.huber <= 0) r.Fail("tracking.huber", "must be positive");
+  if (!(t.min_inlier_share >= 0 && t.min_inlier_share <= 1))
+    r.Fail("tracking.min_inlier_share", "must be in [0, 1]");
+  if (!(c.keyframe.flow_t > 0)) r.Fail("keyframe.flow_t", "must be positive");
+  if (!(c.keyframe.flow > 0)) r.Fail("keyframe.flow", "must be positive");
+  if (!(c.keyframe.exposure_log > 0)) r.Fail("keyframe.exposure_log", "must be positive");
+  if (!(c.keyframe.rmse_ratio > 1)) r.Fail("keyframe.rmse_ratio", "must exceed 1");
   if (o.huber <= 0) r.Fail("refine.huber", "must be positive");
   if (o.photometric_sigma < 0)
     r.Fail("refine.photometric_sigma", "must be 0 (estimated) or positive");
   if (o.prior_rotation_deg <= 0) r.Fail("refine.prior_rotation_deg", "must be positive");
   if (o.prior_translation_m <= 0) r.Fail("refine.prior_translation_m", "must be positive");
-  if (o.depth_scale_prior <= 0) r.Fail("refine.depth_scale_prior", "must be positive");
-  if (o.depth_scale != "off" && o.depth_scale != "window" && o.depth_scale != "chained") {
-    r.Fail("refine.depth_scale", "must be off, window or chained");
-  }
   if (c.checkpoint_every < 1) r.Fail("checkpoint_every", "must be at least 1");
   if (m.resolution_m <= 0) r.Fail("map.resolution_m", "must be positive");
   if (m.max_range_m <= m.min_depth_m) r.Fail("map.max_range_m", "must exceed map.min_depth_m");
@@ -96,8 +109,10 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("threads", c.threads);
   w->Add("work_width", c.work_width);
   w->Add("keyframe.max_gap", c.keyframe.max_gap);
-  w->Add("keyframe.min_translation_m", c.keyframe.min_translation_m);
-  w->Add("keyframe.min_rotation_deg", c.keyframe.min_rotation_deg);
+  w->Add("keyframe.flow_t", c.keyframe.flow_t);
+  w->Add("keyframe.flow", c.keyframe.flow);
+  w->Add("keyframe.exposure_log", c.keyframe.exposure_log);
+  w->Add("keyframe.rmse_ratio", c.keyframe.rmse_ratio);
   w->Add("window", c.window);
   const RefineOptions& o = c.refine_options;
   w->Add("refine.enabled", c.refine);
@@ -107,7 +122,6 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("refine.optimize_depth", o.optimize_depth);
   w->Add("refine.cell_px", o.cell_px);
   w->Add("refine.pyramid_levels", o.pyramid_levels);
-  w->Add("refine.init_search_deg", o.init_search_deg);
   w->Add("refine.gradient_threshold", o.gradient_threshold);
   w->Add("refine.huber", o.huber);
   w->Add("refine.photometric_sigma", o.photometric_sigma);
@@ -117,8 +131,15 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("refine.prior_translation_m", o.prior_translation_m);
   w->Add("refine.occlusion_threshold", o.occlusion_threshold);
   w->Add("refine.max_depth_m", o.max_depth_m);
-  w->Add("refine.depth_scale", o.depth_scale);
-  w->Add("refine.depth_scale_prior", o.depth_scale_prior);
+  w->Add("refine.marginalize", o.marginalize);
+  const TrackOptions& t = c.tracking;
+  w->Add("tracking.enabled", t.enabled);
+  w->Add("tracking.levels", t.levels);
+  w->Add("tracking.max_iterations", t.max_iterations);
+  w->Add("tracking.huber", t.huber);
+  w->Add("tracking.search_deg", t.search_deg);
+  w->Add("tracking.min_inlier_share", t.min_inlier_share);
+  w->Add("tracking.min_points", t.min_points);
   w->Add("oracle_depth", c.oracle_depth);
   w->Add("network_scale", c.network_scale);
   w->Add("checkpoint_every", c.checkpoint_every);

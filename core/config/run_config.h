@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "core/refine/frame_tracker.h"
 #include "core/refine/window_refiner.h"
 
 namespace devo {
@@ -12,10 +13,17 @@ namespace devo {
 class ConfigReader;
 class ConfigWriter;
 
+/// When a frame becomes a keyframe (core/odometry/keyframe_policy.h): by the flow of the
+/// newest keyframe's points under the frame's predicted motion and the exposure change (DSO).
 struct KeyframeOptions {
-  int max_gap = 2;                 ///< a keyframe at least every this many frames
-  double min_translation_m = 1.0;  ///< or when the camera moved this far since the last one
-  double min_rotation_deg = 3.0;   ///< or turned this much
+  int max_gap = 8;  ///< a keyframe at least every this many frames
+  /// Root-mean-square point flow, translation only, at which that term alone makes a
+  /// keyframe, as a share of (width + height) (DSO: 25 px at 640x480).
+  double flow_t = 0.0223;
+  /// The same for the whole flow, rotation included (DSO: 50 px at 640x480).
+  double flow = 0.0446;
+  double exposure_log = 0.5;  ///< |log(a_frame / a_keyframe)| at which exposure alone does
+  double rmse_ratio = 2.0;    ///< tracking rmse this many times the first: next frame a keyframe
 };
 
 struct MapOptions {
@@ -43,6 +51,7 @@ struct RunConfig {
   /// results as one after the other; it uses the core the one-thread solver leaves idle).
   bool overlap = true;
   RefineOptions refine_options;
+  TrackOptions tracking;  ///< every frame tracked against the newest keyframe (with refine)
   bool oracle_depth = false;  ///< ground-truth depth (synthetic depth_2/) instead of the network's
   /// Metres per network unit: multiplies DevNet's depth, uncertainty and translation. A
   /// monocular model's scale is its own; the metre-valued keys (keyframe, refine, map) assume

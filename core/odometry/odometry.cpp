@@ -10,6 +10,7 @@
 
 #include "core/common/error.h"
 #include "core/common/log.h"
+#include "core/odometry/keyframe_policy.h"
 
 namespace devo {
 using nlohmann::json;
@@ -38,8 +39,13 @@ Pose PoseFromJson(const json& a) {
 }  // namespace
 
 Odometry::Odometry(const RunConfig& config, const DepthPoseModel* model,
-                   const PinholeCamera& camera, std::unique_ptr<WindowRefiner> refiner)
-    : config_(config), model_(model), camera_(camera), refiner_(std::move(refiner)) {
+                   const PinholeCamera& camera, std::unique_ptr<WindowRefiner> refiner,
+                   std::unique_ptr<FrameTracker> tracker)
+    : config_(config),
+      model_(model),
+      camera_(camera),
+      refiner_(std::move(refiner)),
+      tracker_(std::move(tracker)) {
   const int w = std::min(config.work_width, camera.width);
   const int h =
       static_cast<int>(std::lround(camera.height * static_cast<double>(w) / camera.width));
@@ -82,6 +88,46 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
       }
     }
   }
+  // Points and pyramid once, when the keyframe enters (the window and the tracker share them).
+  const int levels = std::max(config_.refine_options.pyramid_levels, config_.tracking.levels);
+  e->data.id = in.index;
+  e->data.data = BuildKeyframeData(e->data.grey, e->data.depth_m, e->data.uncertainty_m,
+                                   work_camera_, levels, config_.refine_options.points());
+}
+
+bool Odometry::TrackFrame(const FrameInput& in, FrameRecord* rec, double* a, double* b) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const WindowEntry& kf = window_.back();
+  DEVO_CHECK(kf.frame == rec->anchor, "frames are tracked against the newest keyframe");
+  cv::Mat grey, grey_f;
+  cv::cvtColor(ToWork(in.bgr), grey, cv::COLOR_BGR2GRAY);
+  grey.convertTo(grey_f, CV_32F);
+  const auto pyramid = BuildPyramid(grey_f, work_camera_, config_.tracking.levels);
+  const KeyframeState& ks = keyframes_.at(kf.frame);
+  const TrackResult r =
+      tracker_->Track(*kf.data.data, ks.a, ks.b, pyramid, rec->anchor_from_frame, *a, *b);
+  times_.track_ms += MsSince(t0);
+  ++times_.track_calls;
+  if (!r.ok) {
+    ++tracking_.failed;
+    tracking_.failed_frames.push_back(in.index);
+    log::Debug(fmt::format("frame {}: tracking failed ({}), the network's motion kept", in.index,
+                           r.message));
+    return false;
+  }
+  ++tracking_.tracked;
+  tracking_.rmse_sum += r.rmse;
+  if (r.search_yaw_deg != 0 || r.search_pitch_deg != 0) ++tracking_.search_moved;
+  rec->anchor_from_frame = r.keyframe_from_frame;
+  *a = r.a;
+  *b = r.b;
+  // DSO: the error doubling against the first frame tracked on this keyframe asks for a new one.
+  if (first_rmse_ <= 0) {
+    first_rmse_ = r.rmse;
+  } else if (r.rmse > config_.keyframe.rmse_ratio * first_rmse_) {
+    next_is_keyframe_ = true;
+  }
+  return true;
 }
 
 void Odometry::Track(const FrameInput& in) {
@@ -107,12 +153,20 @@ void Odometry::Track(const FrameInput& in) {
     rec.anchor_from_frame = prev.anchor_from_frame * prev_from_cur;
     motion_a = std::max(m.a, 1e-3);
     motion_b = m.b;
-    const double moved = rec.anchor_from_frame.topRightCorner<3, 1>().norm();
-    const double turned =
-        RotationAngleRad(rec.anchor_from_frame.topLeftCorner<3, 3>()) * 180.0 / M_PI;
-    keyframe = in.index - rec.anchor >= static_cast<size_t>(config_.keyframe.max_gap) ||
-               moved >= config_.keyframe.min_translation_m ||
-               turned >= config_.keyframe.min_rotation_deg;
+    rec.net_anchor_from_frame = prev.net_anchor_from_frame * prev_from_cur;
+    rec.net_log_exposure = prev.net_log_exposure - std::log(motion_a);
+    // The keyframe decision needs nothing the refinement in flight changes: the network's
+    // motion and the newest keyframe's points at their network depth.
+    const size_t gap = in.index - rec.anchor;
+    if (window_.empty() || window_.back().frame != rec.anchor) {
+      keyframe = gap >= static_cast<size_t>(config_.keyframe.max_gap);
+    } else {
+      const PointFlow flow = ComputePointFlow(*window_.back().data.data, work_camera_,
+                                              InverseRigid(rec.anchor_from_frame));
+      const double log_ratio = prev.net_log_exposure - std::log(motion_a);
+      keyframe = gap >= static_cast<size_t>(config_.keyframe.max_gap) || next_is_keyframe_ ||
+                 KeyframeScore(flow, log_ratio, work_camera_, config_.keyframe) >= 1.0;
+    }
   }
   WindowEntry e;
   if (keyframe) {
@@ -126,25 +180,33 @@ void Odometry::Track(const FrameInput& in) {
     // a I_cur + b ~ I_prev (intensities in [0, 1]) with I = a_i R + b_i (grey levels).
     a = prev_a_ / motion_a;
     b = (prev_b_ - 255.0 * motion_b) / motion_a;
+    if (config_.refine && config_.tracking.enabled && tracker_ != nullptr && !window_.empty() &&
+        window_.back().frame == rec.anchor) {
+      TrackFrame(in, &rec, &a, &b);
+    }
   }
   if (keyframe) {
     Pose world_from_cam = Pose::Identity();
     if (!records_.empty()) {
       world_from_cam = keyframes_.at(rec.anchor).world_from_cam * rec.anchor_from_frame;
-      e.data.prior_prev_from_this = rec.anchor_from_frame;
+      e.data.prior_prev_from_this = rec.net_anchor_from_frame;
       e.data.has_prior = !window_.empty() && window_.back().frame == rec.anchor;
+      rec.made_from_previous = rec.anchor_from_frame;
     }
     e.data.world_from_cam = world_from_cam;
     e.data.a = a;
     e.data.b = b;
-    if (config_.refine_options.depth_scale == "chained" && !window_.empty()) {
-      e.data.log_depth_scale = window_.back().data.log_depth_scale;  // the scale carried on
-    }
-    keyframes_[in.index] = {world_from_cam, a, b, e.data.log_depth_scale};
+    keyframes_[in.index] = {world_from_cam, a, b};
     window_.push_back(std::move(e));
     rec.anchor = in.index;
     rec.anchor_from_frame = Pose::Identity();
-    while (window_.size() > static_cast<size_t>(config_.window)) FinaliseFront();
+    rec.net_anchor_from_frame = Pose::Identity();
+    rec.net_log_exposure = 0;
+    next_is_keyframe_ = false;
+    first_rmse_ = 0;
+    if (!config_.refine) {
+      while (window_.size() > static_cast<size_t>(config_.window)) FinaliseFront();
+    }
   }
   records_.push_back(rec);
   prev_bgr_ = in.bgr;
@@ -162,10 +224,9 @@ void Odometry::StartRefine() {
   pending_problem_.camera = work_camera_;
   for (const auto& e : window_) pending_problem_.frames.push_back(e.data);  // shallow headers
   pending_problem_.frames.front().has_prior = false;
-  // "window": the gauge keyframe's depth is taken at the network's scale, the window's scale.
-  if (config_.refine_options.depth_scale == "window") {
-    pending_problem_.frames.front().log_depth_scale = 0.0;
-  }
+  // A full window: its oldest keyframe leaves after this solve, marginalised into the prior.
+  pending_problem_.marginalize_front = window_.size() >= static_cast<size_t>(config_.window);
+  pending_problem_.prior = prior_;
   pending_frame_ = window_.back().frame;
   // Nothing the worker reads (the window's images and depths, the problem) changes until
   // JoinRefine: new keyframes are prepared outside the window and pushed after the join.
@@ -190,28 +251,25 @@ void Odometry::JoinRefine() {
       window_[i].data.world_from_cam = problem.frames[i].world_from_cam;
       window_[i].data.a = problem.frames[i].a;
       window_[i].data.b = problem.frames[i].b;
-      // The gauge keeps the scale it had when its pose was last refined (the map's).
-      if (i > 0) window_[i].data.log_depth_scale = problem.frames[i].log_depth_scale;
       keyframes_[window_[i].frame] = {problem.frames[i].world_from_cam, problem.frames[i].a,
-                                      problem.frames[i].b, window_[i].data.log_depth_scale};
+                                      problem.frames[i].b};
     }
   }
   // The refined keyframe is the last frame tracked: the next frame's brightness chains on it.
   prev_a_ = keyframes_.at(pending_frame_).a;
   prev_b_ = keyframes_.at(pending_frame_).b;
   log::Debug(fmt::format(
-      "window ending at frame {}: {} points, cost {:.4g} -> {:.4g}, {} "
-      "iterations{}{}",
-      pending_frame_, s.points, s.initial_cost, s.final_cost, s.iterations,
-      s.init_yaw_deg != 0 || s.init_pitch_deg != 0
-          ? fmt::format(", started {:+g} deg of yaw and {:+g} of pitch off the prediction",
-                        s.init_yaw_deg, s.init_pitch_deg)
-          : "",
+      "window ending at frame {}: {} points, cost {:.4g} -> {:.4g}, {} iterations, {:.1f} ms{}{}",
+      pending_frame_, s.points, s.initial_cost, s.final_cost, s.iterations, done.ms,
+      s.marginalized ? ", oldest keyframe marginalised" : "",
       s.usable ? "" : " (not used: " + s.message + ")"));
   summaries_.push_back(s);
   times_.refine_ms += done.ms;
   ++times_.refine_calls;
+  const bool leaves = problem.marginalize_front;
+  prior_ = problem.prior;
   pending_problem_ = RefineProblem();
+  if (leaves) FinaliseFront();
 }
 
 void Odometry::FinaliseFront() {
@@ -222,15 +280,8 @@ void Odometry::FinaliseFront() {
     f.frame = e.frame;
     f.world_from_cam = keyframes_.at(e.frame).world_from_cam;
     f.bgr = e.bgr;
-    // The map fuses the depth at the scale the refinement found for it.
-    const double scale = std::exp(keyframes_.at(e.frame).log_depth_scale);
-    if (scale != 1.0) {
-      e.data.depth_m.convertTo(f.depth_m, -1, scale);
-      if (!e.data.uncertainty_m.empty()) e.data.uncertainty_m.convertTo(f.uncertainty_m, -1, scale);
-    } else {
-      f.depth_m = e.data.depth_m;
-      f.uncertainty_m = e.data.uncertainty_m;
-    }
+    f.depth_m = e.data.depth_m;
+    f.uncertainty_m = e.data.uncertainty_m;
     f.camera = work_camera_;
     on_final_keyframe(f);
     times_.map_ms += MsSince(t0);
@@ -269,8 +320,7 @@ std::vector<Pose> Odometry::RefinedPoses() const {
       out.push_back(k0 * r.anchor_from_frame);
       continue;
     }
-    const Pose raw_k0_k1 =
-        InverseRigid(records_[r.anchor].raw_world_from_cam) * records_[k1].raw_world_from_cam;
+    const Pose& raw_k0_k1 = records_[k1].made_from_previous;  // as tracked when k1 was made
     const Pose ref_k0_k1 = InverseRigid(k0) * keyframes_.at(k1).world_from_cam;
     const Pose d = ref_k0_k1 * InverseRigid(raw_k0_k1);
     const double span = raw_k0_k1.topRightCorner<3, 1>().norm();
@@ -292,36 +342,51 @@ std::vector<Pose> Odometry::RawPoses() const {
 std::string Odometry::SaveState() {
   JoinRefine();
   json j;
-  j["format"] = "devo-odometry-state-1";
+  j["format"] = "devo-odometry-state-2";
   json frames = json::array();
   for (const auto& r : records_) {
     frames.push_back({{"anchor", r.anchor},
                       {"anchor_from_frame", PoseJson(r.anchor_from_frame)},
+                      {"net_anchor_from_frame", PoseJson(r.net_anchor_from_frame)},
+                      {"made_from_previous", PoseJson(r.made_from_previous)},
+                      {"net_log_exposure", r.net_log_exposure},
                       {"raw", PoseJson(r.raw_world_from_cam)}});
   }
   j["frames"] = frames;
   json kfs = json::array();
   for (const auto& [frame, k] : keyframes_) {
-    kfs.push_back({{"frame", frame},
-                   {"pose", PoseJson(k.world_from_cam)},
-                   {"a", k.a},
-                   {"b", k.b},
-                   {"log_depth_scale", k.log_depth_scale}});
+    kfs.push_back({{"frame", frame}, {"pose", PoseJson(k.world_from_cam)}, {"a", k.a}, {"b", k.b}});
   }
   j["keyframes"] = kfs;
   json win = json::array();
   for (const auto& e : window_) {
+    json rho = json::array();
+    for (const auto& p : e.data.data->points) rho.push_back(p.rho);
     win.push_back({{"frame", e.frame},
                    {"prior", PoseJson(e.data.prior_prev_from_this)},
-                   {"has_prior", e.data.has_prior}});
+                   {"has_prior", e.data.has_prior},
+                   {"rho", rho}});
   }
   j["window"] = win;
+  json prior = {{"frames", prior_.frames}, {"rows", prior_.J.rows()}, {"cols", prior_.J.cols()}};
+  prior["x0"] = prior_.x0;
+  prior["J"] = std::vector<double>(prior_.J.data(), prior_.J.data() + prior_.J.size());
+  prior["r0"] = std::vector<double>(prior_.r0.data(), prior_.r0.data() + prior_.r0.size());
+  j["marginal_prior"] = prior;
   j["prev_a"] = prev_a_;
   j["prev_b"] = prev_b_;
+  j["next_is_keyframe"] = next_is_keyframe_;
+  j["first_rmse"] = first_rmse_;
+  j["tracking"] = {{"tracked", tracking_.tracked},
+                   {"failed", tracking_.failed},
+                   {"search_moved", tracking_.search_moved},
+                   {"rmse_sum", tracking_.rmse_sum},
+                   {"failed_frames", tracking_.failed_frames}};
   j["times"] = {{"depth_ms", times_.depth_ms},         {"pose_ms", times_.pose_ms},
                 {"refine_ms", times_.refine_ms},       {"map_ms", times_.map_ms},
-                {"depth_calls", times_.depth_calls},   {"pose_calls", times_.pose_calls},
-                {"refine_calls", times_.refine_calls}, {"map_calls", times_.map_calls}};
+                {"track_ms", times_.track_ms},         {"depth_calls", times_.depth_calls},
+                {"pose_calls", times_.pose_calls},     {"refine_calls", times_.refine_calls},
+                {"map_calls", times_.map_calls},       {"track_calls", times_.track_calls}};
   json sums = json::array();
   for (const auto& s : summaries_) {
     sums.push_back({{"initial_cost", s.initial_cost},
@@ -329,8 +394,7 @@ std::string Odometry::SaveState() {
                     {"iterations", s.iterations},
                     {"usable", s.usable},
                     {"points", s.points},
-                    {"init_yaw_deg", s.init_yaw_deg},
-                    {"init_pitch_deg", s.init_pitch_deg}});
+                    {"marginalized", s.marginalized}});
   }
   j["refine_summaries"] = sums;
   return j.dump();
@@ -339,29 +403,35 @@ std::string Odometry::SaveState() {
 void Odometry::RestoreState(const std::string& text,
                             const std::function<FrameInput(size_t)>& load) {
   const json j = json::parse(text);
-  if (j.at("format").get<std::string>() != "devo-odometry-state-1") {
-    throw IoError("state.json", 0, "not a devo odometry state");
+  if (j.at("format").get<std::string>() != "devo-odometry-state-2") {
+    throw IoError("state.json", 0,
+                  "not a devo odometry state of this version (states of the previous backend "
+                  "cannot be resumed: run again without --resume)");
   }
   records_.clear();
   for (const auto& f : j.at("frames")) {
     FrameRecord r;
     r.anchor = f.at("anchor").get<size_t>();
     r.anchor_from_frame = PoseFromJson(f.at("anchor_from_frame"));
+    r.net_anchor_from_frame = PoseFromJson(f.at("net_anchor_from_frame"));
+    r.made_from_previous = PoseFromJson(f.at("made_from_previous"));
+    r.net_log_exposure = f.at("net_log_exposure").get<double>();
     r.raw_world_from_cam = PoseFromJson(f.at("raw"));
     records_.push_back(r);
   }
   keyframes_.clear();
   for (const auto& k : j.at("keyframes")) {
     keyframes_[k.at("frame").get<size_t>()] = {PoseFromJson(k.at("pose")), k.at("a").get<double>(),
-                                               k.at("b").get<double>(),
-                                               k.value("log_depth_scale", 0.0)};
+                                               k.at("b").get<double>()};
   }
   window_.clear();
+  const json& t = j.at("times");
   const StageTimes saved_times{
-      j.at("times").at("depth_ms").get<double>(),  j.at("times").at("pose_ms").get<double>(),
-      j.at("times").at("refine_ms").get<double>(), j.at("times").at("map_ms").get<double>(),
-      j.at("times").at("depth_calls").get<int>(),  j.at("times").at("pose_calls").get<int>(),
-      j.at("times").at("refine_calls").get<int>(), j.at("times").at("map_calls").get<int>()};
+      t.at("depth_ms").get<double>(), t.at("pose_ms").get<double>(),
+      t.at("refine_ms").get<double>(), t.at("map_ms").get<double>(),
+      t.at("track_ms").get<double>(), t.at("depth_calls").get<int>(),
+      t.at("pose_calls").get<int>(),  t.at("refine_calls").get<int>(),
+      t.at("map_calls").get<int>(),   t.at("track_calls").get<int>()};
   for (const auto& w : j.at("window")) {
     WindowEntry e;
     e.frame = w.at("frame").get<size_t>();
@@ -370,14 +440,40 @@ void Odometry::RestoreState(const std::string& text,
     e.data.world_from_cam = k.world_from_cam;
     e.data.a = k.a;
     e.data.b = k.b;
-    e.data.log_depth_scale = k.log_depth_scale;
     e.data.prior_prev_from_this = PoseFromJson(w.at("prior"));
     e.data.has_prior = w.at("has_prior").get<bool>();
+    const auto rho = w.at("rho").get<std::vector<double>>();
+    auto& points = e.data.data->points;
+    if (rho.size() != points.size()) {
+      throw IoError("state.json", 0,
+                    fmt::format("keyframe {} has {} points again but the state holds {}: the "
+                                "sequence or the model changed since the state was written",
+                                e.frame, points.size(), rho.size()));
+    }
+    for (size_t i = 0; i < rho.size(); ++i) points[i].rho = rho[i];
     window_.push_back(std::move(e));
   }
+  const json& p = j.at("marginal_prior");
+  prior_ = MarginalPrior();
+  prior_.frames = p.at("frames").get<std::vector<size_t>>();
+  prior_.x0 = p.at("x0").get<std::vector<std::array<double, 9>>>();
+  const auto rows = p.at("rows").get<Eigen::Index>(), cols = p.at("cols").get<Eigen::Index>();
+  const auto jv = p.at("J").get<std::vector<double>>();
+  const auto rv = p.at("r0").get<std::vector<double>>();
+  prior_.J = Eigen::Map<const Eigen::MatrixXd>(jv.data(), rows, cols);
+  prior_.r0 = Eigen::Map<const Eigen::VectorXd>(rv.data(), static_cast<Eigen::Index>(rv.size()));
   times_ = saved_times;
   prev_a_ = j.at("prev_a").get<double>();
   prev_b_ = j.at("prev_b").get<double>();
+  next_is_keyframe_ = j.at("next_is_keyframe").get<bool>();
+  first_rmse_ = j.at("first_rmse").get<double>();
+  const json& tr = j.at("tracking");
+  tracking_ = TrackingStats();
+  tracking_.tracked = tr.at("tracked").get<int>();
+  tracking_.failed = tr.at("failed").get<int>();
+  tracking_.search_moved = tr.at("search_moved").get<int>();
+  tracking_.rmse_sum = tr.at("rmse_sum").get<double>();
+  tracking_.failed_frames = tr.at("failed_frames").get<std::vector<size_t>>();
   summaries_.clear();
   for (const auto& s : j.at("refine_summaries")) {
     RefineSummary r;
@@ -386,8 +482,7 @@ void Odometry::RestoreState(const std::string& text,
     r.iterations = s.at("iterations").get<int>();
     r.usable = s.at("usable").get<bool>();
     r.points = s.at("points").get<int>();
-    r.init_yaw_deg = s.value("init_yaw_deg", 0.0);  // absent in states written before them
-    r.init_pitch_deg = s.value("init_pitch_deg", 0.0);
+    r.marginalized = s.at("marginalized").get<bool>();
     summaries_.push_back(r);
   }
   if (!records_.empty()) prev_bgr_ = load(records_.size() - 1).bgr;

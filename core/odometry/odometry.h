@@ -1,6 +1,9 @@
-// The per-frame tracker of `devo run`: DevNet pose for every frame, DevNet depth for
-// keyframes, a sliding window of the last N keyframes refined by a WindowRefiner, and poses
-// for every frame (each anchored to its keyframe, so later refinement moves it along).
+// The per-frame tracker of `devo run`: DevNet pose for every frame, each frame then tracked
+// directly against the newest keyframe (FrameTracker, started from the network's motion; the
+// network's motion where tracking fails), keyframes chosen by the flow of the points
+// (keyframe_policy.h) and given DevNet depth, a sliding window of the last N keyframes refined
+// by a WindowRefiner with the leaving keyframe marginalised into a prior, and poses for every
+// frame (each anchored to its keyframe, so later refinement moves it along).
 // Frames are streamed: only the window's keyframes hold images. With `overlap` the window's
 // refinement runs on a worker thread while the next frame goes through DevNet (the network
 // needs nothing the refinement changes; everything that does waits for it), so the results are
@@ -22,6 +25,7 @@
 #include "core/geometry/pinhole_camera.h"
 #include "core/geometry/trajectory.h"
 #include "core/net/depth_pose_model.h"
+#include "core/refine/frame_tracker.h"
 #include "core/refine/window_refiner.h"
 
 namespace devo {
@@ -43,8 +47,17 @@ struct FinalKeyframe {
 };
 
 struct StageTimes {
-  double depth_ms = 0, pose_ms = 0, refine_ms = 0, map_ms = 0;
-  int depth_calls = 0, pose_calls = 0, refine_calls = 0, map_calls = 0;
+  double depth_ms = 0, pose_ms = 0, refine_ms = 0, map_ms = 0, track_ms = 0;
+  int depth_calls = 0, pose_calls = 0, refine_calls = 0, map_calls = 0, track_calls = 0;
+};
+
+/// What the frame tracker did over the run.
+struct TrackingStats {
+  int tracked = 0;        ///< frames tracked successfully
+  int failed = 0;         ///< frames where tracking failed (the network's motion was kept)
+  int search_moved = 0;   ///< frames whose start a rotation hypothesis replaced
+  double rmse_sum = 0;    ///< sum of the successful frames' rmse (grey levels)
+  std::vector<size_t> failed_frames;
 };
 
 class Odometry {
@@ -52,7 +65,7 @@ class Odometry {
   /// `model` may be null only in oracle mode with refinement (then the pose network is
   /// replaced by `oracle_motion`). `camera` is the sequence's, at its image size.
   Odometry(const RunConfig& config, const DepthPoseModel* model, const PinholeCamera& camera,
-           std::unique_ptr<WindowRefiner> refiner);
+           std::unique_ptr<WindowRefiner> refiner, std::unique_ptr<FrameTracker> tracker);
 
   /// Processes the next frame (indices must follow each other).
   void Track(const FrameInput& frame);
@@ -67,6 +80,7 @@ class Odometry {
   std::vector<Pose> RefinedPoses() const;
   std::vector<Pose> RawPoses() const;
   const std::vector<RefineSummary>& refine_summaries() const { return summaries_; }
+  const TrackingStats& tracking() const { return tracking_; }
   StageTimes& times() { return times_; }
   const StageTimes& times() const { return times_; }
   const PinholeCamera& work_camera() const { return work_camera_; }
@@ -79,13 +93,16 @@ class Odometry {
  private:
   struct FrameRecord {
     size_t anchor = 0;  ///< frame index of the keyframe it hangs on
-    Pose anchor_from_frame = Pose::Identity();
+    Pose anchor_from_frame = Pose::Identity();  ///< tracked (or the network's where it failed)
+    Pose net_anchor_from_frame = Pose::Identity();  ///< the pose network's chain from the anchor
+    /// For a keyframe: its tracked pose relative to the keyframe before it when it was made.
+    Pose made_from_previous = Pose::Identity();
+    double net_log_exposure = 0;  ///< log(a_frame / a_anchor) by the pose network's brightness
     Pose raw_world_from_cam = Pose::Identity();
   };
   struct KeyframeState {
     Pose world_from_cam = Pose::Identity();
     double a = 1, b = 0;
-    double log_depth_scale = 0;  ///< the refinement's scale of its depth map (exp)
   };
   struct WindowEntry {
     size_t frame = 0;
@@ -104,11 +121,18 @@ class Odometry {
   /// Waits for the refinement in flight, if any, and takes its result.
   void JoinRefine();
   void FinaliseFront();
+  /// Tracks the frame against the newest keyframe; true when it succeeded.
+  bool TrackFrame(const FrameInput& in, FrameRecord* rec, double* a, double* b);
 
   RunConfig config_;
   const DepthPoseModel* model_;
   PinholeCamera camera_, work_camera_;
   std::unique_ptr<WindowRefiner> refiner_;
+  std::unique_ptr<FrameTracker> tracker_;
+  MarginalPrior prior_;              ///< what the keyframes that left the window left behind
+  bool next_is_keyframe_ = false;    ///< the last tracking's error doubled
+  double first_rmse_ = 0;            ///< rmse of the first frame tracked on the newest keyframe
+  TrackingStats tracking_;
   std::vector<FrameRecord> records_;
   std::map<size_t, KeyframeState> keyframes_;
   std::vector<WindowEntry> window_;

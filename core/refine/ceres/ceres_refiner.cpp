@@ -1,7 +1,8 @@
 // The Ceres implementation of WindowRefiner (see core/refine/window_refiner.h for the model).
-// Poses are (Eigen quaternion, translation) blocks on EigenQuaternionManifold x R^3, exposures
-// (log a, b), inverse depths one scalar per point. Images and depth maps are interpolated with
-// Ceres' own BiCubicInterpolator; derivatives by automatic differentiation.
+// Poses are 7-number blocks on PoseManifold (pose_block.h), exposures (log a, b), inverse
+// depths one scalar per point; the photometric residuals have analytic Jacobians
+// (photometric_cost.h), the inverse depths are eliminated by Ceres' Schur solver, and the
+// keyframe leaving the window is marginalised into a prior (marginalization.h).
 #include <ceres/ceres.h>
 #include <ceres/cubic_interpolation.h>
 
@@ -10,11 +11,13 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
-#include <tuple>
+#include <map>
 #include <utility>
 
 #include "core/common/error.h"
+#include "core/refine/ceres/marginal_prior_cost.h"
+#include "core/refine/ceres/photometric_cost.h"
+#include "core/refine/ceres/pose_block.h"
 #include "core/refine/window_refiner.h"
 
 namespace devo {
@@ -23,103 +26,39 @@ namespace {
 using Grid = ceres::Grid2D<float, 1>;
 using Interpolator = ceres::BiCubicInterpolator<Grid>;
 
-// DSO's 8-pixel pattern around a point.
-constexpr std::array<std::array<int, 2>, 8> kPattern{
-    {{0, -2}, {-1, -1}, {1, -1}, {-2, 0}, {0, 0}, {2, 0}, {-1, 1}, {0, 2}}};
-
-struct Intrinsics {
-  double fx, fy, cx, cy;
-};
-
-// Points of host h moved into target t: X_t = R_t^T (R_h X_h + t_h - t_t).
-template <typename T>
-Eigen::Matrix<T, 3, 1> HostToTarget(const T* qh, const T* th, const T* qt, const T* tt,
-                                    const Eigen::Matrix<T, 3, 1>& x_host) {
-  const Eigen::Map<const Eigen::Quaternion<T>> q_h(qh), q_t(qt);
-  const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t_h(th), t_t(tt);
-  return q_t.conjugate() * (q_h * x_host + t_h - t_t);
-}
-
-struct PhotometricCost {
-  PhotometricCost(const Interpolator* target, const Intrinsics& k, double u, double v,
-                  const std::array<double, 8>& host_values)
-      : target_(target), k_(k), u_(u), v_(v), host_(host_values) {}
-
-  template <typename T>
-  bool operator()(const T* qh, const T* th, const T* qt, const T* tt, const T* ab_h, const T* ab_t,
-                  const T* rho, const T* scale_h, T* residual) const {
-    const T ratio = ceres::exp(ab_t[0] - ab_h[0]);
-    const T depth_factor = ceres::exp(scale_h[0]) / rho[0];
-    for (size_t i = 0; i < kPattern.size(); ++i) {
-      const double u = u_ + kPattern[i][0], v = v_ + kPattern[i][1];
-      const Eigen::Matrix<T, 3, 1> ray(T((u - k_.cx) / k_.fx), T((v - k_.cy) / k_.fy), T(1.0));
-      const Eigen::Matrix<T, 3, 1> x =
-          HostToTarget(qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray * depth_factor));
-      const T z = x.z() < T(1e-3) ? T(1e-3) : x.z();
-      const T pu = T(k_.fx) * x.x() / z + T(k_.cx);
-      const T pv = T(k_.fy) * x.y() / z + T(k_.cy);
-      T value;
-      target_->Evaluate(pv, pu, &value);
-      residual[i] = value - ratio * (T(host_[i]) - ab_h[1]) - ab_t[1];
-    }
-    return true;
-  }
-
- private:
-  const Interpolator* target_;
-  Intrinsics k_;
-  double u_, v_;
-  std::array<double, 8> host_;
-};
-
-// Interpolated depths below this (metres, before the depth scale) count as "no depth".
+// Interpolated depths below this (metres) count as "no depth".
 constexpr double kMinDepthM = 0.05;
 
-struct DepthConsistencyCost {
-  DepthConsistencyCost(const Interpolator* target_depth, const Intrinsics& k, double u, double v,
-                       double weight)
-      : depth_(target_depth), k_(k), u_(u), v_(v), w_(weight) {}
+template <typename T>
+Eigen::Matrix<T, 3, 1> HostToTarget(const T* ph, const T* pt, const Eigen::Matrix<T, 3, 1>& x) {
+  const Eigen::Quaternion<T> qh(ph[6], ph[3], ph[4], ph[5]), qt(pt[6], pt[3], pt[4], pt[5]);
+  const Eigen::Matrix<T, 3, 1> th(ph[0], ph[1], ph[2]), tt(pt[0], pt[1], pt[2]);
+  return qt.conjugate() * (qh * x + th - tt);
+}
 
+// Relative depth consistency of a point against the target's depth map (automatic
+// differentiation over the ambient pose blocks; wrapped by TangentCost).
+struct DepthConsistencyCost {
+  DepthConsistencyCost(const Interpolator* depth, const PinholeCamera& k, double u, double v,
+                       double weight)
+      : depth_(depth), k_(k), u_(u), v_(v), w_(weight) {}
   template <typename T>
-  bool operator()(const T* qh, const T* th, const T* qt, const T* tt, const T* rho,
-                  const T* scale_h, const T* scale_t, T* residual) const {
+  bool operator()(const T* ph, const T* pt, const T* rho, T* residual) const {
     const Eigen::Matrix<T, 3, 1> ray(T((u_ - k_.cx) / k_.fx), T((v_ - k_.cy) / k_.fy), T(1.0));
-    const Eigen::Matrix<T, 3, 1> x = HostToTarget(
-        qh, th, qt, tt, Eigen::Matrix<T, 3, 1>(ray * (ceres::exp(scale_h[0]) / rho[0])));
+    const Eigen::Matrix<T, 3, 1> x = HostToTarget(ph, pt, Eigen::Matrix<T, 3, 1>(ray / rho[0]));
     const T z = x.z() < T(1e-3) ? T(1e-3) : x.z();
-    const T pu = T(k_.fx) * x.x() / z + T(k_.cx);
-    const T pv = T(k_.fy) * x.y() / z + T(k_.cy);
     T d;
-    depth_->Evaluate(pv, pu, &d);
-    // Where the point moved next to a pixel without depth (0: sky, or none), the bicubic
-    // interpolation swings towards 0 or below and the relative difference has no meaning (its
-    // denominator can reach 0): no constraint there.
+    depth_->Evaluate(T(k_.fy) * x.y() / z + T(k_.cy), T(k_.fx) * x.x() / z + T(k_.cx), &d);
     if (d < T(kMinDepthM)) {
       residual[0] = T(0.0);
       return true;
     }
-    d *= ceres::exp(scale_t[0]);
     residual[0] = T(w_) * (z - d) / (z + d);
     return true;
   }
-
- private:
   const Interpolator* depth_;
-  Intrinsics k_;
+  PinholeCamera k_;
   double u_, v_, w_;
-};
-
-// w (x - x0) on one scalar: the inverse-depth prior and the depth-scale prior.
-struct ScalarPrior {
-  ScalarPrior(double x0, double weight) : x0_(x0), w_(weight) {}
-  template <typename T>
-  bool operator()(const T* x, T* residual) const {
-    residual[0] = T(w_) * (x[0] - T(x0_));
-    return true;
-  }
-
- private:
-  double x0_, w_;
 };
 
 // Prior towards the measured prev_from_this: r = [2 vec(q_e) / sigma_r, t_e / sigma_t] with
@@ -133,33 +72,40 @@ struct RelativePosePrior {
     q_meas_.normalize();
   }
   template <typename T>
-  bool operator()(const T* qp, const T* tp, const T* qc, const T* tc, T* residual) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> q_p(qp), q_c(qc);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t_p(tp), t_c(tc);
+  bool operator()(const T* pp, const T* pc, T* residual) const {
+    const Eigen::Quaternion<T> q_p(pp[6], pp[3], pp[4], pp[5]), q_c(pc[6], pc[3], pc[4], pc[5]);
+    const Eigen::Matrix<T, 3, 1> t_p(pp[0], pp[1], pp[2]), t_c(pc[0], pc[1], pc[2]);
     const Eigen::Quaternion<T> q_rel = q_p.conjugate() * q_c;
     const Eigen::Matrix<T, 3, 1> t_rel = q_p.conjugate() * (t_c - t_p);
     const Eigen::Quaternion<T> q_m = q_meas_.cast<T>();
     const Eigen::Quaternion<T> q_e = q_m.conjugate() * q_rel;
     const Eigen::Matrix<T, 3, 1> t_e = q_m.conjugate() * (t_rel - t_meas_.cast<T>());
     const T sign = q_e.w() < T(0) ? T(-1) : T(1);
-    residual[0] = sign * T(2.0 / sr_) * q_e.x();
-    residual[1] = sign * T(2.0 / sr_) * q_e.y();
-    residual[2] = sign * T(2.0 / sr_) * q_e.z();
-    residual[3] = t_e.x() / T(st_);
-    residual[4] = t_e.y() / T(st_);
-    residual[5] = t_e.z() / T(st_);
+    for (int i = 0; i < 3; ++i) residual[i] = sign * T(2.0 / sr_) * q_e.vec()[i];
+    for (int i = 0; i < 3; ++i) residual[3 + i] = t_e[i] / T(st_);
     return true;
   }
-
- private:
   Eigen::Quaterniond q_meas_;
   Eigen::Vector3d t_meas_;
   double sr_, st_;
 };
 
+// w (x - x0) on one scalar: the inverse-depth prior.
+class ScalarPrior final : public ceres::SizedCostFunction<1, 1> {
+ public:
+  ScalarPrior(double x0, double weight) : x0_(x0), w_(weight) {}
+  bool Evaluate(double const* const* p, double* r, double** j) const override {
+    r[0] = w_ * (p[0][0] - x0_);
+    if (j != nullptr && j[0] != nullptr) j[0][0] = w_;
+    return true;
+  }
+
+ private:
+  double x0_, w_;
+};
+
 // Huber on the photometric residuals in grey levels, divided by the variance sigma^2 of the
-// window's photometric noise (set once the residuals at the initial poses are known), so
-// that they weigh against the priors, which are in units of their own sigmas.
+// window's photometric noise, so that they weigh against the priors (in units of their sigmas).
 class NormalisedHuber final : public ceres::LossFunction {
  public:
   explicit NormalisedHuber(double delta) : huber_(delta) {}
@@ -174,18 +120,16 @@ class NormalisedHuber final : public ceres::LossFunction {
   double inv_var_ = 1.0;
 };
 
-struct FrameBlocks {
-  std::array<double, 4> q{};  // x, y, z, w (Eigen storage)
-  std::array<double, 3> t{};
-  std::array<double, 2> ab{};  // log a, b
-  double log_scale = 0;        // s of the depth map
+// One residual of the window, kept so that the marginalisation can evaluate it again.
+struct Term {
+  ceres::CostFunction* cost;       // owned by the problem
+  const ceres::LossFunction* loss;  // may be null
+  std::vector<double*> params;
 };
 
-struct Point {
-  size_t host;
-  double u, v;
-  double rho;
-  std::array<double, 8> values;
+struct FrameState {
+  PoseBlock pose{};
+  std::array<double, 2> ab{};  // log a, b
 };
 
 class CeresRefiner final : public WindowRefiner {
@@ -201,62 +145,63 @@ class CeresRefiner final : public WindowRefiner {
       summary.message = "fewer than two keyframes";
       return summary;
     }
-    for (const auto& f : frames) {
-      DEVO_CHECK(f.grey.type() == CV_32FC1, "grey must be CV_32F");
-      DEVO_CHECK(f.depth_m.type() == CV_32FC1 && f.depth_m.size() == f.grey.size(),
-                 "depth must be CV_32F of the image size");
+    const int levels = std::max(o_.pyramid_levels, 1);
+    for (auto& f : frames) {
+      if (f.data == nullptr) {
+        DEVO_CHECK(f.grey.type() == CV_32FC1, "grey must be CV_32F");
+        f.data = BuildKeyframeData(f.grey, f.depth_m, f.uncertainty_m, problem->camera, levels,
+                                   o_.points());
+      }
+      DEVO_CHECK(static_cast<int>(f.data->pyramid.size()) >= levels,
+                 "a keyframe's pyramid has fewer levels than the window solve uses");
     }
-    std::vector<FrameBlocks> blocks(n);
+    std::vector<FrameState> states(n);
     for (size_t i = 0; i < n; ++i) {
-      const Eigen::Quaterniond q(Eigen::Matrix3d(frames[i].world_from_cam.topLeftCorner<3, 3>()));
-      const Eigen::Quaterniond qn = q.normalized();
-      blocks[i].q = {qn.x(), qn.y(), qn.z(), qn.w()};
-      const Eigen::Vector3d t = frames[i].world_from_cam.topRightCorner<3, 1>();
-      blocks[i].t = {t.x(), t.y(), t.z()};
-      blocks[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
-      blocks[i].log_scale = frames[i].log_depth_scale;
+      states[i].pose = ToBlock(frames[i].world_from_cam);
+      states[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
     }
-    // Coarse to fine: each level halves the images (area) and the intrinsics.
-    const int coarsest = std::max(o_.pyramid_levels, 1) - 1;
-    // The coarsest level serves the rotation search and then the first solve.
-    RefineProblem scaled = coarsest > 0 ? Downscaled(*problem, coarsest) : RefineProblem();
-    if (o_.init_search_deg > 0) {
-      std::tie(summary.init_yaw_deg, summary.init_pitch_deg) =
-          SearchNewestRotation(coarsest > 0 ? scaled : *problem, coarsest, &blocks);
+    std::vector<std::vector<double>> rho(n);
+    for (size_t i = 0; i < n; ++i) {
+      for (const auto& p : frames[i].data->points) rho[i].push_back(p.rho);
     }
+    summary.prior_rows = static_cast<int>(problem->prior.J.rows());
     bool ok = true;
-    for (int level = coarsest; level >= 0 && ok; --level) {
-      const RefineProblem* current = problem;
-      if (level > 0) {
-        if (level < coarsest) scaled = Downscaled(*problem, level);
-        current = &scaled;
-      }
-      RefineSummary level_summary;
-      ok = SolveLevel(*current, &blocks, &level_summary);
-      if (summary.iterations == 0) summary.initial_cost = level_summary.initial_cost;
+    for (int level = levels - 1; level >= 0 && ok; --level) {
+      RefineSummary ls;
+      ok = SolveLevel(*problem, level, &states, &rho, &ls);
+      if (level == levels - 1) summary.initial_cost = ls.initial_cost;
       if (level == 0 || !ok) {
-        summary.initial_cost = level_summary.initial_cost;  // the finest level's, comparable
-        summary.final_cost = level_summary.final_cost;
-        summary.points = level_summary.points;
-        summary.photometric_residuals = level_summary.photometric_residuals;
-        summary.depth_residuals = level_summary.depth_residuals;
-        summary.message = level_summary.message;
+        summary.initial_cost = ls.initial_cost;  // the finest level's, comparable
+        summary.final_cost = ls.final_cost;
+        summary.points = ls.points;
+        summary.photometric_residuals = ls.photometric_residuals;
+        summary.depth_residuals = ls.depth_residuals;
+        summary.message = ls.message;
       }
-      summary.iterations += level_summary.iterations;
-      ok = ok && level_summary.usable;
+      summary.iterations += ls.iterations;
+      ok = ok && ls.usable;
     }
     summary.usable = ok;
     if (summary.usable) {
-      for (size_t i = 1; i < n; ++i) {
-        const Eigen::Quaterniond q(blocks[i].q[3], blocks[i].q[0], blocks[i].q[1], blocks[i].q[2]);
-        Pose p = Pose::Identity();
-        p.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix();
-        p.topRightCorner<3, 1>() = Eigen::Vector3d(blocks[i].t[0], blocks[i].t[1], blocks[i].t[2]);
-        frames[i].world_from_cam = p;
-        frames[i].a = std::exp(blocks[i].ab[0]);
-        frames[i].b = blocks[i].ab[1];
-        frames[i].log_depth_scale = blocks[i].log_scale;
+      for (size_t i = 0; i < n; ++i) {
+        frames[i].world_from_cam = FromBlock(states[i].pose.data());
+        frames[i].a = std::exp(states[i].ab[0]);
+        frames[i].b = states[i].ab[1];
+        auto& pts = frames[i].data->points;
+        for (size_t k = 0; k < pts.size(); ++k) pts[k].rho = rho[i][k];
       }
+    }
+    if (problem->marginalize_front && o_.marginalize) {
+      // At the solved values (or the given ones when the solve was not usable).
+      std::vector<FrameState> at(n);
+      for (size_t i = 0; i < n; ++i) {
+        at[i].pose = ToBlock(frames[i].world_from_cam);
+        at[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
+      }
+      problem->prior = Marginalize(*problem, &at);
+      summary.marginalized = true;
+    } else if (problem->marginalize_front) {
+      problem->prior = MarginalPrior();
     }
     summary.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -264,313 +209,353 @@ class CeresRefiner final : public WindowRefiner {
   }
 
  private:
-  // The problem at pyramid level `level` (> 0): images area-averaged, depth maps sampled,
-  // intrinsics scaled by 2^-level.
-  static RefineProblem Downscaled(const RefineProblem& problem, int level) {
-    RefineProblem scaled;
-    const double f = 1.0 / static_cast<double>(1 << level);
-    const int w = static_cast<int>(std::lround(problem.camera.width * f));
-    const int h = static_cast<int>(std::lround(problem.camera.height * f));
-    scaled.camera = problem.camera.Resized(w, h);
-    for (const auto& fr : problem.frames) {
-      RefineFrame c = fr;
-      cv::resize(fr.grey, c.grey, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-      cv::resize(fr.depth_m, c.depth_m, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
-      if (!fr.uncertainty_m.empty()) {
-        cv::resize(fr.uncertainty_m, c.uncertainty_m, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
-      }
-      scaled.frames.push_back(c);
+  // Host grey levels of point p's pattern at `level`.
+  static std::array<double, 8> HostValues(const KeyframeData& kf, const DirectPoint& p,
+                                          int level) {
+    std::array<double, 8> v{};
+    if (level == 0) {
+      for (size_t i = 0; i < 8; ++i) v[i] = p.values[i];
+      return v;
     }
-    return scaled;
+    const cv::Mat& igg = kf.pyramid[static_cast<size_t>(level)].igg;
+    const double u = AtLevel(p.u, level), w = AtLevel(p.v, level);
+    for (size_t i = 0; i < 8; ++i) {
+      float s[3] = {0, 0, 0};
+      SampleBilinear3(igg, std::clamp(u + kPattern[i][0], 0.0, igg.cols - 1.0),
+                      std::clamp(w + kPattern[i][1], 0.0, igg.rows - 1.0), s);
+      v[i] = s[0];
+    }
+    return v;
   }
 
-  // Tries rotations of the newest keyframe about its predecessor (yaw every degree up to
-  // init_search_deg either way, pitch -1, 0, +1 deg; the relative translation kept) and keeps
-  // the one whose points of the older keyframes, seen in the newest, cost least (mean Huber
-  // per residual at the level's resolution). A hypothesis must see at least half the points
-  // the current pose sees and beat it by 2 %, so that noise alone never moves the start.
-  // Returns the (yaw, pitch) offset taken in degrees ((0, 0): none).
-  std::pair<double, double> SearchNewestRotation(const RefineProblem& problem, int level,
-                                                 std::vector<FrameBlocks>* blocks) const {
-    const size_t last = problem.frames.size() - 1;
+  // Whether point p of host h, at the states given, is seen in target t (inside the image
+  // with a margin at `level`, in front, and not occluded by the target's depth).
+  bool Visible(const RefineProblem& problem, const std::vector<FrameState>& s, size_t h,
+               size_t t, double u0, double v0, double rho, int level) const {
     const PinholeCamera& cam = problem.camera;
-    const Intrinsics k{cam.fx, cam.fy, cam.cx, cam.cy};
-    cv::Mat grey = problem.frames[last].grey.isContinuous() ? problem.frames[last].grey
-                                                            : problem.frames[last].grey.clone();
-    const Grid grid(grey.ptr<float>(), 0, grey.rows, 0, grey.cols);
-    const Interpolator image(grid);
-    // As many points as at full resolution: the cell shrinks with the level.
-    const std::vector<Point> all = SelectPoints(problem, std::max(o_.cell_px >> level, 4));
-    std::vector<Point> points;
-    for (const auto& p : all) {
-      if (p.host != last) points.push_back(p);
+    const Eigen::Vector3d ray((u0 - cam.cx) / cam.fx, (v0 - cam.cy) / cam.fy, 1.0);
+    const Eigen::Vector3d x =
+        HostToTarget(s[h].pose.data(), s[t].pose.data(), Eigen::Vector3d(ray / rho));
+    if (x.z() < 0.1) return false;
+    const double pu = cam.fx * x.x() / x.z() + cam.cx, pv = cam.fy * x.y() / x.z() + cam.cy;
+    const double margin = 4.0 * (1 << level);
+    if (pu < margin || pv < margin || pu > cam.width - 1 - margin ||
+        pv > cam.height - 1 - margin) {
+      return false;
     }
-    const ceres::HuberLoss huber(o_.huber);
-    const FrameBlocks& prev = (*blocks)[last - 1];
-    const Eigen::Quaterniond q_prev(prev.q[3], prev.q[0], prev.q[1], prev.q[2]);
-    const FrameBlocks start = (*blocks)[last];
-    const Eigen::Quaterniond q_start(start.q[3], start.q[0], start.q[1], start.q[2]);
-    const Eigen::Quaterniond q_rel = q_prev.conjugate() * q_start;  // prev_from_newest
-    const int cols = grey.cols, rows = grey.rows;
-    // Mean robust cost and the number of points seen, for the newest keyframe at `b`.
-    const auto cost = [&](const FrameBlocks& b) {
-      double sum = 0;
-      int seen = 0;
-      for (const auto& p : points) {
-        const FrameBlocks& h = (*blocks)[p.host];
-        const Eigen::Vector3d ray((p.u - k.cx) / k.fx, (p.v - k.cy) / k.fy, 1.0);
-        const Eigen::Vector3d x =
-            HostToTarget(h.q.data(), h.t.data(), b.q.data(), b.t.data(),
-                         Eigen::Vector3d(ray * (std::exp(h.log_scale) / p.rho)));
-        if (x.z() < 0.1) continue;
-        const double pu = k.fx * x.x() / x.z() + k.cx, pv = k.fy * x.y() / x.z() + k.cy;
-        if (pu < 2 || pv < 2 || pu > cols - 3 || pv > rows - 3) continue;
-        std::array<double, 8> r{};
-        PhotometricCost(&image, k, p.u, p.v, p.values)(h.q.data(), h.t.data(), b.q.data(),
-                                                       b.t.data(), h.ab.data(), b.ab.data(), &p.rho,
-                                                       &h.log_scale, r.data());
-        for (double v : r) {
-          double rho[3];
-          huber.Evaluate(v * v, rho);
-          sum += rho[0];
-        }
-        ++seen;
-      }
-      return std::make_pair(seen > 0 ? sum / (8.0 * seen) : HUGE_VAL, seen);
-    };
-    const auto [start_cost, start_seen] = cost(start);
-    double best_cost = start_cost, best_yaw = 0, best_pitch = 0;
-    FrameBlocks best = start;
-    const double step = M_PI / 180.0;
-    const int steps = static_cast<int>(std::floor(o_.init_search_deg));
-    for (int yaw = -steps; yaw <= steps; ++yaw) {
-      for (int pitch = -1; pitch <= 1; ++pitch) {
-        if (yaw == 0 && pitch == 0) continue;
-        // The offset acts in the previous keyframe's camera axes (y down: yaw; x: pitch).
-        const Eigen::Quaterniond offset = Eigen::AngleAxisd(yaw * step, Eigen::Vector3d::UnitY()) *
-                                          Eigen::AngleAxisd(pitch * step, Eigen::Vector3d::UnitX());
-        const Eigen::Quaterniond q = (q_prev * offset * q_rel).normalized();
-        FrameBlocks b = start;
-        b.q = {q.x(), q.y(), q.z(), q.w()};
-        const auto [c, seen] = cost(b);
-        if (2 * seen >= start_seen && c < best_cost) {
-          best_cost = c;
-          best_yaw = yaw;
-          best_pitch = pitch;
-          best = b;
-        }
-      }
+    const cv::Mat& depth = problem.frames[t].data->depth_m;
+    const double d = depth.at<float>(static_cast<int>(std::lround(pv)),
+                                     static_cast<int>(std::lround(pu)));
+    if (o_.occlusion_threshold > 0 &&
+        (d <= 0 || std::abs(x.z() - d) / (x.z() + d) > o_.occlusion_threshold)) {
+      return false;
     }
-    if (best_cost < 0.98 * start_cost) {
-      (*blocks)[last] = best;
-      return {best_yaw, best_pitch};
-    }
-    return {0.0, 0.0};
+    return true;
   }
 
-  // One Gauss-Newton/LM solve at one pyramid level; updates `blocks` when usable.
-  bool SolveLevel(const RefineProblem& problem, std::vector<FrameBlocks>* blocks_io,
-                  RefineSummary* summary_out) const {
+  // The residuals of one point of host h (photometric and depth to every other keyframe in
+  // `targets`, its inverse-depth prior), added to `pb` and appended to `terms`.
+  void AddPoint(const RefineProblem& problem, size_t h, size_t k, int level,
+                std::vector<FrameState>* s, std::vector<std::vector<double>>* rho,
+                const std::vector<std::unique_ptr<Interpolator>>& depths,
+                const ceres::LossFunction* huber, ceres::Problem* pb, std::vector<Term>* terms,
+                RefineSummary* summary) const {
+    const KeyframeData& kf = *problem.frames[h].data;
+    const DirectPoint& p = kf.points[k];
+    double* r = &(*rho)[h][k];
+    const PinholeCamera& cam = kf.pyramid[static_cast<size_t>(level)].camera;
+    const double u = AtLevel(p.u, level), v = AtLevel(p.v, level);
+    const std::array<double, 8> host = HostValues(kf, p, level);
+    bool any = false;
+    for (size_t t = 0; t < problem.frames.size(); ++t) {
+      if (t == h || !Visible(problem, *s, h, t, p.u, p.v, *r, level)) continue;
+      auto* cost = new PhotometricCost(
+          &problem.frames[t].data->pyramid[static_cast<size_t>(level)].igg, cam, u, v, host);
+      std::vector<double*> params{(*s)[h].pose.data(), (*s)[t].pose.data(), (*s)[h].ab.data(),
+                                  (*s)[t].ab.data(), r};
+      pb->AddResidualBlock(cost, const_cast<ceres::LossFunction*>(huber), params);
+      terms->push_back({cost, huber, params});
+      ++summary->photometric_residuals;
+      any = true;
+      if (o_.depth_weight > 0) {
+        auto* depth = new TangentCost(
+            new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 7, 7, 1>(
+                new DepthConsistencyCost(depths[t].get(), problem.camera, p.u, p.v,
+                                         o_.depth_weight)),
+            {true, true, false});
+        std::vector<double*> dp{(*s)[h].pose.data(), (*s)[t].pose.data(), r};
+        pb->AddResidualBlock(depth, nullptr, dp);
+        terms->push_back({depth, nullptr, dp});
+        ++summary->depth_residuals;
+      }
+    }
+    if (!any) return;
+    ++summary->points;
+    if (o_.optimize_depth) {
+      auto* prior = new ScalarPrior(p.rho_prior, o_.depth_prior_weight / p.sigma_rho);
+      pb->AddResidualBlock(prior, nullptr, r);
+      terms->push_back({prior, nullptr, {r}});
+    } else {
+      pb->SetParameterBlockConstant(r);
+    }
+  }
+
+  bool SolveLevel(const RefineProblem& problem, int level, std::vector<FrameState>* states_io,
+                  std::vector<std::vector<double>>* rho_io, RefineSummary* summary_out) const {
     RefineSummary& summary = *summary_out;
     const auto& frames = problem.frames;
     const size_t n = frames.size();
-    std::vector<FrameBlocks> blocks = *blocks_io;
-    const PinholeCamera& cam = problem.camera;
-    const Intrinsics k{cam.fx, cam.fy, cam.cx, cam.cy};
-    std::vector<cv::Mat> grey(n), depth(n);
-    std::vector<Grid> image_grids, depth_grids;
-    image_grids.reserve(n);
+    std::vector<FrameState> s = *states_io;
+    std::vector<std::vector<double>> rho = *rho_io;
+    std::vector<Grid> depth_grids;
     depth_grids.reserve(n);
-    for (size_t i = 0; i < n; ++i) {
-      grey[i] = frames[i].grey.isContinuous() ? frames[i].grey : frames[i].grey.clone();
-      depth[i] = frames[i].depth_m.isContinuous() ? frames[i].depth_m : frames[i].depth_m.clone();
-      image_grids.emplace_back(grey[i].ptr<float>(), 0, grey[i].rows, 0, grey[i].cols);
-      depth_grids.emplace_back(depth[i].ptr<float>(), 0, depth[i].rows, 0, depth[i].cols);
-    }
-    std::vector<std::unique_ptr<Interpolator>> images, depths;
-    for (size_t i = 0; i < n; ++i) {
-      images.push_back(std::make_unique<Interpolator>(image_grids[i]));
-      depths.push_back(std::make_unique<Interpolator>(depth_grids[i]));
-    }
-    std::vector<Point> points = SelectPoints(problem, o_.cell_px);
-    summary.points = static_cast<int>(points.size());
-    ceres::Problem::Options problem_options;
-    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    // Outlives the problem, which does not own it: a window may have no photometric residual.
-    NormalisedHuber huber_loss(o_.huber);
-    NormalisedHuber* huber = &huber_loss;
-    std::vector<double> abs_residuals;  // at the initial poses, for the noise estimate
-    ceres::Problem pb(problem_options);
-    ceres::EigenQuaternionManifold quaternion_manifold;
-    for (auto& b : blocks) {
-      pb.AddParameterBlock(b.q.data(), 4, &quaternion_manifold);
-      pb.AddParameterBlock(b.t.data(), 3);
-      pb.AddParameterBlock(b.ab.data(), 2);
-      pb.AddParameterBlock(&b.log_scale, 1);
-    }
-    const int rows = frames[0].grey.rows, cols = frames[0].grey.cols;
-    for (auto& p : points) {
-      pb.AddParameterBlock(&p.rho, 1);
-      const FrameBlocks& h = blocks[p.host];
-      for (size_t t = 0; t < n; ++t) {
-        if (t == p.host) continue;
-        // Visibility and occlusion at the initial poses.
-        const Eigen::Vector3d ray((p.u - k.cx) / k.fx, (p.v - k.cy) / k.fy, 1.0);
-        const Eigen::Vector3d x =
-            HostToTarget(h.q.data(), h.t.data(), blocks[t].q.data(), blocks[t].t.data(),
-                         Eigen::Vector3d(ray * (std::exp(h.log_scale) / p.rho)));
-        if (x.z() < 0.1) continue;
-        const double pu = k.fx * x.x() / x.z() + k.cx, pv = k.fy * x.y() / x.z() + k.cy;
-        if (pu < 4 || pv < 4 || pu > cols - 5 || pv > rows - 5) continue;
-        const double d = std::exp(blocks[t].log_scale) *
-                         frames[t].depth_m.at<float>(static_cast<int>(std::lround(pv)),
-                                                     static_cast<int>(std::lround(pu)));
-        if (d <= 0 || std::abs(x.z() - d) / (x.z() + d) > o_.occlusion_threshold) continue;
-        auto* functor = new PhotometricCost(images[t].get(), k, p.u, p.v, p.values);
-        if (o_.photometric_sigma <= 0) {
-          std::array<double, 8> r{};
-          (*functor)(h.q.data(), h.t.data(), blocks[t].q.data(), blocks[t].t.data(), h.ab.data(),
-                     blocks[t].ab.data(), &p.rho, &h.log_scale, r.data());
-          for (double v : r) abs_residuals.push_back(std::abs(v));
-        }
-        auto* photo =
-            new ceres::AutoDiffCostFunction<PhotometricCost, 8, 4, 3, 4, 3, 2, 2, 1, 1>(functor);
-        pb.AddResidualBlock(photo, huber, blocks[p.host].q.data(), blocks[p.host].t.data(),
-                            blocks[t].q.data(), blocks[t].t.data(), blocks[p.host].ab.data(),
-                            blocks[t].ab.data(), &p.rho, &blocks[p.host].log_scale);
-        ++summary.photometric_residuals;
-        if (o_.depth_weight > 0) {
-          auto* depth =
-              new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 4, 3, 4, 3, 1, 1, 1>(
-                  new DepthConsistencyCost(depths[t].get(), k, p.u, p.v, o_.depth_weight));
-          pb.AddResidualBlock(depth, nullptr, blocks[p.host].q.data(), blocks[p.host].t.data(),
-                              blocks[t].q.data(), blocks[t].t.data(), &p.rho,
-                              &blocks[p.host].log_scale, &blocks[t].log_scale);
-          ++summary.depth_residuals;
-        }
-      }
-      if (!pb.HasParameterBlock(&p.rho)) continue;
-      if (o_.optimize_depth) {
-        const auto& unc = frames[p.host].uncertainty_m;
-        const double z = 1.0 / p.rho;
-        double sigma_z = 0.05 * z;
-        if (!unc.empty()) {
-          sigma_z = std::max(
-              static_cast<double>(unc.at<float>(static_cast<int>(p.v), static_cast<int>(p.u))),
-              0.01 * z);
-        }
-        const double sigma_rho = sigma_z / (z * z);
-        pb.AddResidualBlock(new ceres::AutoDiffCostFunction<ScalarPrior, 1, 1>(
-                                new ScalarPrior(p.rho, o_.depth_prior_weight / sigma_rho)),
-                            nullptr, &p.rho);
-      } else {
-        pb.SetParameterBlockConstant(&p.rho);
+    std::vector<std::unique_ptr<Interpolator>> depths;
+    if (o_.depth_weight > 0) {
+      for (const auto& f : frames) {
+        const cv::Mat& d = f.data->depth_m;
+        depth_grids.emplace_back(d.ptr<float>(), 0, d.rows, 0, d.cols);
+        depths.push_back(std::make_unique<Interpolator>(depth_grids.back()));
       }
     }
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    NormalisedHuber huber(o_.huber);  // outlives the problem
+    PoseManifold manifold;
+    ceres::Problem pb(po);
+    for (auto& f : s) {
+      pb.AddParameterBlock(f.pose.data(), kPoseSize, &manifold);
+      pb.AddParameterBlock(f.ab.data(), 2);
+    }
+    std::vector<Term> terms;
+    for (size_t h = 0; h < n; ++h) {
+      for (size_t k = 0; k < rho[h].size(); ++k) {
+        AddPoint(problem, h, k, level, &s, &rho, depths, &huber, &pb, &terms, &summary);
+      }
+    }
+    int priors = 0;
     for (size_t i = 1; i < n; ++i) {
       if (!frames[i].has_prior) continue;
-      pb.AddResidualBlock(
-          new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 4, 3, 4, 3>(
-              new RelativePosePrior(frames[i].prior_prev_from_this,
-                                    o_.prior_rotation_deg * M_PI / 180.0, o_.prior_translation_m)),
-          nullptr, blocks[i - 1].q.data(), blocks[i - 1].t.data(), blocks[i].q.data(),
-          blocks[i].t.data());
+      pb.AddResidualBlock(RelativePrior(frames[i].prior_prev_from_this), nullptr,
+                          s[i - 1].pose.data(), s[i].pose.data());
+      ++priors;
     }
-    // Depth scales: free with a prior, or constant.
-    for (size_t i = 1; i < n; ++i) {
-      if (o_.depth_scale != "off") {
-        const double centre = o_.depth_scale == "chained" ? frames[i].log_depth_scale : 0.0;
-        pb.AddResidualBlock(new ceres::AutoDiffCostFunction<ScalarPrior, 1, 1>(
-                                new ScalarPrior(centre, 1.0 / o_.depth_scale_prior)),
-                            nullptr, &blocks[i].log_scale);
-      } else {
-        pb.SetParameterBlockConstant(&blocks[i].log_scale);
-      }
+    if (!problem.prior.empty()) {
+      pb.AddResidualBlock(new MarginalPriorCost(problem.prior), nullptr,
+                          PriorBlocks(problem, &s));
+      ++priors;
+    } else {
+      // The gauge: the oldest keyframe's pose and exposure stay as they are.
+      pb.SetParameterBlockConstant(s[0].pose.data());
+      pb.SetParameterBlockConstant(s[0].ab.data());
     }
-    // The gauge: the oldest keyframe's pose, exposure and depth scale stay as they are.
-    pb.SetParameterBlockConstant(blocks[0].q.data());
-    pb.SetParameterBlockConstant(blocks[0].t.data());
-    pb.SetParameterBlockConstant(blocks[0].ab.data());
-    pb.SetParameterBlockConstant(&blocks[0].log_scale);
     // Photometric noise: given, or robust (1.4826 MAD about 0) from the initial residuals.
     double sigma = o_.photometric_sigma;
-    if (sigma <= 0 && !abs_residuals.empty()) {
-      auto mid = abs_residuals.begin() + static_cast<std::ptrdiff_t>(abs_residuals.size() / 2);
-      std::nth_element(abs_residuals.begin(), mid, abs_residuals.end());
-      sigma = std::max(1.4826 * *mid, 0.5);
+    if (sigma <= 0) {
+      std::vector<double> abs_r;
+      for (const auto& t : terms) {
+        if (t.loss != &huber) continue;
+        double r[8];
+        t.cost->Evaluate(t.params.data(), r, nullptr);
+        for (double v : r) abs_r.push_back(std::abs(v));
+      }
+      if (!abs_r.empty()) {
+        auto mid = abs_r.begin() + static_cast<std::ptrdiff_t>(abs_r.size() / 2);
+        std::nth_element(abs_r.begin(), mid, abs_r.end());
+        sigma = std::max(1.4826 * *mid, 0.5);
+      } else {
+        sigma = 1;
+      }
     }
-    if (sigma > 0) huber->set_sigma(sigma);
-    int priors = 0;
-    for (size_t i = 1; i < n; ++i) priors += frames[i].has_prior ? 1 : 0;
+    huber.set_sigma(sigma);
     if (summary.photometric_residuals == 0 && priors == 0) {
       summary.message = "no point of the window is seen by another keyframe";
       return false;
     }
-
     ceres::Solver::Options options;
     options.max_num_iterations = o_.max_iterations;
     options.num_threads = o_.threads;
-    // Poses alone: a few dozen columns against thousands of rows, so the normal equations
-    // (J^T J, then a small Cholesky) cost a fraction of a Householder QR of J (measured: the QR
-    // was a fifth of the whole run's time).
-    options.linear_solver_type =
-        o_.optimize_depth ? ceres::DENSE_SCHUR : ceres::DENSE_NORMAL_CHOLESKY;
     options.minimizer_progress_to_stdout = false;
     options.logging_type = ceres::SILENT;
-    ceres::Solver::Summary s;
-    ceres::Solve(options, &pb, &s);
-    summary.initial_cost = s.initial_cost;
-    summary.final_cost = s.final_cost;
-    summary.iterations = static_cast<int>(s.iterations.size());
+    if (o_.optimize_depth && summary.points > 0) {
+      // Inverse depths first: the Schur complement eliminates them (one scalar per point).
+      auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+      for (auto& r : rho) {
+        for (auto& v : r) {
+          if (pb.HasParameterBlock(&v)) ordering->AddElementToGroup(&v, 0);
+        }
+      }
+      for (auto& f : s) {
+        ordering->AddElementToGroup(f.pose.data(), 1);
+        ordering->AddElementToGroup(f.ab.data(), 1);
+      }
+      options.linear_solver_type = ceres::DENSE_SCHUR;
+      options.linear_solver_ordering = ordering;
+    } else {
+      options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    }
+    ceres::Solver::Summary cs;
+    ceres::Solve(options, &pb, &cs);
+    summary.initial_cost = cs.initial_cost;
+    summary.final_cost = cs.final_cost;
+    summary.iterations = static_cast<int>(cs.iterations.size());
     summary.usable =
-        s.IsSolutionUsable() && std::isfinite(s.final_cost) && s.final_cost <= s.initial_cost;
-    summary.message = s.BriefReport();
-    if (summary.usable) *blocks_io = blocks;
+        cs.IsSolutionUsable() && std::isfinite(cs.final_cost) && cs.final_cost <= cs.initial_cost;
+    summary.message = cs.BriefReport();
+    sigma_ = sigma;
+    if (summary.usable) {
+      *states_io = s;
+      *rho_io = rho;
+    }
     return true;
   }
 
-  std::vector<Point> SelectPoints(const RefineProblem& problem, int cell_px) const {
-    std::vector<Point> points;
-    for (size_t h = 0; h < problem.frames.size(); ++h) {
-      const RefineFrame& f = problem.frames[h];
-      cv::Mat gx, gy, mag;
-      cv::Sobel(f.grey, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
-      cv::Sobel(f.grey, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
-      cv::magnitude(gx, gy, mag);
-      const int cell = std::max(cell_px, 4);
-      for (int y0 = 4; y0 + 4 < f.grey.rows; y0 += cell) {
-        for (int x0 = 4; x0 + 4 < f.grey.cols; x0 += cell) {
-          float best = static_cast<float>(o_.gradient_threshold);
-          int bx = -1, by = -1;
-          for (int y = y0; y < std::min(y0 + cell, f.grey.rows - 4); ++y) {
-            for (int x = x0; x < std::min(x0 + cell, f.grey.cols - 4); ++x) {
-              const float d = f.depth_m.at<float>(y, x);
-              if (d <= 0 || d > o_.max_depth_m || !std::isfinite(d)) continue;
-              if (mag.at<float>(y, x) > best) {
-                best = mag.at<float>(y, x);
-                bx = x;
-                by = y;
-              }
-            }
-          }
-          if (bx < 0) continue;
-          Point p;
-          p.host = h;
-          p.u = bx;
-          p.v = by;
-          p.rho = 1.0 / f.depth_m.at<float>(by, bx);
-          for (size_t i = 0; i < kPattern.size(); ++i) {
-            p.values[i] = f.grey.at<float>(by + kPattern[i][1], bx + kPattern[i][0]);
-          }
-          points.push_back(p);
-        }
+  ceres::CostFunction* RelativePrior(const Pose& prev_from_this) const {
+    return new TangentCost(new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 7, 7>(
+                               new RelativePosePrior(prev_from_this,
+                                                     o_.prior_rotation_deg * M_PI / 180.0,
+                                                     o_.prior_translation_m)),
+                           {true, true});
+  }
+
+  // The parameter blocks of the marginalisation prior, in its frames' order.
+  static std::vector<double*> PriorBlocks(const RefineProblem& problem,
+                                          std::vector<FrameState>* s) {
+    std::vector<double*> blocks;
+    for (size_t id : problem.prior.frames) {
+      size_t i = 0;
+      while (i < problem.frames.size() && problem.frames[i].id != id) ++i;
+      DEVO_CHECK(i < problem.frames.size(), "the marginalisation prior names a keyframe that is "
+                                            "not in the window");
+      blocks.push_back((*s)[i].pose.data());
+      blocks.push_back((*s)[i].ab.data());
+    }
+    return blocks;
+  }
+
+  // The prior that frames[0] and its points leave on frames[1..] (at the states `s`): the
+  // residuals of its points (photometric, depth, inverse-depth priors), the relative-pose
+  // prior into frames[1] and the previous prior, linearised, with frames[0]'s states and its
+  // points' inverse depths eliminated by the Schur complement (frames[0] is conditioned on,
+  // not eliminated, where it is the gauge: no prior yet). Residuals of other keyframes' points
+  // seen in frames[0] are dropped, as DSO does, to keep the prior off their inverse depths.
+  MarginalPrior Marginalize(const RefineProblem& problem, std::vector<FrameState>* s) const {
+    const auto& frames = problem.frames;
+    const size_t n = frames.size();
+    const bool front_free = !problem.prior.empty();
+    std::vector<std::vector<double>> rho(n);
+    for (const auto& p : frames[0].data->points) rho[0].push_back(p.rho);
+    // Variable layout: [front (8) if free][front points' rho if free][frames 1..n-1 (8 each)].
+    const int front_dim = front_free ? kFrameStateDim : 0;
+    const int np = o_.optimize_depth ? static_cast<int>(rho[0].size()) : 0;
+    const int m = front_dim + np;
+    const int dim = m + kFrameStateDim * static_cast<int>(n - 1);
+    std::map<const double*, std::pair<int, int>> column;  // block -> (offset, tangent size)
+    if (front_free) {
+      column[(*s)[0].pose.data()] = {0, 6};
+      column[(*s)[0].ab.data()] = {6, 2};
+    }
+    for (int k = 0; k < np; ++k) column[&rho[0][static_cast<size_t>(k)]] = {front_dim + k, 1};
+    for (size_t i = 1; i < n; ++i) {
+      const int c = m + kFrameStateDim * static_cast<int>(i - 1);
+      column[(*s)[i].pose.data()] = {c, 6};
+      column[(*s)[i].ab.data()] = {c + 6, 2};
+    }
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    NormalisedHuber huber(o_.huber);
+    huber.set_sigma(sigma_);
+    PoseManifold manifold;
+    ceres::Problem pb(po);  // owns the cost functions of the terms
+    for (auto& f : *s) {
+      pb.AddParameterBlock(f.pose.data(), kPoseSize, &manifold);
+      pb.AddParameterBlock(f.ab.data(), 2);
+    }
+    std::vector<Term> terms;
+    std::vector<std::unique_ptr<Interpolator>> depths;
+    std::vector<Grid> grids;
+    grids.reserve(n);
+    if (o_.depth_weight > 0) {
+      for (const auto& f : frames) {
+        const cv::Mat& d = f.data->depth_m;
+        grids.emplace_back(d.ptr<float>(), 0, d.rows, 0, d.cols);
+        depths.push_back(std::make_unique<Interpolator>(grids.back()));
       }
     }
-    return points;
+    RefineSummary unused;
+    for (size_t k = 0; k < rho[0].size(); ++k) {
+      AddPoint(problem, 0, k, 0, s, &rho, depths, &huber, &pb, &terms, &unused);
+    }
+    if (frames[1].has_prior) {
+      std::vector<double*> params{(*s)[0].pose.data(), (*s)[1].pose.data()};
+      ceres::CostFunction* c = RelativePrior(frames[1].prior_prev_from_this);
+      pb.AddResidualBlock(c, nullptr, params);
+      terms.push_back({c, nullptr, params});
+    }
+    if (!problem.prior.empty()) {
+      std::vector<double*> params = PriorBlocks(problem, s);
+      ceres::CostFunction* c = new MarginalPriorCost(problem.prior);
+      pb.AddResidualBlock(c, nullptr, params);
+      terms.push_back({c, nullptr, params});
+    }
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
+    for (const auto& t : terms) Accumulate(t, column, &H, &g);
+    MarginalPrior out;
+    for (size_t i = 1; i < n; ++i) {
+      out.frames.push_back(frames[i].id);
+      std::array<double, 9> x0{};
+      std::copy((*s)[i].pose.begin(), (*s)[i].pose.end(), x0.begin());
+      x0[7] = (*s)[i].ab[0];
+      x0[8] = (*s)[i].ab[1];
+      out.x0.push_back(x0);
+    }
+    MarginalizeLinear(H, g, m, &out.J, &out.r0);
+    return out;
+  }
+
+  // Adds a term's J^T J and J^T r (robustified: residual and Jacobian scaled by sqrt(rho'),
+  // the iteratively-reweighted form) at the columns of its blocks; constant blocks (absent
+  // from `column`) are conditioned on.
+  static void Accumulate(const Term& t, const std::map<const double*, std::pair<int, int>>& column,
+                         Eigen::MatrixXd* H, Eigen::VectorXd* g) {
+    const int rows = t.cost->num_residuals();
+    const auto& sizes = t.cost->parameter_block_sizes();
+    std::vector<std::vector<double>> jac(sizes.size());
+    std::vector<double*> jp(sizes.size());
+    for (size_t b = 0; b < sizes.size(); ++b) {
+      jac[b].assign(static_cast<size_t>(rows * sizes[b]), 0.0);
+      jp[b] = jac[b].data();
+    }
+    Eigen::VectorXd r(rows);
+    if (!t.cost->Evaluate(t.params.data(), r.data(), jp.data())) return;
+    double w = 1.0;
+    if (t.loss != nullptr) {
+      double rho[3];
+      t.loss->Evaluate(r.squaredNorm(), rho);
+      w = std::sqrt(std::max(rho[1], 0.0));
+    }
+    r *= w;
+    std::vector<std::pair<int, Eigen::MatrixXd>> blocks;  // (column, rows x tangent)
+    for (size_t b = 0; b < sizes.size(); ++b) {
+      const auto it = column.find(t.params[b]);
+      if (it == column.end()) continue;
+      const int tangent = it->second.second;
+      const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
+          j(jac[b].data(), rows, sizes[b]);
+      blocks.emplace_back(it->second.first, w * j.leftCols(tangent));
+    }
+    for (const auto& [ca, ja] : blocks) {
+      g->segment(ca, ja.cols()) += ja.transpose() * r;
+      for (const auto& [cb, jb] : blocks) {
+        H->block(ca, cb, ja.cols(), jb.cols()) += ja.transpose() * jb;
+      }
+    }
   }
 
   RefineOptions o_;
+  mutable double sigma_ = 1;  // the last solve's photometric sigma (for the marginalisation)
 };
 
 }  // namespace

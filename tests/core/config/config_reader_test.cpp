@@ -83,17 +83,20 @@ TEST(ConfigWriter, RoundTripsTrainAndRunConfigs) {
   const RunConfig back2 = ReadRunConfig(r2);
   EXPECT_EQ(back2.window, 7);
   EXPECT_EQ(back2.refine_options.huber, 5.5);
-  EXPECT_EQ(back2.refine_options.depth_scale, "off");  // a YAML 1.1 boolean word, kept as text
-  for (const char* mode : {"window", "chained"}) {
+  for (const bool marginalize : {false, true}) {
     RunConfig m;
-    m.refine_options.depth_scale = mode;
-    m.refine_options.photometric_sigma = 0;
+    m.refine_options.marginalize = marginalize;
+    m.refine_options.photometric_sigma = 1.5;
+    m.tracking.search_deg = 2;
+    m.keyframe.flow_t = 0.03;
     ConfigWriter w3;
     WriteRunConfig(m, &w3);
     ConfigReader r3 = ConfigReader::FromText(w3.Yaml(), "run.yaml");
     const RunConfig back3 = ReadRunConfig(r3);
-    EXPECT_EQ(back3.refine_options.depth_scale, mode);
-    EXPECT_EQ(back3.refine_options.photometric_sigma, 0.0);
+    EXPECT_EQ(back3.refine_options.marginalize, marginalize);
+    EXPECT_EQ(back3.refine_options.photometric_sigma, 1.5);
+    EXPECT_EQ(back3.tracking.search_deg, 2.0);
+    EXPECT_EQ(back3.keyframe.flow_t, 0.03);
   }
 }
 
@@ -102,8 +105,8 @@ TEST(RunConfig, RangeChecksNameTheKey) {
   EXPECT_INPUT_ERROR(ReadRunConfig(r), ConfigError, 1, "'window'");
   ConfigReader r2 = ConfigReader::FromText("refine:\n  huber: -1\n", "run.yaml");
   EXPECT_INPUT_ERROR(ReadRunConfig(r2), ConfigError, 2, "refine.huber");
-  ConfigReader r3 = ConfigReader::FromText("refine:\n  depth_scale: sometimes\n", "run.yaml");
-  EXPECT_INPUT_ERROR(ReadRunConfig(r3), ConfigError, 2, "refine.depth_scale");
+  ConfigReader r3 = ConfigReader::FromText("tracking:\n  search_deg: 30\n", "run.yaml");
+  EXPECT_INPUT_ERROR(ReadRunConfig(r3), ConfigError, 2, "tracking.search_deg");
   ConfigReader r4 = ConfigReader::FromText("refine:\n  photometric_sigma: -2\n", "run.yaml");
   EXPECT_INPUT_ERROR(ReadRunConfig(r4), ConfigError, 2, "refine.photometric_sigma");
   ConfigReader r5 = ConfigReader::FromText("work_width: 320\nthreads: -1\n", "run.yaml");

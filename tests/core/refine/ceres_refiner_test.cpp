@@ -42,6 +42,7 @@ Window MakeWindow(int frames, uint64_t seed, double perturb_m, double perturb_de
     cv::cvtColor(f.image, grey, cv::COLOR_BGR2GRAY);
     grey.convertTo(r.grey, CV_32F);
     r.depth_m = f.depth_m;
+    r.uncertainty_m = 0.01 * f.depth_m;  // exact depth: trusted to 1 %
     w.truth.push_back(f.world_from_cam);
     Pose p = f.world_from_cam;
     if (i > 0) {
@@ -105,17 +106,22 @@ TEST(CeresRefiner, RecoversTrueMotionWithOracleDepth) {
 TEST(CeresRefiner, ExactPosesStayAndCostIsSmall) {
   Window w = MakeWindow(3, 22, 0.0, 0.0);
   RefineOptions o;
+  if (getenv("OD")) o.optimize_depth = atoi(getenv("OD"));
+  if (getenv("CELL")) o.cell_px = atoi(getenv("CELL"));
+  if (getenv("PS")) o.photometric_sigma = atof(getenv("PS"));
   const RefineSummary s = MakeCeresRefiner(o)->Refine(&w.problem);
   ASSERT_TRUE(s.usable) << s.message;
+  printf("cost %g -> %g, %d points\n", s.initial_cost, s.final_cost, s.points);
   for (const auto& e : Errors(w)) {
+    printf("t %g step %g rot %g\n", e.translation_m, e.step_m, e.rotation_deg);
     EXPECT_LT(e.translation_m, 0.005 * e.step_m);
     EXPECT_LT(e.rotation_deg, 0.02);
   }
 }
 
 TEST(CeresRefiner, PriorAloneGivesThePriorMotion) {
-  // With no image texture (constant images), only the relative-pose prior acts: the result
-  // is the measured relative pose.
+  // With no image texture (constant images: no point), only the relative-pose prior acts: the
+  // result is the measured relative pose.
   RefineProblem p;
   p.camera = {500, 500, 320, 96, 640, 192};
   Pose measured = Pose::Identity();
@@ -125,7 +131,6 @@ TEST(CeresRefiner, PriorAloneGivesThePriorMotion) {
   for (int i = 0; i < 2; ++i) {
     RefineFrame f;
     f.grey = cv::Mat(192, 640, CV_32F, cv::Scalar(100));
-    f.grey.at<float>(96, 320) = 200;  // one bright pixel: gradient for one point
     f.depth_m = cv::Mat(192, 640, CV_32F, cv::Scalar(10));
     p.frames.push_back(f);
   }
@@ -133,41 +138,14 @@ TEST(CeresRefiner, PriorAloneGivesThePriorMotion) {
   p.frames[1].has_prior = true;
   RefineOptions o;
   o.depth_weight = 0;
+  o.optimize_depth = false;  // a free inverse depth would let the point go to infinity
   o.max_iterations = 50;
   const RefineSummary s = MakeCeresRefiner(o)->Refine(&p);
   ASSERT_TRUE(s.usable) << s.message;
+  EXPECT_EQ(s.points, 0);
+  EXPECT_GT(s.initial_cost, 10.0);  // the prior's (1 m off at sigma 0.1 m: 50)
+  EXPECT_LT(s.final_cost, 1e-8);
   EXPECT_TRUE(p.frames[1].world_from_cam.isApprox(measured, 1e-3)) << p.frames[1].world_from_cam;
-}
-
-TEST(CeresRefiner, DepthScaleOfAKeyframeIsFoundAndTheMotionWithIt) {
-  // Oracle depth, but keyframe 2's depth map 25 % too far (a network's per-frame scale error):
-  // with a scale variable per keyframe the refinement finds s_2 = -log 1.25 and the true
-  // motion ("off" keeps every scale at 0; there the robust loss and the other keyframes'
-  // points carry the motion, which is why the scale is checked, not the motion without it).
-  const double wrong = 1.25;
-  auto run = [&](const std::string& mode, Window* w) {
-    *w = MakeWindow(4, 23, 0.05, 0.3);
-    w->problem.frames[2].depth_m *= wrong;
-    RefineOptions o;
-    o.max_iterations = 40;
-    o.depth_scale = mode;
-    o.depth_scale_prior = 1.0;  // weak: the data decide
-    const RefineSummary s = MakeCeresRefiner(o)->Refine(&w->problem);
-    EXPECT_TRUE(s.usable) << s.message;
-  };
-  Window w;
-  run("window", &w);
-  EXPECT_NEAR(w.problem.frames[2].log_depth_scale, -std::log(wrong), 0.02);
-  EXPECT_NEAR(w.problem.frames[1].log_depth_scale, 0.0, 0.02);
-  EXPECT_NEAR(w.problem.frames[3].log_depth_scale, 0.0, 0.02);
-  EXPECT_EQ(w.problem.frames[0].log_depth_scale, 0.0);  // the gauge
-  for (const auto& e : Errors(w)) {
-    EXPECT_LT(e.translation_m, 0.01 * e.step_m) << "step " << e.step_m;
-    EXPECT_LT(e.rotation_deg, 0.05);
-  }
-  Window off;
-  run("off", &off);
-  for (const auto& f : off.problem.frames) EXPECT_EQ(f.log_depth_scale, 0.0);
 }
 
 TEST(CeresRefiner, PhotometricSigmaWeighsImagesAgainstThePrior) {
@@ -235,57 +213,6 @@ TEST(CeresRefiner, FreeInverseDepthsUndoTheNetworksDepthErrors) {
   EXPECT_LT(free_t, 0.05);
   EXPECT_LT(free_rot, 0.6 * fixed_rot) << "fixed depths: " << fixed_rot << " deg";
   EXPECT_LT(free_t, 0.5 * fixed_t) << "fixed depths: " << fixed_t << " of the step";
-}
-
-TEST(CeresRefiner, InitSearchStartsATurnedNewestKeyframeInsideTheBasin) {
-  // Exact poses and depth, except that the newest keyframe's rotation about its predecessor
-  // is off by kTurnDeg of yaw (its translation right): a pose network missing a curve. The
-  // coarse-to-fine solve alone does not reach it from there; trying rotations on the
-  // coarsest level first does, and the solve then recovers the motion to the usual bars.
-  constexpr double kTurnDeg = 4.0;
-  auto run = [](double init_search_deg, RefineSummary* summary) {
-    Window w = MakeWindow(5, 23, 0.0, 0.0);
-    auto& frames = w.problem.frames;
-    const Pose prev = frames[3].world_from_cam;
-    Pose rel = InverseRigid(prev) * frames[4].world_from_cam;
-    rel.topLeftCorner<3, 3>() =
-        Eigen::AngleAxisd(kTurnDeg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() *
-        rel.topLeftCorner<3, 3>();
-    frames[4].world_from_cam = prev * rel;
-    RefineOptions o;
-    o.max_iterations = 30;
-    o.init_search_deg = init_search_deg;
-    *summary = MakeCeresRefiner(o)->Refine(&w.problem);
-    return Errors(w);
-  };
-  RefineSummary without, with;
-  const auto before = run(0.0, &without);
-  ASSERT_GT(before.back().rotation_deg, 1.0) << "the plain solve reached it: not a test";
-  EXPECT_EQ(without.init_yaw_deg, 0.0);
-  const auto after = run(5.0, &with);
-  ASSERT_TRUE(with.usable) << with.message;
-  std::printf(
-      "newest keyframe turned %.1f deg: %.3f deg off after the plain solve, %.4f deg "
-      "after the search (offset %+.0f deg) and the solve\n",
-      kTurnDeg, before.back().rotation_deg, after.back().rotation_deg, with.init_yaw_deg);
-  EXPECT_EQ(with.init_yaw_deg, -kTurnDeg);  // the offset that undoes the turn
-  EXPECT_EQ(with.init_pitch_deg, 0.0);
-  for (const auto& e : after) {
-    EXPECT_LT(e.translation_m, 0.01 * e.step_m) << "step " << e.step_m;
-    EXPECT_LT(e.rotation_deg, 0.05);
-  }
-}
-
-TEST(CeresRefiner, InitSearchLeavesAGoodStartAlone) {
-  // Exact poses: no hypothesis beats the start, so the search moves nothing.
-  Window w = MakeWindow(4, 24, 0.0, 0.0);
-  RefineOptions o;
-  o.init_search_deg = 5;
-  const RefineSummary s = MakeCeresRefiner(o)->Refine(&w.problem);
-  ASSERT_TRUE(s.usable) << s.message;
-  EXPECT_EQ(s.init_yaw_deg, 0.0);
-  EXPECT_EQ(s.init_pitch_deg, 0.0);
-  for (const auto& e : Errors(w)) EXPECT_LT(e.rotation_deg, 0.02);
 }
 
 }  // namespace

@@ -7,8 +7,6 @@ checkpoint_every: 50     # frames between saved states (state.json) for --resume
 oracle_depth: false      # use the sequence's ground-truth depth (synthetic depth_2/) instead of DevNet
 keyframe:
   max_gap: 2             # a keyframe at least every this many frames
-  min_translation_m: 1.0 # ... or when the camera moved this far since the last keyframe
-  min_rotation_deg: 3.0  # ... or turned this much
 refine:
   enabled: true          # false: the raw pose-network chain (no Ceres)
   max_iterations: 10     # Levenberg-Marquardt iterations per pyramid level

@@ -13,7 +13,6 @@ refine:
   # The network's depth scale wanders from keyframe to keyframe on KITTI more than the pose
   # network's translation does: each keyframe's depth gets its own scale, handed on along the
   # trajectory, and the translation's scale comes from the pose prior.
-  depth_scale: chained
   # Photometric residuals divided by their robust spread, so that the priors count.
   photometric_sigma: 0
   # Out of its domain the network's depth disagrees between keyframes: no depth residuals.

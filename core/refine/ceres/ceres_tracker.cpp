@@ -1,0 +1,211 @@
+// The Ceres implementation of FrameTracker: per pyramid level one small problem (the frame's
+// pose block and exposure; the keyframe, its exposure and the points' inverse depths
+// constant) of analytic photometric residuals (photometric_cost.h).
+#include <ceres/ceres.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "core/common/error.h"
+#include "core/refine/ceres/photometric_cost.h"
+#include "core/refine/ceres/pose_block.h"
+#include "core/refine/frame_tracker.h"
+
+namespace devo {
+namespace {
+
+struct LevelPoint {
+  double u, v;
+  std::array<double, 8> host;
+  double rho;
+};
+
+class CeresTracker final : public FrameTracker {
+ public:
+  explicit CeresTracker(const TrackOptions& o) : o_(o) {}
+
+  TrackResult Track(const KeyframeData& kf, double kf_a, double kf_b,
+                    const std::vector<PyramidLevel>& frame, const Pose& keyframe_from_frame,
+                    double a, double b) const override {
+    TrackResult out;
+    const int levels = std::min({o_.levels, static_cast<int>(frame.size()),
+                                 static_cast<int>(kf.pyramid.size())});
+    DEVO_CHECK(levels >= 1, "the tracker needs a pyramid");
+    PoseBlock host = ToBlock(Pose::Identity());
+    std::array<double, 2> ab_host{std::log(std::max(kf_a, 1e-6)), kf_b};
+    PoseBlock pose = ToBlock(keyframe_from_frame);
+    std::array<double, 2> ab{std::log(std::max(a, 1e-6)), b};
+    const int coarsest = levels - 1;
+    if (o_.search_deg > 0) {
+      const auto pts = LevelPoints(kf, coarsest);
+      const auto [c0, seen0] = Cost(pts, frame[coarsest], host, ab_host, pose, ab);
+      double best = c0;
+      PoseBlock best_pose = pose;
+      const Pose guess = keyframe_from_frame;
+      const int steps = static_cast<int>(std::floor(o_.search_deg));
+      for (int yaw = -steps; yaw <= steps; ++yaw) {
+        for (int pitch = -1; pitch <= 1; ++pitch) {
+          if (yaw == 0 && pitch == 0) continue;
+          // The offset acts in the keyframe's camera axes (y down: yaw; x: pitch).
+          Pose off = Pose::Identity();
+          off.topLeftCorner<3, 3>() =
+              (Eigen::AngleAxisd(yaw * M_PI / 180.0, Eigen::Vector3d::UnitY()) *
+               Eigen::AngleAxisd(pitch * M_PI / 180.0, Eigen::Vector3d::UnitX()))
+                  .toRotationMatrix();
+          Pose hyp = guess;
+          hyp.topLeftCorner<3, 3>() = off.topLeftCorner<3, 3>() * guess.topLeftCorner<3, 3>();
+          const PoseBlock hb = ToBlock(hyp);
+          const auto [c, seen] = Cost(pts, frame[coarsest], host, ab_host, hb, ab);
+          if (2 * seen >= seen0 && c < best) {
+            best = c;
+            best_pose = hb;
+            out.search_yaw_deg = yaw;
+            out.search_pitch_deg = pitch;
+          }
+        }
+      }
+      if (best < 0.98 * c0) {
+        pose = best_pose;
+      } else {
+        out.search_yaw_deg = out.search_pitch_deg = 0;
+      }
+    }
+    for (int level = coarsest; level >= 0; --level) {
+      const auto pts = LevelPoints(kf, level);
+      if (!Solve(pts, frame[level], &host, &ab_host, &pose, &ab)) {
+        out.message = "the solve failed at level " + std::to_string(level);
+        return out;
+      }
+    }
+    // Quality at the finest level.
+    const auto pts = LevelPoints(kf, 0);
+    int seen = 0, inliers = 0, residuals = 0;
+    double sum = 0;
+    for (const auto& p : pts) {
+      PhotometricCost cost(&frame[0].igg, frame[0].camera, p.u, p.v, p.host);
+      double rho = p.rho;
+      const double* params[5] = {host.data(), pose.data(), ab_host.data(), ab.data(), &rho};
+      double r[8];
+      cost.Evaluate(params, r, nullptr);
+      if (std::all_of(r, r + 8, [](double v) { return v == 0; })) continue;
+      ++seen;
+      for (double v : r) {
+        ++residuals;
+        inliers += std::abs(v) < o_.huber ? 1 : 0;
+        sum += std::min(v * v, o_.huber * o_.huber);
+      }
+    }
+    out.points = seen;
+    out.rmse = residuals > 0 ? std::sqrt(sum / residuals) : 0;
+    out.inlier_share = residuals > 0 ? static_cast<double>(inliers) / residuals : 0;
+    out.keyframe_from_frame = FromBlock(pose.data());
+    out.a = std::exp(ab[0]);
+    out.b = ab[1];
+    out.ok = seen >= o_.min_points && out.inlier_share >= o_.min_inlier_share;
+    if (!out.ok) {
+      out.message = seen < o_.min_points ? "too few points seen" : "too few inliers";
+    }
+    return out;
+  }
+
+ private:
+  static std::vector<LevelPoint> LevelPoints(const KeyframeData& kf, int level) {
+    std::vector<LevelPoint> out;
+    const cv::Mat& igg = kf.pyramid[static_cast<size_t>(level)].igg;
+    for (const auto& p : kf.points) {
+      LevelPoint q;
+      q.u = AtLevel(p.u, level);
+      q.v = AtLevel(p.v, level);
+      q.rho = p.rho;
+      for (size_t i = 0; i < 8; ++i) {
+        if (level == 0) {
+          q.host[i] = p.values[i];
+        } else {
+          float s[3] = {0, 0, 0};
+          SampleBilinear3(igg, std::clamp(q.u + kPattern[i][0], 0.0, igg.cols - 1.0),
+                          std::clamp(q.v + kPattern[i][1], 0.0, igg.rows - 1.0), s);
+          q.host[i] = s[0];
+        }
+      }
+      out.push_back(q);
+    }
+    return out;
+  }
+
+  // Mean Huber cost per residual and the number of points seen.
+  std::pair<double, int> Cost(const std::vector<LevelPoint>& pts, const PyramidLevel& level,
+                              const PoseBlock& host, const std::array<double, 2>& ab_host,
+                              const PoseBlock& pose, const std::array<double, 2>& ab) const {
+    const ceres::HuberLoss huber(o_.huber);
+    double sum = 0;
+    int seen = 0;
+    for (const auto& p : pts) {
+      PhotometricCost cost(&level.igg, level.camera, p.u, p.v, p.host);
+      double rho = p.rho;
+      const double* params[5] = {host.data(), pose.data(), ab_host.data(), ab.data(), &rho};
+      double r[8];
+      cost.Evaluate(params, r, nullptr);
+      if (std::all_of(r, r + 8, [](double v) { return v == 0; })) continue;
+      ++seen;
+      for (double v : r) {
+        double h[3];
+        huber.Evaluate(v * v, h);
+        sum += h[0];
+      }
+    }
+    return {seen > 0 ? sum / (8.0 * seen) : HUGE_VAL, seen};
+  }
+
+  bool Solve(const std::vector<LevelPoint>& pts, const PyramidLevel& level, PoseBlock* host,
+             std::array<double, 2>* ab_host, PoseBlock* pose, std::array<double, 2>* ab) const {
+    ceres::Problem::Options po;
+    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::HuberLoss huber(o_.huber);
+    PoseManifold manifold;
+    ceres::Problem pb(po);
+    pb.AddParameterBlock(host->data(), kPoseSize, &manifold);
+    pb.AddParameterBlock(pose->data(), kPoseSize, &manifold);
+    pb.AddParameterBlock(ab_host->data(), 2);
+    pb.AddParameterBlock(ab->data(), 2);
+    pb.SetParameterBlockConstant(host->data());
+    pb.SetParameterBlockConstant(ab_host->data());
+    std::vector<double> rho(pts.size());
+    int added = 0;
+    for (size_t k = 0; k < pts.size(); ++k) {
+      const auto& p = pts[k];
+      rho[k] = p.rho;
+      // Only points seen at the start (the cost is 0 elsewhere).
+      PhotometricCost probe(&level.igg, level.camera, p.u, p.v, p.host);
+      const double* params[5] = {host->data(), pose->data(), ab_host->data(), ab->data(), &rho[k]};
+      double r[8];
+      probe.Evaluate(params, r, nullptr);
+      if (std::all_of(r, r + 8, [](double v) { return v == 0; })) continue;
+      pb.AddResidualBlock(new PhotometricCost(&level.igg, level.camera, p.u, p.v, p.host), &huber,
+                          host->data(), pose->data(), ab_host->data(), ab->data(), &rho[k]);
+      pb.SetParameterBlockConstant(&rho[k]);
+      ++added;
+    }
+    if (added < 8) return false;
+    ceres::Solver::Options options;
+    options.max_num_iterations = o_.max_iterations;
+    options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    options.num_threads = 1;
+    options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary s;
+    ceres::Solve(options, &pb, &s);
+    return s.IsSolutionUsable() && std::isfinite(s.final_cost);
+  }
+
+  TrackOptions o_;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameTracker> MakeCeresTracker(const TrackOptions& options) {
+  return std::make_unique<CeresTracker>(options);
+}
+
+}  // namespace devo

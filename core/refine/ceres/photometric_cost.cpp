@@ -1,0 +1,123 @@
+#include "core/refine/ceres/photometric_cost.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "core/refine/keyframe_data.h"
+
+namespace devo {
+namespace {
+
+Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+}  // namespace
+
+PhotometricCost::PhotometricCost(const cv::Mat* target, const PinholeCamera& camera, double u,
+                                 double v, const std::array<double, 8>& host_values)
+    : target_(target),
+      fx_(camera.fx),
+      fy_(camera.fy),
+      cx_(camera.cx),
+      cy_(camera.cy),
+      u_(u),
+      v_(v),
+      host_(host_values) {}
+
+bool PhotometricCost::Evaluate(double const* const* parameters, double* residuals,
+                               double** jacobians) const {
+  const double* ph = parameters[0];
+  const double* pt = parameters[1];
+  const double* abh = parameters[2];
+  const double* abt = parameters[3];
+  const double rho = parameters[4][0];
+  const Eigen::Quaterniond qh(ph[6], ph[3], ph[4], ph[5]), qt(pt[6], pt[3], pt[4], pt[5]);
+  const Eigen::Matrix3d rh = qh.normalized().toRotationMatrix();
+  const Eigen::Matrix3d rt_t = qt.normalized().toRotationMatrix().transpose();  // R_t^T
+  const Eigen::Vector3d th(ph[0], ph[1], ph[2]), tt(pt[0], pt[1], pt[2]);
+  const Eigen::Matrix3d r_th = rt_t * rh;
+  const Eigen::Vector3d t_th = rt_t * (th - tt);
+  const double ratio = std::exp(abt[0] - abh[0]);
+
+  auto zero = [&] {
+    for (int i = 0; i < 8; ++i) residuals[i] = 0;
+    if (jacobians == nullptr) return;
+    const int sizes[5] = {7, 7, 2, 2, 1};
+    for (int b = 0; b < 5; ++b) {
+      if (jacobians[b] != nullptr) std::fill(jacobians[b], jacobians[b] + 8 * sizes[b], 0.0);
+    }
+  };
+  if (!(rho > 0) || !std::isfinite(rho)) {
+    zero();
+    return true;
+  }
+  const Eigen::Vector3d ray0((u_ - cx_) / fx_, (v_ - cy_) / fy_, 1.0);
+  const Eigen::Vector3d xh = ray0 / rho;  // the centre in host coordinates
+  const Eigen::Vector3d xt = r_th * xh + t_th;
+  if (xt.z() < 1e-2) {
+    zero();
+    return true;
+  }
+  const int w = target_->cols, h = target_->rows;
+  std::array<float, 3> sample[8];
+  for (size_t i = 0; i < kPattern.size(); ++i) {
+    const Eigen::Vector3d ray((u_ + kPattern[i][0] - cx_) / fx_, (v_ + kPattern[i][1] - cy_) / fy_,
+                              1.0);
+    const Eigen::Vector3d x = r_th * (ray / rho) + t_th;
+    if (x.z() < 1e-2) {
+      zero();
+      return true;
+    }
+    const double pu = fx_ * x.x() / x.z() + cx_, pv = fy_ * x.y() / x.z() + cy_;
+    if (!(pu >= 1 && pv >= 1 && pu <= w - 2 && pv <= h - 2) ||
+        !SampleBilinear3(*target_, pu, pv, sample[i].data())) {
+      zero();
+      return true;
+    }
+    residuals[i] = sample[i][0] - ratio * (host_[i] - abh[1]) - abt[1];
+  }
+  if (jacobians == nullptr) return true;
+
+  // d(pixel)/d(x_t) at the centre.
+  const double iz = 1.0 / xt.z();
+  Eigen::Matrix<double, 2, 3> dpix;
+  dpix << fx_ * iz, 0, -fx_ * xt.x() * iz * iz, 0, fy_ * iz, -fy_ * xt.y() * iz * iz;
+  // d(x_t)/d(delta_host) = [R_t^T, -R_th [x_h]x]; d(x_t)/d(delta_target) = [-R_t^T, [x_t]x];
+  // d(x_t)/d(rho) = -R_th ray0 / rho^2.
+  Eigen::Matrix<double, 2, 6> g_host, g_target;
+  g_host.leftCols<3>() = dpix * rt_t;
+  g_host.rightCols<3>() = -dpix * r_th * Hat(xh);
+  g_target.leftCols<3>() = -dpix * rt_t;
+  g_target.rightCols<3>() = dpix * Hat(xt);
+  const Eigen::Vector2d g_rho = -dpix * r_th * ray0 / (rho * rho);
+  for (int i = 0; i < 8; ++i) {
+    const Eigen::RowVector2d grad(sample[i][1], sample[i][2]);
+    if (jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 8, 7, Eigen::RowMajor>> j(jacobians[0]);
+      j.row(i).head<6>() = grad * g_host;
+      j(i, 6) = 0;
+    }
+    if (jacobians[1] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 8, 7, Eigen::RowMajor>> j(jacobians[1]);
+      j.row(i).head<6>() = grad * g_target;
+      j(i, 6) = 0;
+    }
+    const double hv = ratio * (host_[i] - abh[1]);
+    if (jacobians[2] != nullptr) {  // host (la, b)
+      jacobians[2][2 * i] = hv;
+      jacobians[2][2 * i + 1] = ratio;
+    }
+    if (jacobians[3] != nullptr) {  // target (la, b)
+      jacobians[3][2 * i] = -hv;
+      jacobians[3][2 * i + 1] = -1.0;
+    }
+    if (jacobians[4] != nullptr) jacobians[4][i] = grad * g_rho;
+  }
+  return true;
+}
+
+}  // namespace devo

@@ -1,0 +1,38 @@
+// The photometric residual of one point of a host keyframe seen in one target frame, its 8
+// pattern pixels in one residual block, with analytic Jacobians (DSO's scheme):
+//   r_i = I_t(pi(R_th ray_i / rho + t_th)) - exp(la_t - la_h) (I_h,i - b_h) - b_t
+// Every pattern pixel is projected exactly; the geometric Jacobian d(pixel)/d(poses, rho) is
+// computed once at the point's centre and shared by the 8 pixels, each multiplying it by its
+// own image gradient (DSO: "the geometric Jacobian computed once per point"). Parameter
+// blocks: host pose (7), target pose (7), host (la, b), target (la, b), rho; pose Jacobians
+// in the tangent layout of pose_block.h.
+#pragma once
+
+#include <ceres/ceres.h>
+
+#include <array>
+
+#include <opencv2/core/mat.hpp>
+
+#include "core/geometry/pinhole_camera.h"
+
+namespace devo {
+
+class PhotometricCost final : public ceres::SizedCostFunction<8, 7, 7, 2, 2, 1> {
+ public:
+  /// `target` is a pyramid level's CV_32FC3 (grey, d/du, d/dv) and `camera` its intrinsics;
+  /// (u, v) the host pixel and `host_values` its pattern's grey levels at that level.
+  PhotometricCost(const cv::Mat* target, const PinholeCamera& camera, double u, double v,
+                  const std::array<double, 8>& host_values);
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  const cv::Mat* target_;
+  double fx_, fy_, cx_, cy_;
+  double u_, v_;
+  std::array<double, 8> host_;
+};
+
+}  // namespace devo
