@@ -27,6 +27,8 @@ tracking:
   min_inlier_share: 0.5  # fewer pattern pixels under huber: tracking failed, the network's
                          # motion is kept (summary.json tracking.failed)
   min_points: 20         # fewer points seen: failed likewise
+  max_exposure_log: 1.0  # |log| of the tracked gain against the network's above this: failed
+                         # (the affine model explains a black or flat frame by a gain near 0)
 refine:
   enabled: true          # false: the raw pose-network chain (no tracking, no Ceres)
   overlap: true          # refine the window on a worker thread while DevNet runs on the next

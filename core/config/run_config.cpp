@@ -50,6 +50,7 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("tracking.search_deg", &t.search_deg);
   r.Read("tracking.min_inlier_share", &t.min_inlier_share);
   r.Read("tracking.min_points", &t.min_points);
+  r.Read("tracking.max_exposure_log", &t.max_exposure_log);
   r.Read("oracle_depth", &c.oracle_depth);
   r.Read("network_scale", &c.network_scale);
   if (!(c.network_scale > 0) || !std::isfinite(c.network_scale)) {
@@ -83,6 +84,7 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   if (t.levels < 1 || t.levels > 5) r.Fail("tracking.levels", "must be 1 to 5");
   if (t.max_iterations < 1) r.Fail("tracking.max_iterations", "must be at least 1");
   if (t.huber <= 0) r.Fail("tracking.huber", "must be positive");
+  if (!(t.max_exposure_log > 0)) r.Fail("tracking.max_exposure_log", "must be positive");
   if (!(t.min_inlier_share >= 0 && t.min_inlier_share <= 1))
     r.Fail("tracking.min_inlier_share", "must be in [0, 1]");
   if (!(c.keyframe.flow_t > 0)) r.Fail("keyframe.flow_t", "must be positive");
@@ -140,6 +142,7 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("tracking.search_deg", t.search_deg);
   w->Add("tracking.min_inlier_share", t.min_inlier_share);
   w->Add("tracking.min_points", t.min_points);
+  w->Add("tracking.max_exposure_log", t.max_exposure_log);
   w->Add("oracle_depth", c.oracle_depth);
   w->Add("network_scale", c.network_scale);
   w->Add("checkpoint_every", c.checkpoint_every);

@@ -25,6 +25,7 @@ struct TrackOptions {
   double search_deg = 4;
   double min_inlier_share = 0.5;  ///< below it (share of pattern pixels under huber): failed
   int min_points = 20;            ///< fewer points seen at the finest level: failed
+  double max_exposure_log = 1.0;  ///< |log(a / a_guess)| above it: failed (a degenerate gain)
 };
 
 struct TrackResult {

@@ -103,7 +103,7 @@ void ExpectNoHalfFiles(const fs::path& dir) {
 TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
   devo::testing::TempDir dir;
   ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
-                 " --frames 30 --seed 3 --width 320 --height 96 --supersample 1"),
+                 " --frames 80 --seed 3 --width 320 --height 96 --supersample 1"),
             0);
   ASSERT_EQ(Devo("init-model --out " + (dir / "model").string() +
                  " --height 64 --width 192 --planes 8 --seed 2"),
@@ -138,7 +138,7 @@ TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
                                 (dir / "run.yaml").string(),
                                 "--out",
                                 (dir / "killed").string()};
-  ASSERT_TRUE(KillWhen(args, dir / "killed" / "state.json", 0.3))
+  ASSERT_TRUE(KillWhen(args, dir / "killed" / "state.json", 0.1))
       << "the run ended before it could be killed";
   EXPECT_FALSE(fs::exists(dir / "killed" / "trajectory.txt"));  // only written at the end
   ExpectNoHalfFiles(dir / "killed");

@@ -103,9 +103,15 @@ class CeresTracker final : public FrameTracker {
     out.keyframe_from_frame = FromBlock(pose.data());
     out.a = std::exp(ab[0]);
     out.b = ab[1];
-    out.ok = seen >= o_.min_points && out.inlier_share >= o_.min_inlier_share;
+    // The affine model can explain any frame by a gain near 0 (a black or flat frame): an
+    // exposure far from the guess's is a failure too.
+    const double exposure_jump = std::abs(ab[0] - std::log(std::max(a, 1e-6)));
+    out.ok = seen >= o_.min_points && out.inlier_share >= o_.min_inlier_share &&
+             exposure_jump <= o_.max_exposure_log;
     if (!out.ok) {
-      out.message = seen < o_.min_points ? "too few points seen" : "too few inliers";
+      out.message = seen < o_.min_points                  ? "too few points seen"
+                    : out.inlier_share < o_.min_inlier_share ? "too few inliers"
+                                                             : "exposure jumped off the guess";
     }
     return out;
   }

@@ -1,0 +1,108 @@
+// The frame tracker against exact geometry: a synthetic keyframe with its true depth, the
+// next frame's pose guessed wrong, and the tracker must find the true relative pose.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <opencv2/imgproc.hpp>
+
+#include "core/refine/frame_tracker.h"
+#include "core/synth/synthetic_sequence.h"
+
+namespace devo {
+namespace {
+
+struct Pair {
+  std::shared_ptr<KeyframeData> keyframe;
+  std::vector<PyramidLevel> frame;
+  Pose truth;  // keyframe_from_frame
+};
+
+cv::Mat Grey(const cv::Mat& bgr) {
+  cv::Mat g, f;
+  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
+  g.convertTo(f, CV_32F);
+  return f;
+}
+
+Pair MakePair(uint64_t seed) {
+  SynthOptions o;
+  o.frames = 2;
+  o.seed = seed;
+  o.width = 640;
+  o.height = 192;
+  o.supersample = 2;
+  o.moving_objects = 0;
+  const SyntheticSequence seq(o);
+  const SynthFrame a = seq.Render(0), b = seq.Render(1);
+  Pair p;
+  p.keyframe = BuildKeyframeData(Grey(a.image), a.depth_m, 0.01 * a.depth_m, seq.camera(), 3,
+                                 PointOptions());
+  p.frame = BuildPyramid(Grey(b.image), seq.camera(), 3);
+  p.truth = InverseRigid(a.world_from_cam) * b.world_from_cam;
+  return p;
+}
+
+Pose Turned(const Pose& p, double yaw_deg, const Eigen::Vector3d& shift) {
+  Pose out = p;
+  out.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd(yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+      p.topLeftCorner<3, 3>();
+  out.topRightCorner<3, 1>() += shift;
+  return out;
+}
+
+void ExpectNear(const Pose& est, const Pose& truth, double t_m, double r_deg) {
+  const Pose e = InverseRigid(truth) * est;
+  const double shift = e.topRightCorner<3, 1>().norm();
+  EXPECT_LT(shift, t_m);
+  const double angle = RotationAngleRad(e.topLeftCorner<3, 3>()) * 180.0 / M_PI;
+  EXPECT_LT(angle, r_deg);
+}
+
+TEST(FrameTracker, RecoversTheTrueMotionFromAWrongGuess) {
+  const Pair p = MakePair(31);
+  TrackOptions o;
+  o.search_deg = 0;
+  const Pose guess = Turned(p.truth, 0.8, Eigen::Vector3d(0.05, -0.03, 0.1));
+  const Pose before = InverseRigid(p.truth) * guess;
+  const double off = before.topRightCorner<3, 1>().norm();
+  ASSERT_GT(off, 0.1);
+  const TrackResult r = MakeCeresTracker(o)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_GT(r.points, 100);
+  EXPECT_GT(r.inlier_share, 0.8);
+  ExpectNear(r.keyframe_from_frame, p.truth, 0.01, 0.03);
+}
+
+TEST(FrameTracker, RotationHypothesesReachAMissedTurn) {
+  // 4 deg of yaw off: beyond the basin of the pyramid alone; the search starts it inside.
+  const Pair p = MakePair(32);
+  const Pose guess = Turned(p.truth, 4.0, Eigen::Vector3d::Zero());
+  TrackOptions without;
+  without.search_deg = 0;
+  const TrackResult a =
+      MakeCeresTracker(without)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
+  const Pose ea = InverseRigid(p.truth) * a.keyframe_from_frame;
+  const double missed = RotationAngleRad(ea.topLeftCorner<3, 3>()) * 180 / M_PI;
+  ASSERT_GT(missed, 0.5)
+      << "the plain solve reached it: not a test";
+  TrackOptions with;
+  with.search_deg = 5;
+  const TrackResult b = MakeCeresTracker(with)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
+  ASSERT_TRUE(b.ok) << b.message;
+  EXPECT_NEAR(b.search_yaw_deg, -4.0, 1.0);
+  ExpectNear(b.keyframe_from_frame, p.truth, 0.01, 0.03);
+}
+
+TEST(FrameTracker, ATexturelessFrameFails) {
+  const Pair p = MakePair(33);
+  const cv::Mat flat(192, 640, CV_32F, cv::Scalar(128));
+  const auto frame = BuildPyramid(flat, p.keyframe->pyramid[0].camera, 3);
+  const TrackResult r =
+      MakeCeresTracker(TrackOptions())->Track(*p.keyframe, 1, 0, frame, p.truth, 1, 0);
+  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.message.empty());
+}
+
+}  // namespace
+}  // namespace devo

@@ -1,0 +1,152 @@
+// Marginalisation against the batch solution on a linear-Gaussian problem: a chain of 2-D
+// states with a prior on the first, odometry between neighbours and skip links over two.
+// Solved in a sliding window of three states, each leaving state marginalised into a prior
+// (MarginalizeLinear), the last window's estimate equals the batch least-squares solution of
+// all residuals at once (exactly, up to round-off: marginalisation is exact for linear
+// Gaussian problems). Dropping the leaving states' residuals instead does not.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+#include <vector>
+
+#include "core/refine/marginalization.h"
+
+namespace devo {
+namespace {
+
+constexpr int kD = 2;  // state dimension
+constexpr int kStates = 12;
+constexpr int kWindow = 3;
+
+// A whitened linear residual r = A_1 x_i + A_2 x_j - z over states i and j (j may equal -1).
+struct Factor {
+  int i, j;
+  Eigen::Matrix2d ai, aj;
+  Eigen::Vector2d z;
+};
+
+std::vector<Factor> MakeFactors(uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0, 1);
+  auto rnd = [&] {
+    Eigen::Matrix2d m;
+    m << 1 + 0.3 * n01(rng), 0.3 * n01(rng), 0.3 * n01(rng), 1 + 0.3 * n01(rng);
+    return m;
+  };
+  std::vector<Factor> f;
+  f.push_back({0, -1, rnd(), Eigen::Matrix2d::Zero(), Eigen::Vector2d(n01(rng), n01(rng))});
+  for (int k = 0; k + 1 < kStates; ++k) {
+    f.push_back({k, k + 1, -rnd(), rnd(), Eigen::Vector2d(1 + n01(rng), n01(rng))});
+    if (k + 2 < kStates) f.push_back({k, k + 2, -rnd(), rnd(), Eigen::Vector2d(2 + n01(rng), 0)});
+  }
+  return f;
+}
+
+// Least squares over the states `ids` (others absent), with an optional linear prior
+// r0 + J (x_prior_ids - x0) on the first states of `ids`.
+Eigen::VectorXd Solve(const std::vector<Factor>& factors, const std::vector<int>& ids,
+                      const Eigen::MatrixXd& J, const Eigen::VectorXd& r0,
+                      const Eigen::VectorXd& x0) {
+  const int n = kD * static_cast<int>(ids.size());
+  auto col = [&](int s) {
+    for (size_t k = 0; k < ids.size(); ++k)
+      if (ids[k] == s) return kD * static_cast<int>(k);
+    return -1;
+  };
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(n);  // at x = 0
+  for (const auto& f : factors) {
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(kD, n);
+    a.middleCols(col(f.i), kD) = f.ai;
+    if (f.j >= 0) a.middleCols(col(f.j), kD) = f.aj;
+    H += a.transpose() * a;
+    g += a.transpose() * (-f.z);
+  }
+  if (J.size() > 0) {
+    const int p = static_cast<int>(J.cols());
+    H.topLeftCorner(p, p) += J.transpose() * J;
+    g.head(p) += J.transpose() * (r0 - J * x0);
+  }
+  return H.ldlt().solve(-g);
+}
+
+TEST(Marginalization, SlidingWindowEqualsTheBatchSolution) {
+  const auto factors = MakeFactors(7);
+  std::vector<int> all(kStates);
+  for (int k = 0; k < kStates; ++k) all[static_cast<size_t>(k)] = k;
+  const Eigen::VectorXd batch = Solve(factors, all, {}, {}, {});
+
+  for (const bool marginalise : {true, false}) {
+    Eigen::MatrixXd J;
+    Eigen::VectorXd r0, x0;
+    std::vector<int> window;
+    Eigen::VectorXd x;
+    for (int s = 0; s < kStates; ++s) {
+      window.push_back(s);
+      // The factors whose states are all in the window and not yet folded into the prior.
+      std::vector<Factor> active;
+      for (const auto& f : factors) {
+        const bool in = f.i >= window.front() && f.j <= s && (f.j < 0 || f.j >= window.front());
+        if (in && f.i <= s) active.push_back(f);
+      }
+      x = Solve(active, window, J, r0, x0);
+      if (static_cast<int>(window.size()) < kWindow || s == kStates - 1) continue;
+      // Marginalise window.front(): its factors and the prior, linearised at x (exact here).
+      const int leaving = window.front();
+      const int n = kD * static_cast<int>(window.size());
+      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+      for (const auto& f : active) {
+        if (f.i != leaving) continue;
+        Eigen::MatrixXd a = Eigen::MatrixXd::Zero(kD, n);
+        a.middleCols(kD * (f.i - leaving), kD) = f.ai;
+        if (f.j >= 0) a.middleCols(kD * (f.j - leaving), kD) = f.aj;
+        const Eigen::VectorXd r = a * x - f.z;
+        H += a.transpose() * a;
+        g += a.transpose() * r;
+      }
+      if (J.size() > 0) {
+        const int p = static_cast<int>(J.cols());
+        const Eigen::VectorXd r = r0 + J * (x.head(p) - x0);
+        H.topLeftCorner(p, p) += J.transpose() * J;
+        g.head(p) += J.transpose() * r;
+      }
+      window.erase(window.begin());
+      x0 = x.tail(n - kD);
+      if (marginalise) {
+        MarginalizeLinear(H, g, kD, &J, &r0);
+      } else {
+        J.resize(0, 0);  // the leaving state's information dropped
+        r0.resize(0);
+      }
+    }
+    const Eigen::VectorXd expected = batch.tail(kD * static_cast<Eigen::Index>(window.size()));
+    const double err = (x - expected).cwiseAbs().maxCoeff();
+    if (marginalise) {
+      EXPECT_LT(err, 1e-9) << "window " << x.transpose() << "\nbatch  " << expected.transpose();
+    } else {
+      EXPECT_GT(err, 1e-3) << "dropping the information should change the estimate";
+    }
+  }
+}
+
+TEST(Marginalization, SchurComplementOfAKnownSystem) {
+  // H = [[4, 2], [2, 3]], g = [2, 1]: H* = 3 - 2 * 2 / 4 = 2, g* = 1 - 2 * 2 / 4 = 0.
+  Eigen::MatrixXd H(2, 2);
+  H << 4, 2, 2, 3;
+  Eigen::VectorXd g(2);
+  g << 2, 1;
+  Eigen::MatrixXd J;
+  Eigen::VectorXd r0;
+  MarginalizeLinear(H, g, 1, &J, &r0);
+  ASSERT_EQ(J.rows(), 1);
+  EXPECT_NEAR((J.transpose() * J)(0, 0), 2.0, 1e-12);
+  EXPECT_NEAR((J.transpose() * r0)(0), 0.0, 1e-12);
+  g << 2, 3;  // g* = 3 - 1 = 2
+  MarginalizeLinear(H, g, 1, &J, &r0);
+  EXPECT_NEAR((J.transpose() * r0)(0), 2.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace devo
