@@ -19,6 +19,8 @@ inline MapSettings ToMapSettings(const MapOptions& m) {
   s.clamp_max = m.clamp_max;
   s.cloud_voxel_m = m.cloud_voxel_m;
   s.outlier_removal = m.outlier_removal;
+  s.min_spacing_m = m.min_spacing_m;
+  s.min_turn_deg = m.min_turn_deg;
   return s;
 }
 

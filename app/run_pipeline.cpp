@@ -214,6 +214,7 @@ RunResult RunPipeline(const RunArgs& args) {
       odometry.Track(load(i));
       progress.Advance();
       if ((i + 1) % static_cast<size_t>(config.checkpoint_every) != 0) continue;
+      odometry.Sync();  // the map may be growing on the refinement's worker
       trace_memory(i + 1);
       if (i + 1 < total) save_state();
     }

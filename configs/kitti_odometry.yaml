@@ -24,7 +24,7 @@ tracking:
   search_deg: 4          # before the solve, try the network's rotation at yaw offsets of every
                          # degree up to this (and pitch +-1 deg) on the coarsest level and start
                          # from the cheapest (DSO-style hypotheses); 0: off
-  min_inlier_share: 0.5  # fewer pattern pixels under huber: tracking failed, the network's
+  min_inlier_share: 0.2  # fewer pattern pixels under huber: tracking failed, the network's
                          # motion is kept (summary.json tracking.failed)
   min_points: 20         # fewer points seen: failed likewise
   max_exposure_log: 1.0  # |log| of the tracked gain against the network's above this: failed
@@ -33,7 +33,7 @@ refine:
   enabled: true          # false: the raw pose-network chain (no tracking, no Ceres)
   overlap: true          # refine the window on a worker thread while DevNet runs on the next
                          # frame (same results as one after the other)
-  max_iterations: 6      # Levenberg-Marquardt iterations per pyramid level
+  max_iterations: 3      # Levenberg-Marquardt iterations per pyramid level (DSO: 1-6)
   threads: 1             # Ceres threads (1 keeps runs bit-exact across --resume)
   optimize_depth: true   # the points' inverse depths as variables (Schur-eliminated), each with
                          # a prior from DevNet's depth weighted by its uncertainty (D3VO)
@@ -64,3 +64,6 @@ map:
   clamp_max: 0.97
   cloud_voxel_m: 0.1     # voxel grid of the exported point cloud
   outlier_removal: true  # PCL statistical outlier removal (20 neighbours, 2 sigma)
+  min_spacing_m: 2.0     # fuse a final keyframe only this far from the last fused one (or ...
+  min_turn_deg: 10       # ... turned this much); 0: every keyframe (at ~1 m a frame nearly
+                         # every frame is a keyframe and neighbouring depth maps overlap)

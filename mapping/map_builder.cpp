@@ -74,6 +74,8 @@ struct MapBuilder::Impl {
   octomap::ColorOcTree tree;
   Cloud::Ptr cloud;
   size_t inserted = 0;
+  bool fused_any = false;
+  Pose last_fused = Pose::Identity();
 };
 
 MapBuilder::MapBuilder(const MapSettings& settings) : impl_(std::make_unique<Impl>(settings)) {
@@ -81,9 +83,18 @@ MapBuilder::MapBuilder(const MapSettings& settings) : impl_(std::make_unique<Imp
 }
 MapBuilder::~MapBuilder() = default;
 
-void MapBuilder::Insert(const MapKeyframe& k) {
+bool MapBuilder::Insert(const MapKeyframe& k) {
   DEVO_CHECK(k.depth_m.type() == CV_32FC1, "depth must be CV_32F");
   const MapSettings& s = impl_->settings;
+  if (impl_->fused_any && s.min_spacing_m > 0) {
+    const Pose rel = InverseRigid(impl_->last_fused) * k.world_from_cam;
+    const double turned = RotationAngleRad(rel.topLeftCorner<3, 3>()) * 180.0 / M_PI;
+    if (rel.topRightCorner<3, 1>().norm() < s.min_spacing_m && turned < s.min_turn_deg) {
+      return false;
+    }
+  }
+  impl_->fused_any = true;
+  impl_->last_fused = k.world_from_cam;
   const PinholeCamera& cam = k.camera;
   const Eigen::Matrix3d r = k.world_from_cam.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = k.world_from_cam.topRightCorner<3, 1>();
@@ -127,6 +138,7 @@ void MapBuilder::Insert(const MapKeyframe& k) {
     impl_->cloud->push_back(p);
   }
   if (impl_->cloud->size() > impl_->thin_above) impl_->Thin();
+  return true;
 }
 
 size_t MapBuilder::MemoryBytes() const {

@@ -29,6 +29,11 @@ struct MapSettings {
   double clamp_min = 0.12, clamp_max = 0.97;
   double cloud_voxel_m = 0.1;
   bool outlier_removal = true;
+  /// A keyframe is fused only when it is at least this far from the last one fused, or turned
+  /// min_turn_deg from it (the first always): at ~1 m a frame nearly every frame is a
+  /// keyframe, and neighbouring depth maps see the same space. 0: every keyframe.
+  double min_spacing_m = 0.0;
+  double min_turn_deg = 10.0;
   /// false: plain insertPointCloud of every sub-sampled pixel (no uncertainty test, no
   /// colour), the benchmark's baseline.
   bool weighting = true;
@@ -63,7 +68,8 @@ class MapBuilder {
   MapBuilder(const MapBuilder&) = delete;
   MapBuilder& operator=(const MapBuilder&) = delete;
 
-  void Insert(const MapKeyframe& keyframe);
+  /// Fuses the keyframe (false: skipped by the spacing rule).
+  bool Insert(const MapKeyframe& keyframe);
   MapStats Stats() const;
   /// The map's memory (octree and gathered cloud) without walking the tree.
   size_t MemoryBytes() const;

@@ -70,6 +70,10 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("map.clamp_max", &m.clamp_max);
   r.Read("map.cloud_voxel_m", &m.cloud_voxel_m);
   r.Read("map.outlier_removal", &m.outlier_removal);
+  r.Read("map.min_spacing_m", &m.min_spacing_m);
+  r.Read("map.min_turn_deg", &m.min_turn_deg);
+  if (m.min_spacing_m < 0) r.Fail("map.min_spacing_m", "must be 0 (every keyframe) or positive");
+  if (!(m.min_turn_deg > 0)) r.Fail("map.min_turn_deg", "must be positive");
   if (c.threads < 0) r.Fail("threads", "must be 0 (automatic) or a thread count");
   if (c.work_width < 64) r.Fail("work_width", "must be at least 64");
   if (c.keyframe.max_gap < 1) r.Fail("keyframe.max_gap", "must be at least 1");
@@ -159,6 +163,8 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("map.clamp_max", m.clamp_max);
   w->Add("map.cloud_voxel_m", m.cloud_voxel_m);
   w->Add("map.outlier_removal", m.outlier_removal);
+  w->Add("map.min_spacing_m", m.min_spacing_m);
+  w->Add("map.min_turn_deg", m.min_turn_deg);
 }
 
 }  // namespace devo

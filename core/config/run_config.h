@@ -37,6 +37,8 @@ struct MapOptions {
   double clamp_min = 0.12, clamp_max = 0.97;
   double cloud_voxel_m = 0.1;   ///< voxel grid of the exported point cloud
   bool outlier_removal = true;  ///< PCL statistical outlier removal on the cloud
+  double min_spacing_m = 2.0;   ///< fuse a keyframe this far from the last fused (or turned)
+  double min_turn_deg = 10.0;
 };
 
 struct RunConfig {

@@ -73,7 +73,8 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
           "oracle depth asked for, but the sequence has no ground-truth depth (depth_2/)");
     }
     e->data.depth_m = ToWork(in.oracle_depth_m).clone();
-    e->data.uncertainty_m = cv::Mat();
+    // Exact depth: its inverse-depth prior trusts it to 1 % (the interpolation's error).
+    e->data.uncertainty_m = 0.01 * e->data.depth_m;
   } else {
     const auto t0 = std::chrono::steady_clock::now();
     const DepthPrediction d = model_->PredictDepth(e->bgr, work_camera_);
@@ -235,6 +236,13 @@ void Odometry::StartRefine() {
     RefineDone done;
     done.summary = refiner_->Refine(&pending_problem_);
     done.ms = MsSince(t0);
+    // The leaving keyframe is final now: hand it on here, beside the next frame's network.
+    if (pending_problem_.marginalize_front && on_final_keyframe) {
+      const Pose& pose = done.summary.usable ? pending_problem_.frames.front().world_from_cam
+                                             : window_.front().data.world_from_cam;
+      done.map_ms = EmitFinal(window_.front(), pose);
+      done.finalised = true;
+    }
     return done;
   });
 }
@@ -269,22 +277,36 @@ void Odometry::JoinRefine() {
   const bool leaves = problem.marginalize_front;
   prior_ = problem.prior;
   pending_problem_ = RefineProblem();
-  if (leaves) FinaliseFront();
+  if (done.finalised) {
+    times_.map_ms += done.map_ms;
+    ++times_.map_calls;
+  }
+  if (leaves) {
+    if (done.finalised) {
+      window_.erase(window_.begin());
+    } else {
+      FinaliseFront();
+    }
+  }
+}
+
+double Odometry::EmitFinal(const WindowEntry& e, const Pose& world_from_cam) {
+  const auto t0 = std::chrono::steady_clock::now();
+  FinalKeyframe f;
+  f.frame = e.frame;
+  f.world_from_cam = world_from_cam;
+  f.bgr = e.bgr;
+  f.depth_m = e.data.depth_m;
+  f.uncertainty_m = e.data.uncertainty_m;
+  f.camera = work_camera_;
+  on_final_keyframe(f);
+  return MsSince(t0);
 }
 
 void Odometry::FinaliseFront() {
   WindowEntry& e = window_.front();
   if (on_final_keyframe) {
-    const auto t0 = std::chrono::steady_clock::now();
-    FinalKeyframe f;
-    f.frame = e.frame;
-    f.world_from_cam = keyframes_.at(e.frame).world_from_cam;
-    f.bgr = e.bgr;
-    f.depth_m = e.data.depth_m;
-    f.uncertainty_m = e.data.uncertainty_m;
-    f.camera = work_camera_;
-    on_final_keyframe(f);
-    times_.map_ms += MsSince(t0);
+    times_.map_ms += EmitFinal(e, keyframes_.at(e.frame).world_from_cam);
     ++times_.map_calls;
   }
   window_.erase(window_.begin());

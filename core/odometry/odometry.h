@@ -71,8 +71,12 @@ class Odometry {
   void Track(const FrameInput& frame);
   /// Ends the run: the window's keyframes become final.
   void Finish();
+  /// Waits for the refinement (and the final-keyframe call) in flight, if any.
+  void Sync() { JoinRefine(); }
 
-  /// Called for each keyframe when it becomes final (mapping hooks in here).
+  /// Called for each keyframe when it becomes final (mapping hooks in here); from the
+  /// refinement's worker thread for the keyframe a window marginalises (after its solve, in
+  /// keyframe order), so it must not touch what Track reads; Sync() waits for it.
   std::function<void(const FinalKeyframe&)> on_final_keyframe;
 
   size_t frames() const { return records_.size(); }
@@ -115,12 +119,16 @@ class Odometry {
   struct RefineDone {
     RefineSummary summary;
     double ms = 0;
+    double map_ms = 0;  ///< the leaving keyframe's on_final_keyframe, run by the worker
+    bool finalised = false;
   };
   /// Refines the window on a worker thread (joined by JoinRefine).
   void StartRefine();
   /// Waits for the refinement in flight, if any, and takes its result.
   void JoinRefine();
   void FinaliseFront();
+  /// on_final_keyframe for window entry `e` at `world_from_cam`; its time in ms.
+  double EmitFinal(const WindowEntry& e, const Pose& world_from_cam);
   /// Tracks the frame against the newest keyframe; true when it succeeded.
   bool TrackFrame(const FrameInput& in, FrameRecord* rec, double* a, double* b);
 

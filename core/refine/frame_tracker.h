@@ -23,7 +23,7 @@ struct TrackOptions {
   /// either way and pitch -1, 0, +1 deg about the guess (DSO tries motion hypotheses the same
   /// way); the cheapest is taken if it beats the guess by 2 %. 0: the guess only.
   double search_deg = 4;
-  double min_inlier_share = 0.5;  ///< below it (share of pattern pixels under huber): failed
+  double min_inlier_share = 0.2;  ///< below it (share of pattern pixels under huber): failed
   int min_points = 20;            ///< fewer points seen at the finest level: failed
   double max_exposure_log = 1.0;  ///< |log(a / a_guess)| above it: failed (a degenerate gain)
 };

@@ -31,7 +31,7 @@
 namespace devo {
 
 struct RefineOptions {
-  int max_iterations = 6;  ///< Levenberg-Marquardt iterations per pyramid level
+  int max_iterations = 3;  ///< Levenberg-Marquardt iterations per pyramid level
   int threads = 1;
   bool optimize_depth = true;  ///< inverse depths as variables (under the network's prior)
   int cell_px = 24;            ///< one point per cell x cell block (highest gradient)

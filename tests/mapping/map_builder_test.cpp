@@ -128,6 +128,32 @@ TEST_F(MapFixture, FilesReadBackWithTheLibrariesReaders) {
   EXPECT_EQ(ReadMapFile(dir / "voxels.pcd").points, ot.occupied);
 }
 
+TEST(MapBuilder, KeyframesCloserThanTheSpacingAreSkipped) {
+  // Keyframes 0.5 m apart along z with a 1.2 m spacing: the first, the fourth (1.5 m from
+  // it) and the fifth turned 15 deg are fused; the others are not, and add no point.
+  MapSettings s;
+  s.min_spacing_m = 1.2;
+  s.min_turn_deg = 10;
+  MapBuilder map(s);
+  std::vector<bool> fused;
+  size_t points = 0;
+  for (int i = 0; i < 5; ++i) {
+    MapKeyframe k;
+    k.depth_m = cv::Mat(24, 32, CV_32FC1, cv::Scalar(5.0f));
+    k.camera = {30, 30, 15.5, 11.5, 32, 24};
+    k.world_from_cam(2, 3) = 0.5 * i;
+    if (i == 4) {
+      k.world_from_cam(2, 3) = 1.6;
+      k.world_from_cam.topLeftCorner<3, 3>() =
+          Eigen::AngleAxisd(15 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    }
+    fused.push_back(map.Insert(k));
+    EXPECT_EQ(map.Stats().points_inserted > points, fused.back()) << i;
+    points = map.Stats().points_inserted;
+  }
+  EXPECT_EQ(fused, (std::vector<bool>{true, false, false, true, true}));
+}
+
 TEST(MapFiles, AnEmptyMapIsSavedNotACrash) {
   // Every pixel filtered out (here: all beyond the range) leaves an empty tree and cloud;
   // OctoMap's ColorOcTree crashed on updateInnerOccupancy of an empty tree and PCL refuses

@@ -38,6 +38,8 @@ class CeresTracker final : public FrameTracker {
     PoseBlock pose = ToBlock(keyframe_from_frame);
     std::array<double, 2> ab{std::log(std::max(a, 1e-6)), b};
     const int coarsest = levels - 1;
+    const auto finest = LevelPoints(kf, 0);
+    const double guess_cost = Cost(finest, frame[0], host, ab_host, pose, ab).first;
     if (o_.search_deg > 0) {
       const auto pts = LevelPoints(kf, coarsest);
       const auto [c0, seen0] = Cost(pts, frame[coarsest], host, ab_host, pose, ab);
@@ -80,10 +82,9 @@ class CeresTracker final : public FrameTracker {
       }
     }
     // Quality at the finest level.
-    const auto pts = LevelPoints(kf, 0);
     int seen = 0, inliers = 0, residuals = 0;
     double sum = 0;
-    for (const auto& p : pts) {
+    for (const auto& p : finest) {
       PhotometricCost cost(&frame[0].igg, frame[0].camera, p.u, p.v, p.host);
       double rho = p.rho;
       const double* params[5] = {host.data(), pose.data(), ab_host.data(), ab.data(), &rho};
@@ -106,12 +107,16 @@ class CeresTracker final : public FrameTracker {
     // The affine model can explain any frame by a gain near 0 (a black or flat frame): an
     // exposure far from the guess's is a failure too.
     const double exposure_jump = std::abs(ab[0] - std::log(std::max(a, 1e-6)));
+    // A solve that ends costlier than its start at full resolution went astray (the mean
+    // Huber cost per residual, over the points each sees).
+    const double final_cost = Cost(finest, frame[0], host, ab_host, pose, ab).first;
     out.ok = seen >= o_.min_points && out.inlier_share >= o_.min_inlier_share &&
-             exposure_jump <= o_.max_exposure_log;
+             exposure_jump <= o_.max_exposure_log && final_cost <= guess_cost;
     if (!out.ok) {
-      out.message = seen < o_.min_points                  ? "too few points seen"
+      out.message = seen < o_.min_points                    ? "too few points seen"
                     : out.inlier_share < o_.min_inlier_share ? "too few inliers"
-                                                             : "exposure jumped off the guess";
+                    : exposure_jump > o_.max_exposure_log    ? "exposure jumped off the guess"
+                                                             : "costlier than the guess";
     }
     return out;
   }

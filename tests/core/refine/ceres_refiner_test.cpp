@@ -106,14 +106,19 @@ TEST(CeresRefiner, RecoversTrueMotionWithOracleDepth) {
 TEST(CeresRefiner, ExactPosesStayAndCostIsSmall) {
   Window w = MakeWindow(3, 22, 0.0, 0.0);
   RefineOptions o;
-  if (getenv("OD")) o.optimize_depth = atoi(getenv("OD"));
-  if (getenv("CELL")) o.cell_px = atoi(getenv("CELL"));
-  if (getenv("PS")) o.photometric_sigma = atof(getenv("PS"));
   const RefineSummary s = MakeCeresRefiner(o)->Refine(&w.problem);
   ASSERT_TRUE(s.usable) << s.message;
-  printf("cost %g -> %g, %d points\n", s.initial_cost, s.final_cost, s.points);
+  // The cost at the truth (the interpolation's and the rendering's residuals, in grey levels:
+  // sigma 1) is well below the cost of the same window 5 cm and 0.3 deg off.
+  o.photometric_sigma = 1;
+  Window exact = MakeWindow(3, 22, 0.0, 0.0), off = MakeWindow(3, 22, 0.05, 0.3);
+  const RefineSummary se = MakeCeresRefiner(o)->Refine(&exact.problem);
+  const RefineSummary so = MakeCeresRefiner(o)->Refine(&off.problem);
+  ASSERT_TRUE(se.usable && so.usable);
+  EXPECT_LE(se.final_cost, se.initial_cost);
+  EXPECT_LT(se.final_cost / se.photometric_residuals,
+            0.5 * so.initial_cost / so.photometric_residuals);
   for (const auto& e : Errors(w)) {
-    printf("t %g step %g rot %g\n", e.translation_m, e.step_m, e.rotation_deg);
     EXPECT_LT(e.translation_m, 0.005 * e.step_m);
     EXPECT_LT(e.rotation_deg, 0.02);
   }
