@@ -53,7 +53,7 @@ struct RunConfig {
   /// results as one after the other; it uses the core the one-thread solver leaves idle).
   bool overlap = true;
   RefineOptions refine_options;
-  TrackOptions tracking;  ///< every frame tracked against the newest keyframe (with refine)
+  TrackOptions tracking;      ///< every frame tracked against the newest keyframe (with refine)
   bool oracle_depth = false;  ///< ground-truth depth (synthetic depth_2/) instead of the network's
   /// Metres per network unit: multiplies DevNet's depth, uncertainty and translation. A
   /// monocular model's scale is its own; the metre-valued keys (keyframe, refine, map) assume

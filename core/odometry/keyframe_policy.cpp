@@ -29,8 +29,8 @@ PointFlow ComputePointFlow(const KeyframeData& keyframe, const PinholeCamera& ca
   return out;
 }
 
-double KeyframeScore(const PointFlow& flow, double log_exposure_ratio,
-                     const PinholeCamera& camera, const KeyframeOptions& o) {
+double KeyframeScore(const PointFlow& flow, double log_exposure_ratio, const PinholeCamera& camera,
+                     const KeyframeOptions& o) {
   const double size = camera.width + camera.height;
   return flow.flow_t_px / (o.flow_t * size) + flow.flow_px / (o.flow * size) +
          std::abs(log_exposure_ratio) / o.exposure_log;

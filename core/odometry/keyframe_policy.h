@@ -23,7 +23,7 @@ PointFlow ComputePointFlow(const KeyframeData& keyframe, const PinholeCamera& ca
                            const Pose& frame_from_keyframe);
 
 /// The sum of the three shares (a keyframe when >= 1).
-double KeyframeScore(const PointFlow& flow, double log_exposure_ratio,
-                     const PinholeCamera& camera, const KeyframeOptions& options);
+double KeyframeScore(const PointFlow& flow, double log_exposure_ratio, const PinholeCamera& camera,
+                     const KeyframeOptions& options);
 
 }  // namespace devo

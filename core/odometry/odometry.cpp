@@ -404,11 +404,11 @@ std::string Odometry::SaveState() {
                    {"search_moved", tracking_.search_moved},
                    {"rmse_sum", tracking_.rmse_sum},
                    {"failed_frames", tracking_.failed_frames}};
-  j["times"] = {{"depth_ms", times_.depth_ms},         {"pose_ms", times_.pose_ms},
-                {"refine_ms", times_.refine_ms},       {"map_ms", times_.map_ms},
-                {"track_ms", times_.track_ms},         {"depth_calls", times_.depth_calls},
-                {"pose_calls", times_.pose_calls},     {"refine_calls", times_.refine_calls},
-                {"map_calls", times_.map_calls},       {"track_calls", times_.track_calls}};
+  j["times"] = {{"depth_ms", times_.depth_ms},     {"pose_ms", times_.pose_ms},
+                {"refine_ms", times_.refine_ms},   {"map_ms", times_.map_ms},
+                {"track_ms", times_.track_ms},     {"depth_calls", times_.depth_calls},
+                {"pose_calls", times_.pose_calls}, {"refine_calls", times_.refine_calls},
+                {"map_calls", times_.map_calls},   {"track_calls", times_.track_calls}};
   json sums = json::array();
   for (const auto& s : summaries_) {
     sums.push_back({{"initial_cost", s.initial_cost},
@@ -448,12 +448,11 @@ void Odometry::RestoreState(const std::string& text,
   }
   window_.clear();
   const json& t = j.at("times");
-  const StageTimes saved_times{
-      t.at("depth_ms").get<double>(), t.at("pose_ms").get<double>(),
-      t.at("refine_ms").get<double>(), t.at("map_ms").get<double>(),
-      t.at("track_ms").get<double>(), t.at("depth_calls").get<int>(),
-      t.at("pose_calls").get<int>(),  t.at("refine_calls").get<int>(),
-      t.at("map_calls").get<int>(),   t.at("track_calls").get<int>()};
+  const StageTimes saved_times{t.at("depth_ms").get<double>(),  t.at("pose_ms").get<double>(),
+                               t.at("refine_ms").get<double>(), t.at("map_ms").get<double>(),
+                               t.at("track_ms").get<double>(),  t.at("depth_calls").get<int>(),
+                               t.at("pose_calls").get<int>(),   t.at("refine_calls").get<int>(),
+                               t.at("map_calls").get<int>(),    t.at("track_calls").get<int>()};
   for (const auto& w : j.at("window")) {
     WindowEntry e;
     e.frame = w.at("frame").get<size_t>();

@@ -53,10 +53,10 @@ struct StageTimes {
 
 /// What the frame tracker did over the run.
 struct TrackingStats {
-  int tracked = 0;        ///< frames tracked successfully
-  int failed = 0;         ///< frames where tracking failed (the network's motion was kept)
-  int search_moved = 0;   ///< frames whose start a rotation hypothesis replaced
-  double rmse_sum = 0;    ///< sum of the successful frames' rmse (grey levels)
+  int tracked = 0;       ///< frames tracked successfully
+  int failed = 0;        ///< frames where tracking failed (the network's motion was kept)
+  int search_moved = 0;  ///< frames whose start a rotation hypothesis replaced
+  double rmse_sum = 0;   ///< sum of the successful frames' rmse (grey levels)
   std::vector<size_t> failed_frames;
 };
 
@@ -96,8 +96,8 @@ class Odometry {
 
  private:
   struct FrameRecord {
-    size_t anchor = 0;  ///< frame index of the keyframe it hangs on
-    Pose anchor_from_frame = Pose::Identity();  ///< tracked (or the network's where it failed)
+    size_t anchor = 0;                              ///< frame index of the keyframe it hangs on
+    Pose anchor_from_frame = Pose::Identity();      ///< tracked (or the network's where it failed)
     Pose net_anchor_from_frame = Pose::Identity();  ///< the pose network's chain from the anchor
     /// For a keyframe: its tracked pose relative to the keyframe before it when it was made.
     Pose made_from_previous = Pose::Identity();
@@ -137,9 +137,9 @@ class Odometry {
   PinholeCamera camera_, work_camera_;
   std::unique_ptr<WindowRefiner> refiner_;
   std::unique_ptr<FrameTracker> tracker_;
-  MarginalPrior prior_;              ///< what the keyframes that left the window left behind
-  bool next_is_keyframe_ = false;    ///< the last tracking's error doubled
-  double first_rmse_ = 0;            ///< rmse of the first frame tracked on the newest keyframe
+  MarginalPrior prior_;            ///< what the keyframes that left the window left behind
+  bool next_is_keyframe_ = false;  ///< the last tracking's error doubled
+  double first_rmse_ = 0;          ///< rmse of the first frame tracked on the newest keyframe
   TrackingStats tracking_;
   std::vector<FrameRecord> records_;
   std::map<size_t, KeyframeState> keyframes_;

@@ -15,10 +15,10 @@
 namespace devo {
 
 struct TrackOptions {
-  bool enabled = true;      ///< false: frames between keyframes take the pose network's chain
-  int levels = 3;           ///< pyramid levels (each halves the image)
-  int max_iterations = 8;   ///< per level
-  double huber = 9;         ///< Huber threshold (grey levels)
+  bool enabled = true;     ///< false: frames between keyframes take the pose network's chain
+  int levels = 3;          ///< pyramid levels (each halves the image)
+  int max_iterations = 8;  ///< per level
+  double huber = 9;        ///< Huber threshold (grey levels)
   /// Rotation hypotheses on the coarsest level before the solve: yaw every degree up to this
   /// either way and pitch -1, 0, +1 deg about the guess (DSO tries motion hypotheses the same
   /// way); the cheapest is taken if it beats the guess by 2 %. 0: the guess only.
@@ -34,7 +34,7 @@ struct TrackResult {
   double a = 1, b = 0;  ///< the frame's exposure (I = a R + b), on the keyframe's scale
   double rmse = 0;      ///< grey levels, residuals clamped at huber, finest level
   double inlier_share = 0;
-  int points = 0;       ///< points seen at the finest level
+  int points = 0;                                   ///< points seen at the finest level
   double search_yaw_deg = 0, search_pitch_deg = 0;  ///< the hypothesis taken ((0,0): the guess)
   std::string message;
 };
@@ -45,8 +45,8 @@ class FrameTracker {
   /// Tracks `frame` (its pyramid, at least options.levels deep) against keyframe `kf` of
   /// exposure (kf_a, kf_b), from the guess `keyframe_from_frame` and exposure (a, b).
   virtual TrackResult Track(const KeyframeData& kf, double kf_a, double kf_b,
-                            const std::vector<PyramidLevel>& frame,
-                            const Pose& keyframe_from_frame, double a, double b) const = 0;
+                            const std::vector<PyramidLevel>& frame, const Pose& keyframe_from_frame,
+                            double a, double b) const = 0;
 };
 
 std::unique_ptr<FrameTracker> MakeCeresTracker(const TrackOptions& options);

@@ -31,10 +31,10 @@ std::vector<PyramidLevel> BuildPyramid(const cv::Mat& grey, const PinholeCamera&
 bool SampleBilinear3(const cv::Mat& igg, double u, double v, float out[3]);
 
 struct PointOptions {
-  int cell_px = 24;                ///< one point per cell x cell block (highest gradient)
-  double gradient_threshold = 8;   ///< minimum gradient magnitude (grey levels per pixel)
-  double max_depth_m = 80;         ///< farther points are not used
-  double min_relative_sigma = 0.01;  ///< floor of sigma_depth / depth
+  int cell_px = 24;                     ///< one point per cell x cell block (highest gradient)
+  double gradient_threshold = 8;        ///< minimum gradient magnitude (grey levels per pixel)
+  double max_depth_m = 80;              ///< farther points are not used
+  double min_relative_sigma = 0.01;     ///< floor of sigma_depth / depth
   double default_relative_sigma = 0.1;  ///< sigma_depth / depth without an uncertainty map
 };
 

@@ -22,7 +22,8 @@ void MarginalizeLinear(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, int m
     const double top = std::max(es.eigenvalues().maxCoeff(), 0.0);
     Eigen::VectorXd inv = es.eigenvalues();
     for (int i = 0; i < m; ++i) inv[i] = inv[i] > eps * top && inv[i] > 0 ? 1.0 / inv[i] : 0.0;
-    const Eigen::MatrixXd hmm_inv = es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
+    const Eigen::MatrixXd hmm_inv =
+        es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
     const Eigen::MatrixXd hkm = H.bottomLeftCorner(k, m);
     hs -= hkm * hmm_inv * hkm.transpose();
     gs -= hkm * hmm_inv * g.head(m);

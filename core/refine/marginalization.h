@@ -21,9 +21,9 @@ constexpr int kFrameStateDim = 8;
 /// A marginalisation prior on keyframes: r(x) = r0 + J (x [-] x0), x0 the linearisation point
 /// (pose block [t, q] and [log a, b] of each keyframe), [-] the pose manifold's Minus.
 struct MarginalPrior {
-  std::vector<size_t> frames;               ///< keyframe frame indices, in J's column order
-  std::vector<std::array<double, 9>> x0;    ///< per frame: tx ty tz qx qy qz qw log_a b
-  Eigen::MatrixXd J;                        ///< rows x (8 per frame)
+  std::vector<size_t> frames;             ///< keyframe frame indices, in J's column order
+  std::vector<std::array<double, 9>> x0;  ///< per frame: tx ty tz qx qy qz qw log_a b
+  Eigen::MatrixXd J;                      ///< rows x (8 per frame)
   Eigen::VectorXd r0;
   bool empty() const { return frames.empty(); }
 };

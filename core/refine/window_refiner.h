@@ -33,9 +33,9 @@ namespace devo {
 struct RefineOptions {
   int max_iterations = 3;  ///< Levenberg-Marquardt iterations per pyramid level
   int threads = 1;
-  bool optimize_depth = true;  ///< inverse depths as variables (under the network's prior)
-  int cell_px = 24;            ///< one point per cell x cell block (highest gradient)
-  int pyramid_levels = 1;      ///< coarse-to-fine levels of the window solve
+  bool optimize_depth = true;     ///< inverse depths as variables (under the network's prior)
+  int cell_px = 24;               ///< one point per cell x cell block (highest gradient)
+  int pyramid_levels = 1;         ///< coarse-to-fine levels of the window solve
   double gradient_threshold = 8;  ///< minimum gradient magnitude (grey levels per pixel)
   double huber = 9;               ///< Huber threshold of photometric residuals (grey levels)
   /// Photometric noise sigma (grey levels) dividing those residuals against the priors;
@@ -90,7 +90,7 @@ struct RefineSummary {
   int iterations = 0;
   bool usable = false;  ///< false: the poses were left as they came
   int points = 0, photometric_residuals = 0, depth_residuals = 0;
-  int prior_rows = 0;        ///< rows of the marginalisation prior the window started with
+  int prior_rows = 0;         ///< rows of the marginalisation prior the window started with
   bool marginalized = false;  ///< the front keyframe was marginalised into the prior
   double seconds = 0;
   std::string message;

@@ -122,9 +122,20 @@ class NormalisedHuber final : public ceres::LossFunction {
 
 // One residual of the window, kept so that the marginalisation can evaluate it again.
 struct Term {
-  ceres::CostFunction* cost;       // owned by the problem
+  ceres::CostFunction* cost;        // owned by the problem
   const ceres::LossFunction* loss;  // may be null
   std::vector<double*> params;
+};
+
+// The inverse depths of all points of the window in one array, frame by frame: Ceres orders
+// the blocks of an elimination group by their addresses, so they must follow the points'
+// order in every run (separate allocations did not: runs with the window on a worker thread
+// differed in the last digits, and then more).
+struct InverseDepths {
+  std::vector<double> values;
+  std::vector<size_t> offset;  // frames + 1
+  size_t size(size_t h) const { return offset[h + 1] - offset[h]; }
+  double& at(size_t h, size_t k) { return values[offset[h] + k]; }
 };
 
 struct FrameState {
@@ -160,9 +171,11 @@ class CeresRefiner final : public WindowRefiner {
       states[i].pose = ToBlock(frames[i].world_from_cam);
       states[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
     }
-    std::vector<std::vector<double>> rho(n);
+    InverseDepths rho;
+    rho.offset.push_back(0);
     for (size_t i = 0; i < n; ++i) {
-      for (const auto& p : frames[i].data->points) rho[i].push_back(p.rho);
+      for (const auto& p : frames[i].data->points) rho.values.push_back(p.rho);
+      rho.offset.push_back(rho.values.size());
     }
     summary.prior_rows = static_cast<int>(problem->prior.J.rows());
     bool ok = true;
@@ -188,7 +201,7 @@ class CeresRefiner final : public WindowRefiner {
         frames[i].a = std::exp(states[i].ab[0]);
         frames[i].b = states[i].ab[1];
         auto& pts = frames[i].data->points;
-        for (size_t k = 0; k < pts.size(); ++k) pts[k].rho = rho[i][k];
+        for (size_t k = 0; k < pts.size(); ++k) pts[k].rho = rho.at(i, k);
       }
     }
     if (problem->marginalize_front && o_.marginalize) {
@@ -210,8 +223,7 @@ class CeresRefiner final : public WindowRefiner {
 
  private:
   // Host grey levels of point p's pattern at `level`.
-  static std::array<double, 8> HostValues(const KeyframeData& kf, const DirectPoint& p,
-                                          int level) {
+  static std::array<double, 8> HostValues(const KeyframeData& kf, const DirectPoint& p, int level) {
     std::array<double, 8> v{};
     if (level == 0) {
       for (size_t i = 0; i < 8; ++i) v[i] = p.values[i];
@@ -230,8 +242,8 @@ class CeresRefiner final : public WindowRefiner {
 
   // Whether point p of host h, at the states given, is seen in target t (inside the image
   // with a margin at `level`, in front, and not occluded by the target's depth).
-  bool Visible(const RefineProblem& problem, const std::vector<FrameState>& s, size_t h,
-               size_t t, double u0, double v0, double rho, int level) const {
+  bool Visible(const RefineProblem& problem, const std::vector<FrameState>& s, size_t h, size_t t,
+               double u0, double v0, double rho, int level) const {
     const PinholeCamera& cam = problem.camera;
     const Eigen::Vector3d ray((u0 - cam.cx) / cam.fx, (v0 - cam.cy) / cam.fy, 1.0);
     const Eigen::Vector3d x =
@@ -239,13 +251,12 @@ class CeresRefiner final : public WindowRefiner {
     if (x.z() < 0.1) return false;
     const double pu = cam.fx * x.x() / x.z() + cam.cx, pv = cam.fy * x.y() / x.z() + cam.cy;
     const double margin = 4.0 * (1 << level);
-    if (pu < margin || pv < margin || pu > cam.width - 1 - margin ||
-        pv > cam.height - 1 - margin) {
+    if (pu < margin || pv < margin || pu > cam.width - 1 - margin || pv > cam.height - 1 - margin) {
       return false;
     }
     const cv::Mat& depth = problem.frames[t].data->depth_m;
-    const double d = depth.at<float>(static_cast<int>(std::lround(pv)),
-                                     static_cast<int>(std::lround(pu)));
+    const double d =
+        depth.at<float>(static_cast<int>(std::lround(pv)), static_cast<int>(std::lround(pu)));
     if (o_.occlusion_threshold > 0 &&
         (d <= 0 || std::abs(x.z() - d) / (x.z() + d) > o_.occlusion_threshold)) {
       return false;
@@ -256,13 +267,13 @@ class CeresRefiner final : public WindowRefiner {
   // The residuals of one point of host h (photometric and depth to every other keyframe in
   // `targets`, its inverse-depth prior), added to `pb` and appended to `terms`.
   void AddPoint(const RefineProblem& problem, size_t h, size_t k, int level,
-                std::vector<FrameState>* s, std::vector<std::vector<double>>* rho,
+                std::vector<FrameState>* s, InverseDepths* rho,
                 const std::vector<std::unique_ptr<Interpolator>>& depths,
                 const ceres::LossFunction* huber, ceres::Problem* pb, std::vector<Term>* terms,
                 RefineSummary* summary) const {
     const KeyframeData& kf = *problem.frames[h].data;
     const DirectPoint& p = kf.points[k];
-    double* r = &(*rho)[h][k];
+    double* r = &rho->at(h, k);
     const PinholeCamera& cam = kf.pyramid[static_cast<size_t>(level)].camera;
     const double u = AtLevel(p.u, level), v = AtLevel(p.v, level);
     const std::array<double, 8> host = HostValues(kf, p, level);
@@ -278,11 +289,11 @@ class CeresRefiner final : public WindowRefiner {
       ++summary->photometric_residuals;
       any = true;
       if (o_.depth_weight > 0) {
-        auto* depth = new TangentCost(
-            new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 7, 7, 1>(
-                new DepthConsistencyCost(depths[t].get(), problem.camera, p.u, p.v,
-                                         o_.depth_weight)),
-            {true, true, false});
+        auto* depth =
+            new TangentCost(new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 7, 7, 1>(
+                                new DepthConsistencyCost(depths[t].get(), problem.camera, p.u, p.v,
+                                                         o_.depth_weight)),
+                            {true, true, false});
         std::vector<double*> dp{(*s)[h].pose.data(), (*s)[t].pose.data(), r};
         pb->AddResidualBlock(depth, nullptr, dp);
         terms->push_back({depth, nullptr, dp});
@@ -301,12 +312,12 @@ class CeresRefiner final : public WindowRefiner {
   }
 
   bool SolveLevel(const RefineProblem& problem, int level, std::vector<FrameState>* states_io,
-                  std::vector<std::vector<double>>* rho_io, RefineSummary* summary_out) const {
+                  InverseDepths* rho_io, RefineSummary* summary_out) const {
     RefineSummary& summary = *summary_out;
     const auto& frames = problem.frames;
     const size_t n = frames.size();
     std::vector<FrameState> s = *states_io;
-    std::vector<std::vector<double>> rho = *rho_io;
+    InverseDepths rho = *rho_io;
     std::vector<Grid> depth_grids;
     depth_grids.reserve(n);
     std::vector<std::unique_ptr<Interpolator>> depths;
@@ -329,7 +340,7 @@ class CeresRefiner final : public WindowRefiner {
     }
     std::vector<Term> terms;
     for (size_t h = 0; h < n; ++h) {
-      for (size_t k = 0; k < rho[h].size(); ++k) {
+      for (size_t k = 0; k < rho.size(h); ++k) {
         AddPoint(problem, h, k, level, &s, &rho, depths, &huber, &pb, &terms, &summary);
       }
     }
@@ -341,8 +352,7 @@ class CeresRefiner final : public WindowRefiner {
       ++priors;
     }
     if (!problem.prior.empty()) {
-      pb.AddResidualBlock(new MarginalPriorCost(problem.prior), nullptr,
-                          PriorBlocks(problem, &s));
+      pb.AddResidualBlock(new MarginalPriorCost(problem.prior), nullptr, PriorBlocks(problem, &s));
       ++priors;
     } else {
       // The gauge: the oldest keyframe's pose and exposure stay as they are.
@@ -380,10 +390,8 @@ class CeresRefiner final : public WindowRefiner {
     if (o_.optimize_depth && summary.points > 0) {
       // Inverse depths first: the Schur complement eliminates them (one scalar per point).
       auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-      for (auto& r : rho) {
-        for (auto& v : r) {
-          if (pb.HasParameterBlock(&v)) ordering->AddElementToGroup(&v, 0);
-        }
+      for (auto& v : rho.values) {
+        if (pb.HasParameterBlock(&v)) ordering->AddElementToGroup(&v, 0);
       }
       for (auto& f : s) {
         ordering->AddElementToGroup(f.pose.data(), 1);
@@ -411,11 +419,10 @@ class CeresRefiner final : public WindowRefiner {
   }
 
   ceres::CostFunction* RelativePrior(const Pose& prev_from_this) const {
-    return new TangentCost(new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 7, 7>(
-                               new RelativePosePrior(prev_from_this,
-                                                     o_.prior_rotation_deg * M_PI / 180.0,
-                                                     o_.prior_translation_m)),
-                           {true, true});
+    return new TangentCost(
+        new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 7, 7>(new RelativePosePrior(
+            prev_from_this, o_.prior_rotation_deg * M_PI / 180.0, o_.prior_translation_m)),
+        {true, true});
   }
 
   // The parameter blocks of the marginalisation prior, in its frames' order.
@@ -425,8 +432,9 @@ class CeresRefiner final : public WindowRefiner {
     for (size_t id : problem.prior.frames) {
       size_t i = 0;
       while (i < problem.frames.size() && problem.frames[i].id != id) ++i;
-      DEVO_CHECK(i < problem.frames.size(), "the marginalisation prior names a keyframe that is "
-                                            "not in the window");
+      DEVO_CHECK(i < problem.frames.size(),
+                 "the marginalisation prior names a keyframe that is "
+                 "not in the window");
       blocks.push_back((*s)[i].pose.data());
       blocks.push_back((*s)[i].ab.data());
     }
@@ -443,11 +451,13 @@ class CeresRefiner final : public WindowRefiner {
     const auto& frames = problem.frames;
     const size_t n = frames.size();
     const bool front_free = !problem.prior.empty();
-    std::vector<std::vector<double>> rho(n);
-    for (const auto& p : frames[0].data->points) rho[0].push_back(p.rho);
+    InverseDepths rho;  // the front's points only
+    for (const auto& p : frames[0].data->points) rho.values.push_back(p.rho);
+    rho.offset.assign(n + 1, rho.values.size());
+    rho.offset[0] = 0;
     // Variable layout: [front (8) if free][front points' rho if free][frames 1..n-1 (8 each)].
     const int front_dim = front_free ? kFrameStateDim : 0;
-    const int np = o_.optimize_depth ? static_cast<int>(rho[0].size()) : 0;
+    const int np = o_.optimize_depth ? static_cast<int>(rho.size(0)) : 0;
     const int m = front_dim + np;
     const int dim = m + kFrameStateDim * static_cast<int>(n - 1);
     std::map<const double*, std::pair<int, int>> column;  // block -> (offset, tangent size)
@@ -455,7 +465,7 @@ class CeresRefiner final : public WindowRefiner {
       column[(*s)[0].pose.data()] = {0, 6};
       column[(*s)[0].ab.data()] = {6, 2};
     }
-    for (int k = 0; k < np; ++k) column[&rho[0][static_cast<size_t>(k)]] = {front_dim + k, 1};
+    for (int k = 0; k < np; ++k) column[&rho.at(0, static_cast<size_t>(k))] = {front_dim + k, 1};
     for (size_t i = 1; i < n; ++i) {
       const int c = m + kFrameStateDim * static_cast<int>(i - 1);
       column[(*s)[i].pose.data()] = {c, 6};
@@ -484,7 +494,7 @@ class CeresRefiner final : public WindowRefiner {
       }
     }
     RefineSummary unused;
-    for (size_t k = 0; k < rho[0].size(); ++k) {
+    for (size_t k = 0; k < rho.size(0); ++k) {
       AddPoint(problem, 0, k, 0, s, &rho, depths, &huber, &pb, &terms, &unused);
     }
     if (frames[1].has_prior) {

@@ -30,8 +30,8 @@ class CeresTracker final : public FrameTracker {
                     const std::vector<PyramidLevel>& frame, const Pose& keyframe_from_frame,
                     double a, double b) const override {
     TrackResult out;
-    const int levels = std::min({o_.levels, static_cast<int>(frame.size()),
-                                 static_cast<int>(kf.pyramid.size())});
+    const int levels =
+        std::min({o_.levels, static_cast<int>(frame.size()), static_cast<int>(kf.pyramid.size())});
     DEVO_CHECK(levels >= 1, "the tracker needs a pyramid");
     PoseBlock host = ToBlock(Pose::Identity());
     std::array<double, 2> ab_host{std::log(std::max(kf_a, 1e-6)), kf_b};
@@ -113,7 +113,7 @@ class CeresTracker final : public FrameTracker {
     out.ok = seen >= o_.min_points && out.inlier_share >= o_.min_inlier_share &&
              exposure_jump <= o_.max_exposure_log && final_cost <= guess_cost;
     if (!out.ok) {
-      out.message = seen < o_.min_points                    ? "too few points seen"
+      out.message = seen < o_.min_points                     ? "too few points seen"
                     : out.inlier_share < o_.min_inlier_share ? "too few inliers"
                     : exposure_jump > o_.max_exposure_log    ? "exposure jumped off the guess"
                                                              : "costlier than the guess";

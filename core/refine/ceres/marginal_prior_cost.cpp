@@ -12,8 +12,8 @@ MarginalPriorCost::MarginalPriorCost(const MarginalPrior& prior) : prior_(prior)
   }
 }
 
-void MarginalPriorCost::Delta(const double* pose, const double* ab,
-                              const std::array<double, 9>& x0, double* out) {
+void MarginalPriorCost::Delta(const double* pose, const double* ab, const std::array<double, 9>& x0,
+                              double* out) {
   PoseManifold().Minus(pose, x0.data(), out);
   out[6] = ab[0] - x0[7];
   out[7] = ab[1] - x0[8];
@@ -38,8 +38,8 @@ bool MarginalPriorCost::Evaluate(double const* const* parameters, double* residu
       j.col(6).setZero();
     }
     if (jacobians[2 * i + 1] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>> j(
-          jacobians[2 * i + 1], rows, 2);
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>> j(jacobians[2 * i + 1],
+                                                                              rows, 2);
       j = prior_.J.middleCols(c + 6, 2);
     }
   }

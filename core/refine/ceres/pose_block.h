@@ -41,7 +41,8 @@ inline Pose FromBlock(const double* b) {
 /// Exp of a rotation vector as a unit quaternion.
 inline Eigen::Quaterniond QuatExp(const Eigen::Vector3d& w) {
   const double theta = w.norm();
-  if (theta < 1e-12) return Eigen::Quaterniond(1, 0.5 * w.x(), 0.5 * w.y(), 0.5 * w.z()).normalized();
+  if (theta < 1e-12)
+    return Eigen::Quaterniond(1, 0.5 * w.x(), 0.5 * w.y(), 0.5 * w.z()).normalized();
   const Eigen::Vector3d axis = w / theta;
   return Eigen::Quaterniond(Eigen::AngleAxisd(theta, axis));
 }

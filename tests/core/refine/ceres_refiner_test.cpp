@@ -220,5 +220,68 @@ TEST(CeresRefiner, FreeInverseDepthsUndoTheNetworksDepthErrors) {
   EXPECT_LT(free_t, 0.5 * fixed_t) << "fixed depths: " << fixed_t << " of the step";
 }
 
+
+TEST(CeresRefiner, MarginalisationReducesDriftOverALongerRun) {
+  // 16 frames of exact geometry through a sliding window of 4, as the odometry runs it: each
+  // new keyframe starts from the previous estimate and a noisy relative motion (3 cm,
+  // 0.2 deg), which is also its relative-pose prior; the depths are trusted only to 10 %, so
+  // that the window's scale and pose are not pinned by them. With the leaving keyframes
+  // marginalised into a prior the last position drifts less than with their information
+  // dropped (the oldest keyframe then fixed as the gauge of each window). Measured: 0.015 m
+  // against 0.033 m; the rotation, though, ends 0.046 deg off against 0.017 deg (the prior's
+  // rotation is held at its linearisation point, see marginal_prior_cost.h), so only the
+  // position is asserted.
+  constexpr int kFrames = 16;
+  const Window all = MakeWindow(kFrames, 27, 0.0, 0.0);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  std::vector<Pose> noisy;  // prev_from_this measurements
+  for (int i = 1; i < kFrames; ++i) {
+    Pose m = InverseRigid(all.truth[i - 1]) * all.truth[i];
+    const Eigen::Vector3d axis = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+    Pose d = Pose::Identity();
+    d.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.2 * M_PI / 180, axis).toRotationMatrix();
+    d.topRightCorner<3, 1>() = 0.03 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+    noisy.push_back(m * d);
+  }
+  auto run = [&](bool marginalize) {
+    RefineOptions o;
+    o.marginalize = marginalize;
+    const auto refiner = MakeCeresRefiner(o);
+    RefineProblem p;
+    p.camera = all.problem.camera;
+    Pose last = Pose::Identity();
+    for (int i = 0; i < kFrames; ++i) {
+      RefineFrame f = all.problem.frames[static_cast<size_t>(i)];
+      f.id = static_cast<size_t>(i);
+      f.uncertainty_m = 0.1 * f.depth_m;
+      f.world_from_cam = i == 0 ? all.truth[0] : last * noisy[static_cast<size_t>(i - 1)];
+      f.prior_prev_from_this = i == 0 ? Pose::Identity() : noisy[static_cast<size_t>(i - 1)];
+      f.has_prior = i > 0 && !p.frames.empty();
+      p.frames.push_back(f);
+      if (p.frames.size() >= 2) {
+        p.marginalize_front = p.frames.size() >= 4;
+        const RefineSummary s = refiner->Refine(&p);
+        EXPECT_TRUE(s.usable) << s.message;
+        if (p.marginalize_front) {
+          EXPECT_EQ(s.marginalized, marginalize);
+          p.frames.erase(p.frames.begin());
+          p.frames.front().has_prior = false;
+        }
+      }
+      last = p.frames.back().world_from_cam;
+    }
+    const Pose e = InverseRigid(all.truth.back()) * last;
+    return std::make_pair(e.topRightCorner<3, 1>().norm(),
+                          RotationAngleRad(e.topLeftCorner<3, 3>()) * 180 / M_PI);
+  };
+  const auto [t_marg, r_marg] = run(true);
+  const auto [t_drop, r_drop] = run(false);
+  std::printf("last pose off by %.4f m / %.4f deg marginalised, %.4f m / %.4f deg dropped\n",
+              t_marg, r_marg, t_drop, r_drop);
+  EXPECT_LT(t_marg, t_drop);
+  EXPECT_LT(t_marg, 0.01 * kFrames);  // under 1 % of the path (about 1 m a frame)
+}
+
 }  // namespace
 }  // namespace devo

@@ -80,12 +80,10 @@ TEST(FrameTracker, RotationHypothesesReachAMissedTurn) {
   const Pose guess = Turned(p.truth, 4.0, Eigen::Vector3d::Zero());
   TrackOptions without;
   without.search_deg = 0;
-  const TrackResult a =
-      MakeCeresTracker(without)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
+  const TrackResult a = MakeCeresTracker(without)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
   const Pose ea = InverseRigid(p.truth) * a.keyframe_from_frame;
   const double missed = RotationAngleRad(ea.topLeftCorner<3, 3>()) * 180 / M_PI;
-  ASSERT_GT(missed, 0.5)
-      << "the plain solve reached it: not a test";
+  ASSERT_GT(missed, 0.5) << "the plain solve reached it: not a test";
   TrackOptions with;
   with.search_deg = 5;
   const TrackResult b = MakeCeresTracker(with)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);

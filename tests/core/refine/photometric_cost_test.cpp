@@ -38,8 +38,7 @@ struct Reference {
   double u, v;
   std::array<double, 8> host;
   template <typename T>
-  bool operator()(const T* ph, const T* pt, const T* abh, const T* abt, const T* rho,
-                  T* r) const {
+  bool operator()(const T* ph, const T* pt, const T* abh, const T* abt, const T* rho, T* r) const {
     const Eigen::Quaternion<T> qh(ph[6], ph[3], ph[4], ph[5]), qt(pt[6], pt[3], pt[4], pt[5]);
     const Eigen::Matrix<T, 3, 1> th(ph[0], ph[1], ph[2]), tt(pt[0], pt[1], pt[2]);
     for (size_t i = 0; i < 8; ++i) {
