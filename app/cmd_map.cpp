@@ -97,7 +97,10 @@ void Refuse(const RefuseArgs& args) {
     truth = std::make_unique<SyntheticSequence>(ReadSynthOptions(args.truth / "synth.json"));
     aligned = AlignToTruth(entries, *truth, list, &align);
   }
-  const MapSettings settings = ToMapSettings(config.map);
+  MapSettings settings = ToMapSettings(config.map);
+  // Offline: every keyframe of the folder is fused (the run's map.min_spacing_m thins the
+  // live map only, where fusion competes with tracking for the cores).
+  settings.min_spacing_m = 0;
   MapBuilder map(settings);
   for (size_t i = 0; i < entries.size(); ++i) {
     const KeyframeEntry& e = entries[i];
