@@ -21,7 +21,8 @@ for s in 302 303; do
     "$devo" synth --out runs/seqs/s$s --frames 600 --seed $s --preset small --supersample 1 > /dev/null
 done
 row() {  # name sequence_dir gt base_config
-  local name=$1 seq=$2 gt=$3 base=$4 out=runs/odometry_table/$1
+  local name=$1 seq=$2 gt=$3 base=$4
+  local out=runs/odometry_table/${name//[^a-zA-Z0-9]/_}
   { [ -n "$base" ] && cat "$base"; [ -n "$extra" ] && cat "$extra"; true; } > "$out.yaml"
   rm -rf "$out"
   "$devo" run --sequence "$seq" --gt "$gt" --model "$model" --config "$out.yaml" --out "$out" \

@@ -390,9 +390,12 @@ std::string Odometry::SaveState() {
                    {"rho", rho}});
   }
   j["window"] = win;
-  json prior = {{"frames", prior_.frames}, {"rows", prior_.J.rows()}, {"cols", prior_.J.cols()}};
+  json prior = {{"frames", prior_.frames},
+                {"rows", prior_.jacobian.rows()},
+                {"cols", prior_.jacobian.cols()}};
   prior["x0"] = prior_.x0;
-  prior["J"] = std::vector<double>(prior_.J.data(), prior_.J.data() + prior_.J.size());
+  prior["J"] =
+      std::vector<double>(prior_.jacobian.data(), prior_.jacobian.data() + prior_.jacobian.size());
   prior["r0"] = std::vector<double>(prior_.r0.data(), prior_.r0.data() + prior_.r0.size());
   j["marginal_prior"] = prior;
   j["prev_a"] = prev_a_;
@@ -481,7 +484,7 @@ void Odometry::RestoreState(const std::string& text,
   const auto rows = p.at("rows").get<Eigen::Index>(), cols = p.at("cols").get<Eigen::Index>();
   const auto jv = p.at("J").get<std::vector<double>>();
   const auto rv = p.at("r0").get<std::vector<double>>();
-  prior_.J = Eigen::Map<const Eigen::MatrixXd>(jv.data(), rows, cols);
+  prior_.jacobian = Eigen::Map<const Eigen::MatrixXd>(jv.data(), rows, cols);
   prior_.r0 = Eigen::Map<const Eigen::VectorXd>(rv.data(), static_cast<Eigen::Index>(rv.size()));
   times_ = saved_times;
   prev_a_ = j.at("prev_a").get<double>();

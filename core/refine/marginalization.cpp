@@ -8,23 +8,24 @@
 
 namespace devo {
 
-void MarginalizeLinear(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, int m,
-                       Eigen::MatrixXd* J, Eigen::VectorXd* r0, double eps) {
-  const int n = static_cast<int>(H.rows());
-  DEVO_CHECK(H.cols() == n && g.size() == n && m >= 0 && m <= n, "marginalisation sizes");
+void MarginalizeLinear(const Eigen::MatrixXd& hessian, const Eigen::VectorXd& g, int m,
+                       Eigen::MatrixXd* jacobian, Eigen::VectorXd* r0, double eps) {
+  const int n = static_cast<int>(hessian.rows());
+  DEVO_CHECK(hessian.cols() == n && g.size() == n && m >= 0 && m <= n, "marginalisation sizes");
   const int k = n - m;
-  Eigen::MatrixXd hs = H.bottomRightCorner(k, k);
+  Eigen::MatrixXd hs = hessian.bottomRightCorner(k, k);
   Eigen::VectorXd gs = g.tail(k);
   if (m > 0) {
     // H_mm may be singular along directions no residual constrains: invert on its range.
-    const Eigen::MatrixXd hmm = 0.5 * (H.topLeftCorner(m, m) + H.topLeftCorner(m, m).transpose());
+    const Eigen::MatrixXd hmm =
+        0.5 * (hessian.topLeftCorner(m, m) + hessian.topLeftCorner(m, m).transpose());
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(hmm);
     const double top = std::max(es.eigenvalues().maxCoeff(), 0.0);
     Eigen::VectorXd inv = es.eigenvalues();
     for (int i = 0; i < m; ++i) inv[i] = inv[i] > eps * top && inv[i] > 0 ? 1.0 / inv[i] : 0.0;
     const Eigen::MatrixXd hmm_inv =
         es.eigenvectors() * inv.asDiagonal() * es.eigenvectors().transpose();
-    const Eigen::MatrixXd hkm = H.bottomLeftCorner(k, m);
+    const Eigen::MatrixXd hkm = hessian.bottomLeftCorner(k, m);
     hs -= hkm * hmm_inv * hkm.transpose();
     gs -= hkm * hmm_inv * g.head(m);
   }
@@ -37,7 +38,7 @@ void MarginalizeLinear(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, int m
     s[i] = keep ? std::sqrt(s[i]) : 0.0;
     s_inv[i] = keep ? 1.0 / s[i] : 0.0;
   }
-  *J = s.asDiagonal() * es.eigenvectors().transpose();
+  *jacobian = s.asDiagonal() * es.eigenvectors().transpose();
   *r0 = s_inv.asDiagonal() * es.eigenvectors().transpose() * gs;
 }
 

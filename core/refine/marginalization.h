@@ -23,14 +23,14 @@ constexpr int kFrameStateDim = 8;
 struct MarginalPrior {
   std::vector<size_t> frames;             ///< keyframe frame indices, in J's column order
   std::vector<std::array<double, 9>> x0;  ///< per frame: tx ty tz qx qy qz qw log_a b
-  Eigen::MatrixXd J;                      ///< rows x (8 per frame)
+  Eigen::MatrixXd jacobian;               ///< rows x (8 per frame)
   Eigen::VectorXd r0;
   bool empty() const { return frames.empty(); }
 };
 
 /// The Schur complement of the first `m` variables of (H, g), factorised into (J, r0).
 /// Eigenvalues below `eps` x the largest are dropped (directions without information).
-void MarginalizeLinear(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, int m,
-                       Eigen::MatrixXd* J, Eigen::VectorXd* r0, double eps = 1e-10);
+void MarginalizeLinear(const Eigen::MatrixXd& hessian, const Eigen::VectorXd& g, int m,
+                       Eigen::MatrixXd* jacobian, Eigen::VectorXd* r0, double eps = 1e-10);
 
 }  // namespace devo

@@ -56,6 +56,8 @@ struct DepthConsistencyCost {
     residual[0] = T(w_) * (z - d) / (z + d);
     return true;
   }
+
+ private:
   const Interpolator* depth_;
   PinholeCamera k_;
   double u_, v_, w_;
@@ -85,6 +87,8 @@ struct RelativePosePrior {
     for (int i = 0; i < 3; ++i) residual[3 + i] = t_e[i] / T(st_);
     return true;
   }
+
+ private:
   Eigen::Quaterniond q_meas_;
   Eigen::Vector3d t_meas_;
   double sr_, st_;
@@ -177,7 +181,7 @@ class CeresRefiner final : public WindowRefiner {
       for (const auto& p : frames[i].data->points) rho.values.push_back(p.rho);
       rho.offset.push_back(rho.values.size());
     }
-    summary.prior_rows = static_cast<int>(problem->prior.J.rows());
+    summary.prior_rows = static_cast<int>(problem->prior.jacobian.rows());
     bool ok = true;
     for (int level = levels - 1; level >= 0 && ok; --level) {
       RefineSummary ls;
@@ -509,9 +513,9 @@ class CeresRefiner final : public WindowRefiner {
       pb.AddResidualBlock(c, nullptr, params);
       terms.push_back({c, nullptr, params});
     }
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(dim, dim);
+    Eigen::MatrixXd hessian = Eigen::MatrixXd::Zero(dim, dim);
     Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
-    for (const auto& t : terms) Accumulate(t, column, &H, &g);
+    for (const auto& t : terms) Accumulate(t, column, &hessian, &g);
     MarginalPrior out;
     for (size_t i = 1; i < n; ++i) {
       out.frames.push_back(frames[i].id);
@@ -521,7 +525,7 @@ class CeresRefiner final : public WindowRefiner {
       x0[8] = (*s)[i].ab[1];
       out.x0.push_back(x0);
     }
-    MarginalizeLinear(H, g, m, &out.J, &out.r0);
+    MarginalizeLinear(hessian, g, m, &out.jacobian, &out.r0);
     return out;
   }
 
@@ -529,13 +533,13 @@ class CeresRefiner final : public WindowRefiner {
   // the iteratively-reweighted form) at the columns of its blocks; constant blocks (absent
   // from `column`) are conditioned on.
   static void Accumulate(const Term& t, const std::map<const double*, std::pair<int, int>>& column,
-                         Eigen::MatrixXd* H, Eigen::VectorXd* g) {
+                         Eigen::MatrixXd* hessian, Eigen::VectorXd* g) {
     const int rows = t.cost->num_residuals();
     const auto& sizes = t.cost->parameter_block_sizes();
     std::vector<std::vector<double>> jac(sizes.size());
     std::vector<double*> jp(sizes.size());
     for (size_t b = 0; b < sizes.size(); ++b) {
-      jac[b].assign(static_cast<size_t>(rows * sizes[b]), 0.0);
+      jac[b].assign(static_cast<size_t>(rows) * static_cast<size_t>(sizes[b]), 0.0);
       jp[b] = jac[b].data();
     }
     Eigen::VectorXd r(rows);
@@ -559,7 +563,7 @@ class CeresRefiner final : public WindowRefiner {
     for (const auto& [ca, ja] : blocks) {
       g->segment(ca, ja.cols()) += ja.transpose() * r;
       for (const auto& [cb, jb] : blocks) {
-        H->block(ca, cb, ja.cols(), jb.cols()) += ja.transpose() * jb;
+        hessian->block(ca, cb, ja.cols(), jb.cols()) += ja.transpose() * jb;
       }
     }
   }

@@ -45,7 +45,7 @@ class CeresTracker final : public FrameTracker {
       const auto [c0, seen0] = Cost(pts, frame[coarsest], host, ab_host, pose, ab);
       double best = c0;
       PoseBlock best_pose = pose;
-      const Pose guess = keyframe_from_frame;
+      const Pose& guess = keyframe_from_frame;
       const int steps = static_cast<int>(std::floor(o_.search_deg));
       for (int yaw = -steps; yaw <= steps; ++yaw) {
         for (int pitch = -1; pitch <= 1; ++pitch) {

@@ -46,7 +46,7 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
   auto zero = [&] {
     for (int i = 0; i < 8; ++i) residuals[i] = 0;
     if (jacobians == nullptr) return;
-    const int sizes[5] = {7, 7, 2, 2, 1};
+    const std::ptrdiff_t sizes[5] = {7, 7, 2, 2, 1};
     for (int b = 0; b < 5; ++b) {
       if (jacobians[b] != nullptr) std::fill(jacobians[b], jacobians[b] + 8 * sizes[b], 0.0);
     }
@@ -94,7 +94,7 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
   g_target.leftCols<3>() = -dpix * rt_t;
   g_target.rightCols<3>() = dpix * Hat(xt);
   const Eigen::Vector2d g_rho = -dpix * r_th * ray0 / (rho * rho);
-  for (int i = 0; i < 8; ++i) {
+  for (std::ptrdiff_t i = 0; i < 8; ++i) {
     const Eigen::RowVector2d grad(sample[i][1], sample[i][2]);
     if (jacobians[0] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 8, 7, Eigen::RowMajor>> j(jacobians[0]);

@@ -73,7 +73,7 @@ bool TangentCost::Evaluate(double const* const* parameters, double* residuals,
   for (size_t i = 0; i < n; ++i) {
     if (jacobians[i] == nullptr) continue;
     if (is_pose_[i]) {
-      ambient[i].assign(static_cast<size_t>(m * kPoseSize), 0.0);
+      ambient[i].assign(static_cast<size_t>(m) * kPoseSize, 0.0);
       ptrs[i] = ambient[i].data();
     } else {
       ptrs[i] = jacobians[i];

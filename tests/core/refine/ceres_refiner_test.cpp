@@ -220,7 +220,6 @@ TEST(CeresRefiner, FreeInverseDepthsUndoTheNetworksDepthErrors) {
   EXPECT_LT(free_t, 0.5 * fixed_t) << "fixed depths: " << fixed_t << " of the step";
 }
 
-
 TEST(CeresRefiner, MarginalisationReducesDriftOverALongerRun) {
   // 16 frames of exact geometry through a sliding window of 4, as the odometry runs it: each
   // new keyframe starts from the previous estimate and a noisy relative motion (3 cm,

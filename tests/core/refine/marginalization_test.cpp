@@ -44,9 +44,9 @@ std::vector<Factor> MakeFactors(uint64_t seed) {
 }
 
 // Least squares over the states `ids` (others absent), with an optional linear prior
-// r0 + J (x_prior_ids - x0) on the first states of `ids`.
+// r0 + jac (x_prior_ids - x0) on the first states of `ids`.
 Eigen::VectorXd Solve(const std::vector<Factor>& factors, const std::vector<int>& ids,
-                      const Eigen::MatrixXd& J, const Eigen::VectorXd& r0,
+                      const Eigen::MatrixXd& jac, const Eigen::VectorXd& r0,
                       const Eigen::VectorXd& x0) {
   const int n = kD * static_cast<int>(ids.size());
   auto col = [&](int s) {
@@ -54,21 +54,21 @@ Eigen::VectorXd Solve(const std::vector<Factor>& factors, const std::vector<int>
       if (ids[k] == s) return kD * static_cast<int>(k);
     return -1;
   };
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+  Eigen::MatrixXd hessian = Eigen::MatrixXd::Zero(n, n);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(n);  // at x = 0
   for (const auto& f : factors) {
     Eigen::MatrixXd a = Eigen::MatrixXd::Zero(kD, n);
     a.middleCols(col(f.i), kD) = f.ai;
     if (f.j >= 0) a.middleCols(col(f.j), kD) = f.aj;
-    H += a.transpose() * a;
+    hessian += a.transpose() * a;
     g += a.transpose() * (-f.z);
   }
-  if (J.size() > 0) {
-    const int p = static_cast<int>(J.cols());
-    H.topLeftCorner(p, p) += J.transpose() * J;
-    g.head(p) += J.transpose() * (r0 - J * x0);
+  if (jac.size() > 0) {
+    const int p = static_cast<int>(jac.cols());
+    hessian.topLeftCorner(p, p) += jac.transpose() * jac;
+    g.head(p) += jac.transpose() * (r0 - jac * x0);
   }
-  return H.ldlt().solve(-g);
+  return hessian.ldlt().solve(-g);
 }
 
 TEST(Marginalization, SlidingWindowEqualsTheBatchSolution) {
@@ -78,7 +78,7 @@ TEST(Marginalization, SlidingWindowEqualsTheBatchSolution) {
   const Eigen::VectorXd batch = Solve(factors, all, {}, {}, {});
 
   for (const bool marginalise : {true, false}) {
-    Eigen::MatrixXd J;
+    Eigen::MatrixXd jac;
     Eigen::VectorXd r0, x0;
     std::vector<int> window;
     Eigen::VectorXd x;
@@ -90,34 +90,34 @@ TEST(Marginalization, SlidingWindowEqualsTheBatchSolution) {
         const bool in = f.i >= window.front() && f.j <= s && (f.j < 0 || f.j >= window.front());
         if (in && f.i <= s) active.push_back(f);
       }
-      x = Solve(active, window, J, r0, x0);
+      x = Solve(active, window, jac, r0, x0);
       if (static_cast<int>(window.size()) < kWindow || s == kStates - 1) continue;
       // Marginalise window.front(): its factors and the prior, linearised at x (exact here).
       const int leaving = window.front();
       const int n = kD * static_cast<int>(window.size());
-      Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n, n);
+      Eigen::MatrixXd hessian = Eigen::MatrixXd::Zero(n, n);
       Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
       for (const auto& f : active) {
         if (f.i != leaving) continue;
         Eigen::MatrixXd a = Eigen::MatrixXd::Zero(kD, n);
-        a.middleCols(kD * (f.i - leaving), kD) = f.ai;
-        if (f.j >= 0) a.middleCols(kD * (f.j - leaving), kD) = f.aj;
+        a.middleCols(static_cast<Eigen::Index>(kD) * (f.i - leaving), kD) = f.ai;
+        if (f.j >= 0) a.middleCols(static_cast<Eigen::Index>(kD) * (f.j - leaving), kD) = f.aj;
         const Eigen::VectorXd r = a * x - f.z;
-        H += a.transpose() * a;
+        hessian += a.transpose() * a;
         g += a.transpose() * r;
       }
-      if (J.size() > 0) {
-        const int p = static_cast<int>(J.cols());
-        const Eigen::VectorXd r = r0 + J * (x.head(p) - x0);
-        H.topLeftCorner(p, p) += J.transpose() * J;
-        g.head(p) += J.transpose() * r;
+      if (jac.size() > 0) {
+        const int p = static_cast<int>(jac.cols());
+        const Eigen::VectorXd r = r0 + jac * (x.head(p) - x0);
+        hessian.topLeftCorner(p, p) += jac.transpose() * jac;
+        g.head(p) += jac.transpose() * r;
       }
       window.erase(window.begin());
       x0 = x.tail(n - kD);
       if (marginalise) {
-        MarginalizeLinear(H, g, kD, &J, &r0);
+        MarginalizeLinear(hessian, g, kD, &jac, &r0);
       } else {
-        J.resize(0, 0);  // the leaving state's information dropped
+        jac.resize(0, 0);  // the leaving state's information dropped
         r0.resize(0);
       }
     }
@@ -132,20 +132,20 @@ TEST(Marginalization, SlidingWindowEqualsTheBatchSolution) {
 }
 
 TEST(Marginalization, SchurComplementOfAKnownSystem) {
-  // H = [[4, 2], [2, 3]], g = [2, 1]: H* = 3 - 2 * 2 / 4 = 2, g* = 1 - 2 * 2 / 4 = 0.
-  Eigen::MatrixXd H(2, 2);
-  H << 4, 2, 2, 3;
+  // hessian = [[4, 2], [2, 3]], g = [2, 1]: hessian* = 3 - 2 * 2 / 4 = 2, g* = 1 - 2 * 2 / 4 = 0.
+  Eigen::MatrixXd hessian(2, 2);
+  hessian << 4, 2, 2, 3;
   Eigen::VectorXd g(2);
   g << 2, 1;
-  Eigen::MatrixXd J;
+  Eigen::MatrixXd jac;
   Eigen::VectorXd r0;
-  MarginalizeLinear(H, g, 1, &J, &r0);
-  ASSERT_EQ(J.rows(), 1);
-  EXPECT_NEAR((J.transpose() * J)(0, 0), 2.0, 1e-12);
-  EXPECT_NEAR((J.transpose() * r0)(0), 0.0, 1e-12);
+  MarginalizeLinear(hessian, g, 1, &jac, &r0);
+  ASSERT_EQ(jac.rows(), 1);
+  EXPECT_NEAR((jac.transpose() * jac)(0, 0), 2.0, 1e-12);
+  EXPECT_NEAR((jac.transpose() * r0)(0), 0.0, 1e-12);
   g << 2, 3;  // g* = 3 - 1 = 2
-  MarginalizeLinear(H, g, 1, &J, &r0);
-  EXPECT_NEAR((J.transpose() * r0)(0), 2.0, 1e-12);
+  MarginalizeLinear(hessian, g, 1, &jac, &r0);
+  EXPECT_NEAR((jac.transpose() * r0)(0), 2.0, 1e-12);
 }
 
 }  // namespace

@@ -114,8 +114,8 @@ TEST(PhotometricCost, AnalyticJacobiansAgreeWithAutodiffAndFiniteDifferences) {
   double* pa[5];
   double* pr[5];
   for (int b = 0; b < 5; ++b) {
-    ja[b].assign(8 * sizes[b], 0);
-    jr[b].assign(8 * sizes[b], 0);
+    ja[b].assign(8 * static_cast<size_t>(sizes[b]), 0);
+    jr[b].assign(8 * static_cast<size_t>(sizes[b]), 0);
     pa[b] = ja[b].data();
     pr[b] = jr[b].data();
   }
