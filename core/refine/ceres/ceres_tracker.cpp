@@ -85,12 +85,8 @@ class CeresTracker final : public FrameTracker {
     int seen = 0, inliers = 0, residuals = 0;
     double sum = 0;
     for (const auto& p : finest) {
-      PhotometricCost cost(&frame[0].igg, frame[0].camera, p.u, p.v, p.host);
-      double rho = p.rho;
-      const double* params[5] = {host.data(), pose.data(), ab_host.data(), ab.data(), &rho};
       double r[8];
-      cost.Evaluate(params, r, nullptr);
-      if (std::all_of(r, r + 8, [](double v) { return v == 0; })) continue;
+      if (!Residuals(p, frame[0], host, ab_host, pose, ab, r)) continue;
       ++seen;
       for (double v : r) {
         ++residuals;
@@ -145,6 +141,18 @@ class CeresTracker final : public FrameTracker {
     return out;
   }
 
+  // The 8 residuals of point p at the given states; false where it is not seen (the cost
+  // gives zeros there: behind the camera or outside the image).
+  static bool Residuals(const LevelPoint& p, const PyramidLevel& level, const PoseBlock& host,
+                        const std::array<double, 2>& ab_host, const PoseBlock& pose,
+                        const std::array<double, 2>& ab, double r[8]) {
+    const PhotometricCost cost(&level.igg, level.camera, p.u, p.v, p.host);
+    double rho = p.rho;
+    const double* params[5] = {host.data(), pose.data(), ab_host.data(), ab.data(), &rho};
+    cost.Evaluate(params, r, nullptr);
+    return !std::all_of(r, r + 8, [](double v) { return v == 0; });
+  }
+
   // Mean Huber cost per residual and the number of points seen.
   std::pair<double, int> Cost(const std::vector<LevelPoint>& pts, const PyramidLevel& level,
                               const PoseBlock& host, const std::array<double, 2>& ab_host,
@@ -153,12 +161,8 @@ class CeresTracker final : public FrameTracker {
     double sum = 0;
     int seen = 0;
     for (const auto& p : pts) {
-      PhotometricCost cost(&level.igg, level.camera, p.u, p.v, p.host);
-      double rho = p.rho;
-      const double* params[5] = {host.data(), pose.data(), ab_host.data(), ab.data(), &rho};
       double r[8];
-      cost.Evaluate(params, r, nullptr);
-      if (std::all_of(r, r + 8, [](double v) { return v == 0; })) continue;
+      if (!Residuals(p, level, host, ab_host, pose, ab, r)) continue;
       ++seen;
       for (double v : r) {
         double h[3];
@@ -189,11 +193,8 @@ class CeresTracker final : public FrameTracker {
       const auto& p = pts[k];
       rho[k] = p.rho;
       // Only points seen at the start (the cost is 0 elsewhere).
-      PhotometricCost probe(&level.igg, level.camera, p.u, p.v, p.host);
-      const double* params[5] = {host->data(), pose->data(), ab_host->data(), ab->data(), &rho[k]};
       double r[8];
-      probe.Evaluate(params, r, nullptr);
-      if (std::all_of(r, r + 8, [](double v) { return v == 0; })) continue;
+      if (!Residuals(p, level, *host, *ab_host, *pose, *ab, r)) continue;
       pb.AddResidualBlock(new PhotometricCost(&level.igg, level.camera, p.u, p.v, p.host), &huber,
                           host->data(), pose->data(), ab_host->data(), ab->data(), &rho[k]);
       pb.SetParameterBlockConstant(&rho[k]);
