@@ -48,6 +48,13 @@ k=../shared/data/kitti_odometry_06_excerpt
 if [ -d "$k/sequences/06" ]; then
   row "KITTI 06 excerpt, demo yaml" "$k/sequences/06" "$k/poses/06.txt" configs/kitti_demo_model.yaml
   row "KITTI 06 excerpt, no config" "$k/sequences/06" "$k/poses/06.txt" ""
+  # The classical peer (OpenCV KLT + 5-point essential matrix, unit steps) on the same frames.
+  peer=../shared/tools/peer_klt_vo.py
+  if [ -f "$peer" ] && /usr/bin/python3 "$peer" "$k/sequences/06" runs/odometry_table/klt_06.txt \
+      > runs/odometry_table/klt_06.log 2>&1; then
+    "$devo" eval --gt "$k/poses/06.txt" --est runs/odometry_table/klt_06.txt --align sim3 |
+      sed -n 's/^ *ATE  \[m\] *rmse \([0-9.]*\).*/KITTI 06 excerpt, KLT peer: ATE (sim3) \1 m/p'
+  fi
 else
   echo "KITTI 06 excerpt: ../shared/data/kitti_odometry_06_excerpt absent, rows skipped"
 fi

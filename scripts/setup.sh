@@ -13,7 +13,7 @@ PACKAGES=(
   libgoogle-perftools-dev libsleef-dev libdnnl-dev
   libplplot-dev plplot-driver-cairo
   clang libclang-rt-14-dev clang-format clang-tidy
-  python3-numpy
+  python3-numpy python3-opencv
 )
 
 missing=()
