@@ -4,7 +4,9 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -143,9 +145,15 @@ RunResult RunPipeline(const RunArgs& args) {
   std::unique_ptr<MapBuilder> map;
   const fs::path keyframe_dir = out / "keyframes";
   if (config.map.enabled) map = std::make_unique<MapBuilder>(ToMapSettings(config.map));
+  // A final keyframe is fused on the thread that hands it on (the refinement's worker, beside
+  // the next frame's network); its files are written on this thread between frames (drain),
+  // so the worker, which bounds the frame rate, does not wait for PNG compression.
+  std::mutex final_mutex;
+  std::vector<FinalKeyframe> to_save;
   odometry.on_final_keyframe = [&](const FinalKeyframe& k) {
-    SaveKeyframe(keyframe_dir, k);
     if (map) map->Insert(ToMapKeyframe(k));
+    const std::lock_guard<std::mutex> lock(final_mutex);
+    to_save.push_back(k);  // the images are shared, not copied, and no longer change
   };
 
   size_t first = 0;
@@ -179,14 +187,21 @@ RunResult RunPipeline(const RunArgs& args) {
       finals.emplace_back(k.at("frame").get<size_t>(), PoseOf(k.at("pose")));
     }
   }
-  auto inner = odometry.on_final_keyframe;
-  odometry.on_final_keyframe = [&](const FinalKeyframe& k) {
-    inner(k);
-    finals.emplace_back(k.frame, k.world_from_cam);
+  auto drain = [&] {
+    std::vector<FinalKeyframe> ready;
+    {
+      const std::lock_guard<std::mutex> lock(final_mutex);
+      ready.swap(to_save);
+    }
+    for (const auto& k : ready) {
+      SaveKeyframe(keyframe_dir, k);
+      finals.emplace_back(k.frame, k.world_from_cam);
+    }
   };
   auto save_state = [&] {
     json j;
-    j["odometry"] = json::parse(odometry.SaveState());
+    j["odometry"] = json::parse(odometry.SaveState());  // waits for the worker
+    drain();
     json f = json::array();
     for (const auto& [frame, pose] : finals) {
       json p = json::array();
@@ -212,6 +227,7 @@ RunResult RunPipeline(const RunArgs& args) {
     Progress progress("frames", total - first);
     for (size_t i = first; i < total; ++i) {
       odometry.Track(load(i));
+      drain();
       progress.Advance();
       if ((i + 1) % static_cast<size_t>(config.checkpoint_every) != 0) continue;
       odometry.Sync();  // the map may be growing on the refinement's worker
@@ -220,6 +236,7 @@ RunResult RunPipeline(const RunArgs& args) {
     }
   }
   odometry.Finish();
+  drain();
   const double peak_tracking_mb = ProcMemoryMb("VmHWM");
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
