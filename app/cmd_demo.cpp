@@ -30,7 +30,7 @@ void RegisterDemo(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "demo",
       "The whole pipeline on the embedded default: a synthetic street sequence (made once under "
-      "sequences/), the bundled DevNet demo model, Ceres refinement, OctoMap + point cloud, and "
+      "sequences/), the bundled DevNet demo model, the direct backend, OctoMap + point cloud, and "
       "the error report against the exact ground truth");
   cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--model", a->model, "Model folder (default: models/devnet_r18_k24_96x320)");

@@ -169,8 +169,9 @@ void RegisterMap(CLI::App& app) {
   auto json = std::make_shared<fs::path>();
   CLI::App* cmd = app.add_subcommand(
       "map",
-      "Fuse a finished run's keyframes into a map (.bt/.ot/.pcd/.ply), or convert a map "
-      "file (an octree's occupied voxel centres become a cloud)");
+      "Fuse a finished run's keyframes (every one, whatever map.min_spacing_m) into a map "
+      "(.bt/.ot/.pcd/.ply), or convert a map file (an octree's occupied voxel centres become a "
+      "cloud)");
   cmd->add_option("--in", *in, "A run folder (devo run --out) or a map file")->required();
   cmd->add_option("--out", *out, "Output map file: .bt, .ot, .pcd or .ply")->required();
   cmd->add_option("--config", *config, "Run config whose map.* keys to use (default: the run's)");

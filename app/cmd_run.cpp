@@ -12,8 +12,9 @@ void RegisterRun(CLI::App& app) {
   auto a = std::make_shared<RunArgs>();
   CLI::App* cmd = app.add_subcommand(
       "run",
-      "Visual odometry on a sequence: DevNet depth and pose, Ceres sliding-window "
-      "refinement, OctoMap/point-cloud map, KITTI trajectory and error report");
+      "Visual odometry on a sequence: DevNet depth and pose, every frame tracked directly "
+      "against the newest keyframe, a Ceres sliding window with free inverse depths and "
+      "marginalisation, OctoMap/point-cloud map, KITTI trajectory and error report");
   cmd->add_option("--sequence", a->sequence,
                   "Sequence folder (KITTI odometry layout), or a dataset root with --seq")
       ->required();
