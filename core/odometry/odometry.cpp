@@ -96,17 +96,22 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
                                    work_camera_, levels, config_.refine_options.points());
 }
 
-bool Odometry::TrackFrame(const FrameInput& in, FrameRecord* rec, double* a, double* b) {
+bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>* pyramid,
+                          FrameRecord* rec, double* a, double* b) {
   const auto t0 = std::chrono::steady_clock::now();
   const WindowEntry& kf = window_.back();
   DEVO_CHECK(kf.frame == rec->anchor, "frames are tracked against the newest keyframe");
-  cv::Mat grey, grey_f;
-  cv::cvtColor(ToWork(in.bgr), grey, cv::COLOR_BGR2GRAY);
-  grey.convertTo(grey_f, CV_32F);
-  const auto pyramid = BuildPyramid(grey_f, work_camera_, config_.tracking.levels);
+  std::vector<PyramidLevel> own;
+  if (pyramid == nullptr) {
+    cv::Mat grey, grey_f;
+    cv::cvtColor(ToWork(in.bgr), grey, cv::COLOR_BGR2GRAY);
+    grey.convertTo(grey_f, CV_32F);
+    own = BuildPyramid(grey_f, work_camera_, config_.tracking.levels);
+    pyramid = &own;
+  }
   const KeyframeState& ks = keyframes_.at(kf.frame);
   const TrackResult r =
-      tracker_->Track(*kf.data.data, ks.a, ks.b, pyramid, rec->anchor_from_frame, *a, *b);
+      tracker_->Track(*kf.data.data, ks.a, ks.b, *pyramid, rec->anchor_from_frame, *a, *b);
   times_.track_ms += MsSince(t0);
   ++times_.track_calls;
   if (!r.ok) {
@@ -164,9 +169,8 @@ void Odometry::Track(const FrameInput& in) {
     } else {
       const PointFlow flow = ComputePointFlow(*window_.back().data.data, work_camera_,
                                               InverseRigid(rec.anchor_from_frame));
-      const double log_ratio = prev.net_log_exposure - std::log(motion_a);
       keyframe = gap >= static_cast<size_t>(config_.keyframe.max_gap) || next_is_keyframe_ ||
-                 KeyframeScore(flow, log_ratio, work_camera_, config_.keyframe) >= 1.0;
+                 KeyframeScore(flow, rec.net_log_exposure, work_camera_, config_.keyframe) >= 1.0;
     }
   }
   WindowEntry e;
@@ -183,7 +187,8 @@ void Odometry::Track(const FrameInput& in) {
     b = (prev_b_ - 255.0 * motion_b) / motion_a;
     if (config_.refine && config_.tracking.enabled && tracker_ != nullptr && !window_.empty() &&
         window_.back().frame == rec.anchor) {
-      TrackFrame(in, &rec, &a, &b);
+      // A keyframe's pyramid is already built (the same grey image, as deep or deeper).
+      TrackFrame(in, keyframe ? &e.data.data->pyramid : nullptr, &rec, &a, &b);
     }
   }
   if (keyframe) {

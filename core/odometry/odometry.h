@@ -129,8 +129,10 @@ class Odometry {
   void FinaliseFront();
   /// on_final_keyframe for window entry `e` at `world_from_cam`; its time in ms.
   double EmitFinal(const WindowEntry& e, const Pose& world_from_cam);
-  /// Tracks the frame against the newest keyframe; true when it succeeded.
-  bool TrackFrame(const FrameInput& in, FrameRecord* rec, double* a, double* b);
+  /// Tracks the frame against the newest keyframe (its pyramid given, or built when null);
+  /// true when it succeeded.
+  bool TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>* pyramid, FrameRecord* rec,
+                  double* a, double* b);
 
   RunConfig config_;
   const DepthPoseModel* model_;

@@ -63,6 +63,24 @@ bool SampleBilinear3(const cv::Mat& igg, double u, double v, float out[3]) {
   return true;
 }
 
+std::array<double, 8> PatternAtLevel(const KeyframeData& keyframe, const DirectPoint& p,
+                                     int level) {
+  std::array<double, 8> v{};
+  if (level == 0) {
+    for (size_t i = 0; i < kPattern.size(); ++i) v[i] = p.values[i];
+    return v;
+  }
+  const cv::Mat& igg = keyframe.pyramid[static_cast<size_t>(level)].igg;
+  const double u = AtLevel(p.u, level), w = AtLevel(p.v, level);
+  for (size_t i = 0; i < kPattern.size(); ++i) {
+    float s[3] = {0, 0, 0};
+    SampleBilinear3(igg, std::clamp(u + kPattern[i][0], 0.0, igg.cols - 1.0),
+                    std::clamp(w + kPattern[i][1], 0.0, igg.rows - 1.0), s);
+    v[i] = s[0];
+  }
+  return v;
+}
+
 std::shared_ptr<KeyframeData> BuildKeyframeData(const cv::Mat& grey, const cv::Mat& depth_m,
                                                 const cv::Mat& uncertainty_m,
                                                 const PinholeCamera& camera, int levels,

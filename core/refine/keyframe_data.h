@@ -59,6 +59,10 @@ std::shared_ptr<KeyframeData> BuildKeyframeData(const cv::Mat& grey, const cv::M
                                                 const PinholeCamera& camera, int levels,
                                                 const PointOptions& options);
 
+/// The host grey levels of point p's pattern at pyramid level `level` (level 0: its stored
+/// values; coarser: bilinear samples around its pixel there, clamped to the image).
+std::array<double, 8> PatternAtLevel(const KeyframeData& keyframe, const DirectPoint& p, int level);
+
 /// The pixel at pyramid level `level` of a level-0 pixel coordinate.
 inline double AtLevel(double x, int level) {
   const double s = 1.0 / static_cast<double>(1 << level);

@@ -147,6 +147,45 @@ struct FrameState {
   std::array<double, 2> ab{};  // log a, b
 };
 
+std::vector<FrameState> StatesOf(const std::vector<RefineFrame>& frames) {
+  std::vector<FrameState> states(frames.size());
+  for (size_t i = 0; i < frames.size(); ++i) {
+    states[i].pose = ToBlock(frames[i].world_from_cam);
+    states[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
+  }
+  return states;
+}
+
+// The keyframes' depth maps as Ceres interpolators (for the depth-consistency residuals).
+struct DepthMaps {
+  explicit DepthMaps(const std::vector<RefineFrame>& frames) {
+    grids.reserve(frames.size());
+    for (const auto& f : frames) {
+      const cv::Mat& d = f.data->depth_m;
+      grids.emplace_back(d.ptr<float>(), 0, d.rows, 0, d.cols);
+      maps.push_back(std::make_unique<Interpolator>(grids.back()));
+    }
+  }
+  DepthMaps(const DepthMaps&) = delete;
+  DepthMaps& operator=(const DepthMaps&) = delete;
+  std::vector<Grid> grids;
+  std::vector<std::unique_ptr<Interpolator>> maps;
+};
+
+// A problem over the keyframes' pose and exposure blocks that owns its cost functions only.
+std::unique_ptr<ceres::Problem> NewProblem(std::vector<FrameState>* states,
+                                           ceres::Manifold* manifold) {
+  ceres::Problem::Options po;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  auto pb = std::make_unique<ceres::Problem>(po);
+  for (auto& f : *states) {
+    pb->AddParameterBlock(f.pose.data(), kPoseSize, manifold);
+    pb->AddParameterBlock(f.ab.data(), 2);
+  }
+  return pb;
+}
+
 class CeresRefiner final : public WindowRefiner {
  public:
   explicit CeresRefiner(const RefineOptions& options) : o_(options) {}
@@ -170,11 +209,7 @@ class CeresRefiner final : public WindowRefiner {
       DEVO_CHECK(static_cast<int>(f.data->pyramid.size()) >= levels,
                  "a keyframe's pyramid has fewer levels than the window solve uses");
     }
-    std::vector<FrameState> states(n);
-    for (size_t i = 0; i < n; ++i) {
-      states[i].pose = ToBlock(frames[i].world_from_cam);
-      states[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
-    }
+    std::vector<FrameState> states = StatesOf(frames);
     InverseDepths rho;
     rho.offset.push_back(0);
     for (size_t i = 0; i < n; ++i) {
@@ -183,9 +218,10 @@ class CeresRefiner final : public WindowRefiner {
     }
     summary.prior_rows = static_cast<int>(problem->prior.jacobian.rows());
     bool ok = true;
+    double sigma = 1;  // the photometric sigma of the last solve (the marginalisation's too)
     for (int level = levels - 1; level >= 0 && ok; --level) {
       RefineSummary ls;
-      ok = SolveLevel(*problem, level, &states, &rho, &ls);
+      ok = SolveLevel(*problem, level, &states, &rho, &ls, &sigma);
       if (level == levels - 1) summary.initial_cost = ls.initial_cost;
       if (level == 0 || !ok) {
         summary.initial_cost = ls.initial_cost;  // the finest level's, comparable
@@ -210,12 +246,8 @@ class CeresRefiner final : public WindowRefiner {
     }
     if (problem->marginalize_front && o_.marginalize) {
       // At the solved values (or the given ones when the solve was not usable).
-      std::vector<FrameState> at(n);
-      for (size_t i = 0; i < n; ++i) {
-        at[i].pose = ToBlock(frames[i].world_from_cam);
-        at[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
-      }
-      problem->prior = Marginalize(*problem, &at);
+      std::vector<FrameState> at = StatesOf(frames);
+      problem->prior = Marginalize(*problem, &at, sigma);
       summary.marginalized = true;
     } else if (problem->marginalize_front) {
       problem->prior = MarginalPrior();
@@ -226,24 +258,6 @@ class CeresRefiner final : public WindowRefiner {
   }
 
  private:
-  // Host grey levels of point p's pattern at `level`.
-  static std::array<double, 8> HostValues(const KeyframeData& kf, const DirectPoint& p, int level) {
-    std::array<double, 8> v{};
-    if (level == 0) {
-      for (size_t i = 0; i < 8; ++i) v[i] = p.values[i];
-      return v;
-    }
-    const cv::Mat& igg = kf.pyramid[static_cast<size_t>(level)].igg;
-    const double u = AtLevel(p.u, level), w = AtLevel(p.v, level);
-    for (size_t i = 0; i < 8; ++i) {
-      float s[3] = {0, 0, 0};
-      SampleBilinear3(igg, std::clamp(u + kPattern[i][0], 0.0, igg.cols - 1.0),
-                      std::clamp(w + kPattern[i][1], 0.0, igg.rows - 1.0), s);
-      v[i] = s[0];
-    }
-    return v;
-  }
-
   // Whether point p of host h, at the states given, is seen in target t (inside the image
   // with a margin at `level`, in front, and not occluded by the target's depth).
   bool Visible(const RefineProblem& problem, const std::vector<FrameState>& s, size_t h, size_t t,
@@ -268,11 +282,10 @@ class CeresRefiner final : public WindowRefiner {
     return true;
   }
 
-  // The residuals of one point of host h (photometric and depth to every other keyframe in
-  // `targets`, its inverse-depth prior), added to `pb` and appended to `terms`.
+  // The residuals of one point of host h (photometric and depth to every other keyframe that
+  // sees it, its inverse-depth prior), added to `pb` and appended to `terms`.
   void AddPoint(const RefineProblem& problem, size_t h, size_t k, int level,
-                std::vector<FrameState>* s, InverseDepths* rho,
-                const std::vector<std::unique_ptr<Interpolator>>& depths,
+                std::vector<FrameState>* s, InverseDepths* rho, const DepthMaps* depths,
                 const ceres::LossFunction* huber, ceres::Problem* pb, std::vector<Term>* terms,
                 RefineSummary* summary) const {
     const KeyframeData& kf = *problem.frames[h].data;
@@ -280,7 +293,7 @@ class CeresRefiner final : public WindowRefiner {
     double* r = &rho->at(h, k);
     const PinholeCamera& cam = kf.pyramid[static_cast<size_t>(level)].camera;
     const double u = AtLevel(p.u, level), v = AtLevel(p.v, level);
-    const std::array<double, 8> host = HostValues(kf, p, level);
+    const std::array<double, 8> host = PatternAtLevel(kf, p, level);
     bool any = false;
     for (size_t t = 0; t < problem.frames.size(); ++t) {
       if (t == h || !Visible(problem, *s, h, t, p.u, p.v, *r, level)) continue;
@@ -295,8 +308,8 @@ class CeresRefiner final : public WindowRefiner {
       if (o_.depth_weight > 0) {
         auto* depth =
             new TangentCost(new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 7, 7, 1>(
-                                new DepthConsistencyCost(depths[t].get(), problem.camera, p.u, p.v,
-                                                         o_.depth_weight)),
+                                new DepthConsistencyCost(depths->maps[t].get(), problem.camera, p.u,
+                                                         p.v, o_.depth_weight)),
                             {true, true, false});
         std::vector<double*> dp{(*s)[h].pose.data(), (*s)[t].pose.data(), r};
         pb->AddResidualBlock(depth, nullptr, dp);
@@ -316,36 +329,21 @@ class CeresRefiner final : public WindowRefiner {
   }
 
   bool SolveLevel(const RefineProblem& problem, int level, std::vector<FrameState>* states_io,
-                  InverseDepths* rho_io, RefineSummary* summary_out) const {
+                  InverseDepths* rho_io, RefineSummary* summary_out, double* sigma_out) const {
     RefineSummary& summary = *summary_out;
     const auto& frames = problem.frames;
     const size_t n = frames.size();
     std::vector<FrameState> s = *states_io;
     InverseDepths rho = *rho_io;
-    std::vector<Grid> depth_grids;
-    depth_grids.reserve(n);
-    std::vector<std::unique_ptr<Interpolator>> depths;
-    if (o_.depth_weight > 0) {
-      for (const auto& f : frames) {
-        const cv::Mat& d = f.data->depth_m;
-        depth_grids.emplace_back(d.ptr<float>(), 0, d.rows, 0, d.cols);
-        depths.push_back(std::make_unique<Interpolator>(depth_grids.back()));
-      }
-    }
-    ceres::Problem::Options po;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    const auto depths = o_.depth_weight > 0 ? std::make_unique<DepthMaps>(frames) : nullptr;
     NormalisedHuber huber(o_.huber);  // outlives the problem
     PoseManifold manifold;
-    ceres::Problem pb(po);
-    for (auto& f : s) {
-      pb.AddParameterBlock(f.pose.data(), kPoseSize, &manifold);
-      pb.AddParameterBlock(f.ab.data(), 2);
-    }
+    const auto problem_ptr = NewProblem(&s, &manifold);
+    ceres::Problem& pb = *problem_ptr;
     std::vector<Term> terms;
     for (size_t h = 0; h < n; ++h) {
       for (size_t k = 0; k < rho.size(h); ++k) {
-        AddPoint(problem, h, k, level, &s, &rho, depths, &huber, &pb, &terms, &summary);
+        AddPoint(problem, h, k, level, &s, &rho, depths.get(), &huber, &pb, &terms, &summary);
       }
     }
     int priors = 0;
@@ -414,7 +412,7 @@ class CeresRefiner final : public WindowRefiner {
     summary.usable =
         cs.IsSolutionUsable() && std::isfinite(cs.final_cost) && cs.final_cost <= cs.initial_cost;
     summary.message = cs.BriefReport();
-    sigma_ = sigma;
+    *sigma_out = sigma;
     if (summary.usable) {
       *states_io = s;
       *rho_io = rho;
@@ -451,7 +449,8 @@ class CeresRefiner final : public WindowRefiner {
   // points' inverse depths eliminated by the Schur complement (frames[0] is conditioned on,
   // not eliminated, where it is the gauge: no prior yet). Residuals of other keyframes' points
   // seen in frames[0] are dropped, as DSO does, to keep the prior off their inverse depths.
-  MarginalPrior Marginalize(const RefineProblem& problem, std::vector<FrameState>* s) const {
+  MarginalPrior Marginalize(const RefineProblem& problem, std::vector<FrameState>* s,
+                            double sigma) const {
     const auto& frames = problem.frames;
     const size_t n = frames.size();
     const bool front_free = !problem.prior.empty();
@@ -475,31 +474,16 @@ class CeresRefiner final : public WindowRefiner {
       column[(*s)[i].pose.data()] = {c, 6};
       column[(*s)[i].ab.data()] = {c + 6, 2};
     }
-    ceres::Problem::Options po;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     NormalisedHuber huber(o_.huber);
-    huber.set_sigma(sigma_);
+    huber.set_sigma(sigma);
     PoseManifold manifold;
-    ceres::Problem pb(po);  // owns the cost functions of the terms
-    for (auto& f : *s) {
-      pb.AddParameterBlock(f.pose.data(), kPoseSize, &manifold);
-      pb.AddParameterBlock(f.ab.data(), 2);
-    }
+    const auto problem_ptr = NewProblem(s, &manifold);  // owns the cost functions of the terms
+    ceres::Problem& pb = *problem_ptr;
+    const auto depths = o_.depth_weight > 0 ? std::make_unique<DepthMaps>(frames) : nullptr;
     std::vector<Term> terms;
-    std::vector<std::unique_ptr<Interpolator>> depths;
-    std::vector<Grid> grids;
-    grids.reserve(n);
-    if (o_.depth_weight > 0) {
-      for (const auto& f : frames) {
-        const cv::Mat& d = f.data->depth_m;
-        grids.emplace_back(d.ptr<float>(), 0, d.rows, 0, d.cols);
-        depths.push_back(std::make_unique<Interpolator>(grids.back()));
-      }
-    }
     RefineSummary unused;
     for (size_t k = 0; k < rho.size(0); ++k) {
-      AddPoint(problem, 0, k, 0, s, &rho, depths, &huber, &pb, &terms, &unused);
+      AddPoint(problem, 0, k, 0, s, &rho, depths.get(), &huber, &pb, &terms, &unused);
     }
     if (frames[1].has_prior) {
       std::vector<double*> params{(*s)[0].pose.data(), (*s)[1].pose.data()};
@@ -569,7 +553,6 @@ class CeresRefiner final : public WindowRefiner {
   }
 
   RefineOptions o_;
-  mutable double sigma_ = 1;  // the last solve's photometric sigma (for the marginalisation)
 };
 
 }  // namespace

@@ -120,23 +120,9 @@ class CeresTracker final : public FrameTracker {
  private:
   static std::vector<LevelPoint> LevelPoints(const KeyframeData& kf, int level) {
     std::vector<LevelPoint> out;
-    const cv::Mat& igg = kf.pyramid[static_cast<size_t>(level)].igg;
     for (const auto& p : kf.points) {
-      LevelPoint q;
-      q.u = AtLevel(p.u, level);
-      q.v = AtLevel(p.v, level);
-      q.rho = p.rho;
-      for (size_t i = 0; i < 8; ++i) {
-        if (level == 0) {
-          q.host[i] = p.values[i];
-        } else {
-          float s[3] = {0, 0, 0};
-          SampleBilinear3(igg, std::clamp(q.u + kPattern[i][0], 0.0, igg.cols - 1.0),
-                          std::clamp(q.v + kPattern[i][1], 0.0, igg.rows - 1.0), s);
-          q.host[i] = s[0];
-        }
-      }
-      out.push_back(q);
+      out.push_back(
+          {AtLevel(p.u, level), AtLevel(p.v, level), PatternAtLevel(kf, p, level), p.rho});
     }
     return out;
   }
