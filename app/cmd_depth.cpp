@@ -8,6 +8,7 @@
 #include "core/common/error.h"
 #include "core/io/image_io.h"
 #include "core/net/depth_pose_model.h"
+#include "core/odometry/camera_height_scale.h"
 
 namespace devo::app {
 namespace fs = std::filesystem;
@@ -45,6 +46,7 @@ void RegisterDepth(CLI::App& app) {
   auto out = std::make_shared<fs::path>();
   auto threads = std::make_shared<int>(2);
   auto fx = std::make_shared<double>(0.0);
+  auto camera_height = std::make_shared<double>(0.0);
   CLI::App* cmd = app.add_subcommand(
       "depth", "Single-image DevNet depth: KITTI depth PNG, colour map, uncertainty");
   cmd->add_option("--model", *model_dir, "Model folder (meta.json, model.pt)")->required();
@@ -54,7 +56,11 @@ void RegisterDepth(CLI::App& app) {
   cmd->add_option("--fx", *fx,
                   "Focal length (px) of the input images; default: the model's training intrinsics "
                   "scaled to the image, principal point at the centre");
+  cmd->add_option("--camera-height", *camera_height,
+                  "Scale each image by the camera's height above the road (m, KITTI 1.65): the "
+                  "road plane fitted to its lower-image depth; an image without one is an error");
   cmd->callback([=] {
+    if (*camera_height < 0) throw ConfigError("--camera-height", 0, "must be positive");
     const DepthPoseModel model = DepthPoseModel::Load(*model_dir, {*threads});
     for (const fs::path& path : *images) {
       const cv::Mat image = ReadColourImage(path);
@@ -64,7 +70,25 @@ void RegisterDepth(CLI::App& app) {
         cam.cx = 0.5 * image.cols - 0.5;
         cam.cy = 0.5 * image.rows - 0.5;
       }
-      const DepthPrediction p = model.PredictDepth(image, cam);
+      DepthPrediction p = model.PredictDepth(image, cam);
+      std::string scale = model.spec().metres_per_unit > 0
+                              ? fmt::format("metres: the model's scale, {:.4g} m a unit",
+                                            model.metres_per_unit())
+                              : std::string("network units: the model has no metric scale");
+      if (*camera_height > 0) {
+        const GroundPlane plane = FitGroundPlaneToDepth(p.depth_m, p.uncertainty_m, cam);
+        if (!plane.found) {
+          throw IoError(path, 0,
+                        fmt::format("--camera-height: no road plane found ({}); the depth "
+                                    "cannot be scaled by it",
+                                    plane.reason));
+        }
+        const double k = *camera_height / plane.height;
+        p.depth_m *= k;
+        p.uncertainty_m *= k;
+        scale = fmt::format("metres: camera height {} m over a road plane of {} points (x{:.4f})",
+                            *camera_height, plane.inliers, k);
+      }
       const std::string stem = path.stem().string();
       WriteDepthPng(*out / (stem + "_depth.png"), p.depth_m);
       WriteImage(*out / (stem + "_depth_colour.png"),
@@ -72,9 +96,8 @@ void RegisterDepth(CLI::App& app) {
       WriteImage(*out / (stem + "_uncertainty.png"), ColourUncertainty(p.uncertainty_m, p.depth_m));
       double lo = 0, hi = 0;
       cv::minMaxLoc(p.depth_m, &lo, &hi);
-      std::printf(
-          "%s: %dx%d, depth %.2f..%.2f m (median-free: up to scale for a monocular model) -> %s\n",
-          path.c_str(), image.cols, image.rows, lo, hi, (*out / (stem + "_depth.png")).c_str());
+      std::printf("%s: %dx%d, depth %.2f..%.2f (%s) -> %s\n", path.c_str(), image.cols,
+                  image.rows, lo, hi, scale.c_str(), (*out / (stem + "_depth.png")).c_str());
     }
   });
 }

@@ -7,95 +7,18 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "app/camera_height.h"
 #include "app/commands.h"
+#include "app/depth_items.h"
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
 #include "core/common/progress.h"
 #include "core/eval/depth_metrics.h"
-#include "core/io/image_io.h"
-#include "core/io/kitti_odometry.h"
-#include "core/io/kitti_raw.h"
 #include "core/net/depth_pose_model.h"
+#include "core/odometry/camera_height_scale.h"
 
 namespace devo::app {
 namespace fs = std::filesystem;
-namespace {
-
-struct EvalItem {
-  std::function<cv::Mat()> image, depth;
-  PinholeCamera camera;
-};
-
-std::vector<EvalItem> RawItems(const fs::path& root, const std::string& split) {
-  std::vector<KittiRawFrameRef> refs;
-  if (!split.empty()) {
-    refs = ReadSplitFile(split);
-  } else {
-    for (const auto& date : fs::directory_iterator(root)) {
-      if (!date.is_directory()) continue;
-      for (const auto& drive : fs::directory_iterator(date.path())) {
-        if (!drive.is_directory() ||
-            drive.path().filename().string().find("_sync") == std::string::npos)
-          continue;
-        const std::string folder =
-            (date.path().filename() / drive.path().filename()).generic_string();
-        const KittiRawDrive d = KittiRawDrive::Open(drive.path(), 2);
-        for (int f : d.frames()) {
-          if (d.DepthPath(f)) refs.push_back({folder, f, 2});
-        }
-      }
-    }
-    std::sort(refs.begin(), refs.end(), [](const auto& a, const auto& b) {
-      return std::tie(a.folder, a.frame) < std::tie(b.folder, b.frame);
-    });
-  }
-  std::vector<EvalItem> items;
-  std::map<std::pair<std::string, int>, std::shared_ptr<KittiRawDrive>> drives;
-  for (const auto& ref : refs) {
-    auto& d = drives[{ref.folder, ref.camera}];
-    if (!d) d = std::make_shared<KittiRawDrive>(KittiRawDrive::Open(root / ref.folder, ref.camera));
-    if (!d->DepthPath(ref.frame)) {
-      throw IoError(root / ref.folder, 0,
-                    fmt::format("frame {} has no projected depth PNG", ref.frame));
-    }
-    EvalItem item;
-    const int f = ref.frame;
-    item.image = [d, f] { return d->LoadImage(f); };
-    item.depth = [d, f] { return d->LoadDepth(f); };
-    item.camera = d->camera();
-    items.push_back(std::move(item));
-  }
-  return items;
-}
-
-std::vector<EvalItem> SyntheticItems(const fs::path& root, std::vector<std::string> seqs,
-                                     int every) {
-  if (seqs.empty()) {
-    for (const auto& e : fs::directory_iterator(root / "sequences")) {
-      if (e.is_directory()) seqs.push_back(e.path().filename().string());
-    }
-    std::sort(seqs.begin(), seqs.end());
-  }
-  std::vector<EvalItem> items;
-  for (const auto& id : seqs) {
-    auto seq = std::make_shared<KittiOdometrySequence>(KittiOdometrySequence::Open(root, id));
-    const fs::path depth_dir = seq->sequence_dir() / "depth_2";
-    if (!fs::is_directory(depth_dir)) {
-      throw IoError(depth_dir, 0, "no ground-truth depth (depth_2/) in this sequence");
-    }
-    for (size_t f = 0; f < seq->size(); f += static_cast<size_t>(every)) {
-      EvalItem item;
-      item.image = [seq, f] { return seq->LoadImage(f); };
-      const fs::path dp = depth_dir / fmt::format("{:06d}.png", f);
-      item.depth = [dp] { return ReadDepthPng(dp); };
-      item.camera = seq->camera();
-      items.push_back(std::move(item));
-    }
-  }
-  return items;
-}
-
-}  // namespace
 
 void RegisterEvalDepth(CLI::App& app) {
   struct Args {
@@ -105,6 +28,7 @@ void RegisterEvalDepth(CLI::App& app) {
     int every = 1, threads = 2;
     DepthEvalOptions eval;
     bool no_median = false, no_crop = false, constant = false;
+    double camera_height = 0;
   };
   auto a = std::make_shared<Args>();
   CLI::App* cmd = app.add_subcommand(
@@ -120,7 +44,12 @@ void RegisterEvalDepth(CLI::App& app) {
   cmd->add_option("--every", a->every, "Evaluate every N-th synthetic frame")
       ->capture_default_str();
   cmd->add_option("--max-depth", a->eval.max_depth_m, "Depth cap (m)")->capture_default_str();
-  cmd->add_flag("--no-median-scaling", a->no_median, "The model is metric: no per-image scaling");
+  cmd->add_flag("--no-median-scaling", a->no_median,
+                "No per-image scaling from the ground truth: the model's own metric scale "
+                "(meta.json metres_per_unit), or --camera-height's");
+  cmd->add_option("--camera-height", a->camera_height,
+                  "Scale each image by the camera's height above the road (m, KITTI 1.65): the "
+                  "road plane fitted to its lower-image depth; implies --no-median-scaling");
   cmd->add_flag("--no-crop", a->no_crop, "Evaluate the whole image (no Garg crop)");
   cmd->add_option("--threads", a->threads, "LibTorch threads")->capture_default_str();
   cmd->add_option("--json", a->json, "Write the errors as JSON");
@@ -128,19 +57,22 @@ void RegisterEvalDepth(CLI::App& app) {
                 "Evaluate a constant-depth prediction instead of the model (with median scaling: "
                 "each image's median ground-truth depth everywhere), the baseline to beat");
   cmd->callback([a] {
-    if (a->every < 1) throw ConfigError("--every", 0, "must be at least 1");
+    if (a->camera_height < 0) throw ConfigError("--camera-height", 0, "must be positive");
     DepthEvalOptions options = a->eval;
-    options.median_scaling = !a->no_median;
+    options.median_scaling = !a->no_median && a->camera_height <= 0;
     options.garg_crop = !a->no_crop;
     const DepthPoseModel model = DepthPoseModel::Load(a->model, {a->threads});
-    const bool synthetic = fs::is_directory(a->data / "sequences");
-    if (!fs::is_directory(a->data)) throw IoError(a->data, 0, "dataset folder not found");
-    const std::vector<EvalItem> items =
-        synthetic ? SyntheticItems(a->data, a->seqs, a->every) : RawItems(a->data, a->split);
-    if (items.empty()) throw IoError(a->data, 0, "no frame with ground-truth depth found");
+    const std::vector<DepthItem> items = DepthItems(a->data, a->split, a->seqs, a->every);
     std::vector<DepthErrors> per_image;
+    // With --camera-height: each image's plane scale, or (no plane) the median of the others',
+    // so those images wait (few: a plane is found in most road images).
+    std::vector<DepthPrediction> predictions;
+    std::vector<double> plane_scales;
+    std::vector<size_t> without_plane;
     Progress progress("images", items.size());
-    for (const auto& item : items) {
+    std::vector<cv::Mat> truths;
+    for (size_t i = 0; i < items.size(); ++i) {
+      const auto& item = items[i];
       const cv::Mat image = item.image();
       const cv::Mat gt = item.depth();
       if (gt.size() != image.size()) {
@@ -149,11 +81,43 @@ void RegisterEvalDepth(CLI::App& app) {
       if (a->constant) {
         per_image.push_back(
             ComputeDepthErrors(gt, cv::Mat(gt.size(), CV_32F, cv::Scalar(10.0)), options));
+      } else if (a->camera_height > 0) {
+        DepthPrediction p = model.PredictDepth(image, item.camera);
+        const GroundPlane plane = FitGroundPlaneToDepth(p.depth_m, p.uncertainty_m, item.camera);
+        if (plane.found) {
+          plane_scales.push_back(a->camera_height / plane.height);
+          per_image.push_back(ComputeDepthErrors(gt, p.depth_m * plane_scales.back(), options));
+        } else {  // scored once the others' scales are known
+          without_plane.push_back(i);
+          predictions.push_back(std::move(p));
+          truths.push_back(gt);
+        }
       } else {
         const DepthPrediction p = model.PredictDepth(image, item.camera);
         per_image.push_back(ComputeDepthErrors(gt, p.depth_m, options));
       }
       progress.Advance();
+    }
+    double fallback_scale = 1.0;
+    if (a->camera_height > 0) {
+      std::vector<double> found = plane_scales;
+      if (found.empty()) {
+        throw IoError(a->data, 0,
+                      "--camera-height: no road plane found in any image, so none can be scaled "
+                      "by it");
+      }
+      std::nth_element(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(found.size() / 2),
+                       found.end());
+      fallback_scale = found[found.size() / 2];
+      if (!without_plane.empty()) {
+        std::printf("camera height: no road plane in %zu of %zu images; those take the median "
+                    "scale of the others (%.3f)\n",
+                    without_plane.size(), items.size(), fallback_scale);
+      }
+      for (size_t i = 0; i < predictions.size(); ++i) {
+        per_image.push_back(
+            ComputeDepthErrors(truths[i], predictions[i].depth_m * fallback_scale, options));
+      }
     }
     progress.Finish();
     const DepthErrors e = PoolDepthErrors(per_image);
@@ -169,6 +133,9 @@ void RegisterEvalDepth(CLI::App& app) {
                              {"images", e.images},
                              {"pixels", e.pixels},
                              {"median_scaling", options.median_scaling},
+                             {"metres_per_unit", model.metres_per_unit()},
+                             {"camera_height_m", a->camera_height},
+                             {"images_without_plane", without_plane.size()},
                              {"median_scale_mean", e.median_scale},
                              {"median_scale_std", e.median_scale_std},
                              {"garg_crop", options.garg_crop},

@@ -18,5 +18,6 @@ void RegisterTrain(CLI::App& app);
 void RegisterRun(CLI::App& app);
 void RegisterMap(CLI::App& app);
 void RegisterEvalDepth(CLI::App& app);
+void RegisterCalibrate(CLI::App& app);
 
 }  // namespace devo::app

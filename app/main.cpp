@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   devo::app::RegisterMap(app);
   devo::app::RegisterTrain(app);
   devo::app::RegisterEvalDepth(app);
+  devo::app::RegisterCalibrate(app);
   app.parse_complete_callback(
       [&] { devo::log::SetLevel(verbose ? devo::log::Level::kDebug : devo::log::Level::kInfo); });
 

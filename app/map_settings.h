@@ -13,6 +13,7 @@ inline MapSettings ToMapSettings(const MapOptions& m) {
   s.min_depth_m = m.min_depth_m;
   s.pixel_step = m.pixel_step;
   s.max_relative_uncertainty = m.max_relative_uncertainty;
+  s.uncertainty_vs_median = m.uncertainty_vs_median;
   s.prob_hit = m.prob_hit;
   s.prob_miss = m.prob_miss;
   s.clamp_min = m.clamp_min;

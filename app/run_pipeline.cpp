@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "app/camera_height.h"
 #include "app/eval_command.h"
 #include "app/map_settings.h"
 #include "core/common/atomic_file.h"
@@ -84,6 +85,21 @@ Pose PoseOf(const json& a) {
 
 std::string KeyframeName(size_t frame) { return fmt::format("{:06d}", frame); }
 
+json HeightJson(const HeightEstimate& h) {
+  json j{{"frame", h.frame}, {"found", h.found}, {"applied", h.applied}};
+  if (h.found) {
+    j["fitted_height_m"] = h.fitted_height_m;
+    j["ratio"] = h.ratio;
+    j["inliers"] = h.inliers;
+    j["points"] = h.points;
+    j["tilt_deg"] = h.tilt_deg;
+  } else {
+    j["reason"] = h.reason;
+  }
+  return j;
+}
+
+
 void SaveKeyframe(const fs::path& dir, const FinalKeyframe& k) {
   fs::create_directories(dir);
   WriteImage(dir / (KeyframeName(k.frame) + ".png"), k.bgr);
@@ -105,8 +121,20 @@ RunResult RunPipeline(const RunArgs& args) {
     if (!args.config.empty()) reader = ConfigReader::FromFile(args.config);
     config = ReadRunConfig(reader);
   }
-  const DepthPoseModel model = DepthPoseModel::Load(args.model, {InferenceThreads(config)});
+  DepthPoseModel model = DepthPoseModel::Load(args.model, {InferenceThreads(config)});
+  std::string scale_source = model.spec().metres_per_unit > 0
+                                 ? model.spec().scale_source
+                                 : "none: the model folder has no metres_per_unit (network units)";
+  if (config.network_scale > 0) {
+    log::Info(fmt::format("network_scale {} from the config overrides the model's {}",
+                          config.network_scale, model.metres_per_unit()));
+    model.OverrideMetresPerUnit(config.network_scale);
+    scale_source = "the run config's network_scale (overrides the model's)";
+  }
   const KittiOdometrySequence seq = KittiOdometrySequence::Open(args.sequence, args.seq);
+  if (!args.camera_height.empty()) {
+    config.camera_height.height_m = ResolveCameraHeight(args.camera_height, seq.sequence_dir());
+  }
   fs::path gt_path = args.gt;
   Trajectory gt;
   if (!gt_path.empty()) gt = ReadTrajectory(gt_path);
@@ -269,9 +297,30 @@ RunResult RunPipeline(const RunArgs& args) {
   if (map) {
     const MapStats stats =
         map->Save(out / "map.bt", out / "map.ot", out / "cloud.pcd", out / "cloud.ply");
-    map_json = {{"occupied_voxels", stats.occupied_voxels}, {"nodes", stats.nodes},
-                {"points_inserted", stats.points_inserted}, {"cloud_points", stats.cloud_points},
-                {"resolution_m", stats.resolution_m},       {"memory_bytes", stats.memory_bytes}};
+    const MapFilterCounts& fc = stats.filters;
+    map_json = {{"occupied_voxels", stats.occupied_voxels},
+                {"nodes", stats.nodes},
+                {"points_inserted", stats.points_inserted},
+                {"cloud_points", stats.cloud_points},
+                {"resolution_m", stats.resolution_m},
+                {"memory_bytes", stats.memory_bytes},
+                {"pixels",
+                 {{"sampled", fc.sampled},
+                  {"no_depth", fc.invalid},
+                  {"removed_by_min_depth_m", fc.below_min_depth},
+                  {"removed_by_max_relative_uncertainty", fc.too_uncertain},
+                  {"beyond_max_range_m", fc.beyond_max_range}}}};
+    // A filter that removed everything there was is a setting that does not fit the data.
+    const size_t with_depth = fc.sampled - fc.invalid;
+    if (fc.sampled > 0 && stats.points_inserted == 0) {
+      const char* key = fc.below_min_depth >= fc.too_uncertain ? "map.min_depth_m"
+                                                               : "map.max_relative_uncertainty";
+      log::Warn(fmt::format(
+          "the map is empty: {} removed {} of the {} pixels with depth (check the key, and the "
+          "model's scale: {})",
+          with_depth == 0 ? "no depth at all;" : key,
+          std::max(fc.below_min_depth, fc.too_uncertain), with_depth, scale_source));
+    }
   }
 
   if (!gt_path.empty()) {
@@ -350,8 +399,29 @@ RunResult RunPipeline(const RunArgs& args) {
                  {"peak_rss_mb", ProcMemoryMb("VmHWM")},
                  {"trace", memory_trace}}},
                {"model", args.model.string()},
+               {"scale", {{"metres_per_unit", model.metres_per_unit()}, {"source", scale_source}}},
                {"sequence", seq.sequence_dir().string()},
                {"map", map_json}};
+  if (config.camera_height.height_m > 0) {
+    json per = json::array();
+    int found = 0;
+    for (const auto& h : odometry.height_estimates()) {
+      per.push_back(HeightJson(h));
+      found += h.found ? 1 : 0;
+    }
+    const auto& est = odometry.height_estimates();
+    summary["camera_height"] = {{"height_m", config.camera_height.height_m},
+                                {"window", config.camera_height.window},
+                                {"keyframes", est.size()},
+                                {"keyframes_with_plane", found},
+                                {"final_scale", est.empty() ? 1.0 : est.back().applied},
+                                {"keyframes_detail", per}};
+    if (found == 0) {
+      log::Warn(fmt::format("--camera-height {}: no road plane was found in any keyframe, so the "
+                            "trajectory keeps the model's scale ({})",
+                            config.camera_height.height_m, scale_source));
+    }
+  }
   if (result.evaluated) {
     summary["eval"] = {
         {"ate_rmse_m", {{"refined", result.ate_refined_m}, {"raw", result.ate_raw_m}}},

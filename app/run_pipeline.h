@@ -15,6 +15,9 @@ struct RunArgs {
   std::filesystem::path model, out, gt, config;
   bool resume = false;
   int max_frames = 0;  ///< 0: all
+  /// --camera-height: metres, or "auto" (the synthetic sequence's synth.json); empty: the
+  /// config's camera_height.height_m.
+  std::string camera_height;
   bool overrides_set = false;
   RunConfig overrides;  ///< used instead of --config when overrides_set (demo)
 };

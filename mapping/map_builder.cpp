@@ -11,6 +11,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -27,6 +28,28 @@
 namespace devo {
 namespace fs = std::filesystem;
 using Cloud = pcl::PointCloud<pcl::PointXYZRGB>;
+
+namespace {
+
+// The bound on uncertainty / depth for keyframe `k`: the fixed one, or the keyframe's median
+// relative uncertainty times uncertainty_vs_median where that is higher.
+double RelativeUncertaintyBound(const MapKeyframe& k, const MapSettings& s) {
+  if (!(s.uncertainty_vs_median > 0)) return s.max_relative_uncertainty;
+  std::vector<float> rel;
+  for (int v = 0; v < k.depth_m.rows; v += s.pixel_step) {
+    for (int u = 0; u < k.depth_m.cols; u += s.pixel_step) {
+      const float d = k.depth_m.at<float>(v, u);
+      const float sigma = k.uncertainty_m.at<float>(v, u);
+      if (d > 0 && std::isfinite(d) && std::isfinite(sigma)) rel.push_back(sigma / d);
+    }
+  }
+  if (rel.empty()) return s.max_relative_uncertainty;
+  auto mid = rel.begin() + static_cast<std::ptrdiff_t>(rel.size() / 2);
+  std::nth_element(rel.begin(), mid, rel.end());
+  return std::max(s.max_relative_uncertainty, s.uncertainty_vs_median * static_cast<double>(*mid));
+}
+
+}  // namespace
 
 struct MapBuilder::Impl {
   explicit Impl(const MapSettings& s) : settings(s), tree(s.resolution_m), cloud(new Cloud) {
@@ -74,6 +97,7 @@ struct MapBuilder::Impl {
   octomap::ColorOcTree tree;
   Cloud::Ptr cloud;
   size_t inserted = 0;
+  MapFilterCounts filters;
   bool fused_any = false;
   Pose last_fused = Pose::Identity();
 };
@@ -106,11 +130,25 @@ bool MapBuilder::Insert(const MapKeyframe& k) {
   std::vector<Colour> colours;
   const bool use_colour = s.weighting && !k.bgr.empty() && k.bgr.size() == k.depth_m.size();
   const bool use_sigma = s.weighting && s.max_relative_uncertainty > 0 && !k.uncertainty_m.empty();
+  const double max_rel = use_sigma ? RelativeUncertaintyBound(k, s) : 0.0;
+  MapFilterCounts& counts = impl_->filters;
   for (int v = 0; v < k.depth_m.rows; v += s.pixel_step) {
     for (int u = 0; u < k.depth_m.cols; u += s.pixel_step) {
+      ++counts.sampled;
       const float d = k.depth_m.at<float>(v, u);
-      if (!(d > 0) || !std::isfinite(d) || d < s.min_depth_m) continue;
-      if (use_sigma && k.uncertainty_m.at<float>(v, u) > s.max_relative_uncertainty * d) continue;
+      if (!(d > 0) || !std::isfinite(d)) {
+        ++counts.invalid;
+        continue;
+      }
+      if (d < s.min_depth_m) {
+        ++counts.below_min_depth;
+        continue;
+      }
+      if (use_sigma && k.uncertainty_m.at<float>(v, u) > max_rel * d) {
+        ++counts.too_uncertain;
+        continue;
+      }
+      if (d > s.max_range_m) ++counts.beyond_max_range;
       const Eigen::Vector3d pc((u - cam.cx) / cam.fx * d, (v - cam.cy) / cam.fy * d, d);
       const Eigen::Vector3d pw = r * pc + t;
       scan.push_back(static_cast<float>(pw.x()), static_cast<float>(pw.y()),
@@ -153,6 +191,7 @@ MapStats MapBuilder::Stats() const {
     if (tree.isNodeOccupied(*it)) ++st.occupied_voxels;
   }
   st.points_inserted = impl_->inserted;
+  st.filters = impl_->filters;
   st.cloud_points = impl_->cloud->size();
   st.memory_bytes = MemoryBytes();
   st.resolution_m = tree.getResolution();

@@ -23,8 +23,11 @@ struct MapSettings {
   double max_range_m = 30.0;
   double min_depth_m = 1.0;
   int pixel_step = 4;
-  /// Pixels with uncertainty / depth above this are skipped (<= 0: use every pixel).
+  /// Pixels with uncertainty / depth above this are skipped (<= 0: use every pixel) ...
   double max_relative_uncertainty = 0.3;
+  /// ... unless below this many times the keyframe's median uncertainty / depth (a model's
+  /// uncertainty has its own scale: the filter follows it; 0: the fixed bound alone).
+  double uncertainty_vs_median = 1.25;
   double prob_hit = 0.7, prob_miss = 0.4;
   double clamp_min = 0.12, clamp_max = 0.97;
   double cloud_voxel_m = 0.1;
@@ -47,7 +50,17 @@ struct MapKeyframe {
   PinholeCamera camera;   ///< at the depth map's size
 };
 
+/// What each filter did to the sub-sampled pixels of the fused keyframes.
+struct MapFilterCounts {
+  size_t sampled = 0;           ///< pixels looked at (every pixel_step-th)
+  size_t invalid = 0;           ///< no depth (sky) or not finite
+  size_t below_min_depth = 0;   ///< map.min_depth_m
+  size_t too_uncertain = 0;     ///< map.max_relative_uncertainty / uncertainty_vs_median
+  size_t beyond_max_range = 0;  ///< inserted as free space only, out of the cloud (max_range_m)
+};
+
 struct MapStats {
+  MapFilterCounts filters;
   size_t nodes = 0, occupied_voxels = 0, points_inserted = 0, cloud_points = 0;
   size_t memory_bytes = 0;
   double resolution_m = 0;

@@ -21,7 +21,11 @@ devo_test(common_test
   LIBS devo_common)
 devo_test(geometry_test
   SOURCES core/geometry/se3_test.cpp core/geometry/umeyama_test.cpp core/geometry/pinhole_camera_test.cpp
+          core/geometry/ground_plane_test.cpp
   LIBS devo_geometry)
+devo_test(odometry_test
+  SOURCES core/odometry/camera_height_scale_test.cpp
+  LIBS devo_odometry devo_synth)
 devo_test(io_test
   SOURCES core/io/trajectory_io_test.cpp core/io/kitti_calib_test.cpp core/io/kitti_odometry_test.cpp
           core/io/kitti_raw_test.cpp core/io/image_io_test.cpp

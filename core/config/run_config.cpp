@@ -53,9 +53,15 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("tracking.max_exposure_log", &t.max_exposure_log);
   r.Read("oracle_depth", &c.oracle_depth);
   r.Read("network_scale", &c.network_scale);
-  if (!(c.network_scale > 0) || !std::isfinite(c.network_scale)) {
-    r.Fail("network_scale", "must be a positive finite number");
+  if (!(c.network_scale >= 0) || !std::isfinite(c.network_scale)) {
+    r.Fail("network_scale", "must be a finite number >= 0 (0: the model's own scale)");
   }
+  r.Read("camera_height.height_m", &c.camera_height.height_m);
+  if (!(c.camera_height.height_m >= 0) || !std::isfinite(c.camera_height.height_m)) {
+    r.Fail("camera_height.height_m", "must be a finite number >= 0 (0: off)");
+  }
+  r.Read("camera_height.window", &c.camera_height.window);
+  if (c.camera_height.window < 1) r.Fail("camera_height.window", "must be at least 1");
   r.Read("checkpoint_every", &c.checkpoint_every);
   MapOptions& m = c.map;
   r.Read("map.enabled", &m.enabled);
@@ -64,6 +70,7 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("map.min_depth_m", &m.min_depth_m);
   r.Read("map.pixel_step", &m.pixel_step);
   r.Read("map.max_relative_uncertainty", &m.max_relative_uncertainty);
+  r.Read("map.uncertainty_vs_median", &m.uncertainty_vs_median);
   r.Read("map.prob_hit", &m.prob_hit);
   r.Read("map.prob_miss", &m.prob_miss);
   r.Read("map.clamp_min", &m.clamp_min);
@@ -149,6 +156,8 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("tracking.max_exposure_log", t.max_exposure_log);
   w->Add("oracle_depth", c.oracle_depth);
   w->Add("network_scale", c.network_scale);
+  w->Add("camera_height.height_m", c.camera_height.height_m);
+  w->Add("camera_height.window", c.camera_height.window);
   w->Add("checkpoint_every", c.checkpoint_every);
   const MapOptions& m = c.map;
   w->Add("map.enabled", m.enabled);
@@ -157,6 +166,7 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("map.min_depth_m", m.min_depth_m);
   w->Add("map.pixel_step", m.pixel_step);
   w->Add("map.max_relative_uncertainty", m.max_relative_uncertainty);
+  w->Add("map.uncertainty_vs_median", m.uncertainty_vs_median);
   w->Add("map.prob_hit", m.prob_hit);
   w->Add("map.prob_miss", m.prob_miss);
   w->Add("map.clamp_min", m.clamp_min);

@@ -32,13 +32,20 @@ struct MapOptions {
   double max_range_m = 30.0;
   double min_depth_m = 1.0;
   int pixel_step = 4;                     ///< every n-th pixel in both directions
-  double max_relative_uncertainty = 0.3;  ///< skip pixels with sigma / depth above this
+  double max_relative_uncertainty = 0.3;  ///< skip pixels with sigma / depth above this ...
+  double uncertainty_vs_median = 1.25;    ///< ... and above this x the keyframe's median
   double prob_hit = 0.7, prob_miss = 0.4;
   double clamp_min = 0.12, clamp_max = 0.97;
   double cloud_voxel_m = 0.1;   ///< voxel grid of the exported point cloud
   bool outlier_removal = true;  ///< PCL statistical outlier removal on the cloud
   double min_spacing_m = 2.0;   ///< fuse a keyframe this far from the last fused (or turned)
   double min_turn_deg = 10.0;
+};
+
+/// Metric scale from the camera's height above the road (core/odometry/camera_height_scale.h).
+struct CameraHeightOptions {
+  double height_m = 0;  ///< the camera's height above the road (KITTI 1.65 m); 0: off
+  int window = 15;      ///< keyframes with a plane in the running median of the ratio
 };
 
 struct RunConfig {
@@ -55,10 +62,11 @@ struct RunConfig {
   RefineOptions refine_options;
   TrackOptions tracking;      ///< every frame tracked against the newest keyframe (with refine)
   bool oracle_depth = false;  ///< ground-truth depth (synthetic depth_2/) instead of the network's
-  /// Metres per network unit: multiplies DevNet's depth, uncertainty and translation. A
-  /// monocular model's scale is its own; the metre-valued keys (keyframe, refine, map) assume
-  /// metres, so set this from a calibration (see configs/synthetic.yaml).
-  double network_scale = 1.0;
+  /// Metres per network unit of DevNet's depth, uncertainty and translation: 0 takes the
+  /// model's own (meta.json metres_per_unit, `devo calibrate`); a positive value overrides it
+  /// (stated in the run's output). The metre-valued keys (refine, map) assume metres.
+  double network_scale = 0.0;
+  CameraHeightOptions camera_height;
   int checkpoint_every = 50;  ///< frames between saved states (for --resume)
   MapOptions map;
 };

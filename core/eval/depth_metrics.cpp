@@ -35,7 +35,7 @@ DepthErrors ComputeDepthErrors(const cv::Mat& gt_m, const cv::Mat& pred_m,
   }
   DepthErrors e;
   if (g.empty()) return e;
-  if (o.median_scaling) {
+  {
     auto median = [](std::vector<double> v) {
       // numpy's median: the mean of the two middle values for an even count.
       const size_t n = v.size();
@@ -48,7 +48,9 @@ DepthErrors ComputeDepthErrors(const cv::Mat& gt_m, const cv::Mat& pred_m,
     };
     const double mp = median(p);
     e.median_scale = mp > 0 ? median(g) / mp : 1.0;
-    for (double& v : p) v *= e.median_scale;
+    if (o.median_scaling) {
+      for (double& v : p) v *= e.median_scale;
+    }
   }
   double sum_abs = 0, sum_sq = 0, sum_se = 0, sum_le = 0;
   long long n1 = 0, n2 = 0, n3 = 0;

@@ -20,7 +20,9 @@ struct DepthEvalOptions {
 struct DepthErrors {
   double abs_rel = 0, sq_rel = 0, rmse = 0, rmse_log = 0, a1 = 0, a2 = 0, a3 = 0;
   int images = 0;
-  double median_scale = 1.0;  ///< per image: the ratio used; pooled: the mean ratio
+  /// Per image: median(gt) / median(prediction), applied with median scaling (without, it
+  /// says how far from metric the prediction is); pooled: the mean ratio.
+  double median_scale = 1.0;
   double median_scale_std = 0.0;
   long long pixels = 0;
 };

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -77,7 +78,9 @@ json ToJson(const ModelSpec& s) {
               {"normalisation", s.normalisation},
               {"storage", s.storage},
               {"step", s.step},
-              {"note", s.note}};
+              {"note", s.note},
+              {"metres_per_unit", s.metres_per_unit},
+              {"scale_source", s.scale_source}};
 }
 
 void ConvertFloating(torch::nn::Module& module, torch::ScalarType from, torch::ScalarType to) {
@@ -111,6 +114,8 @@ void SaveModel(const fs::path& dir, DevNet& model, const ModelSpec& spec_in) {
   spec.step = spec_in.step;
   spec.note = spec_in.note;
   spec.storage = spec_in.storage;
+  spec.metres_per_unit = spec_in.metres_per_unit;
+  spec.scale_source = spec_in.scale_source;
   fs::create_directories(dir);
   if (spec.storage == "float16") {
     // A half-precision copy: every floating tensor halved, the model itself untouched.
@@ -127,6 +132,11 @@ void SaveModel(const fs::path& dir, DevNet& model, const ModelSpec& spec_in) {
   } else {
     WriteModuleFile(dir / "model.pt", model);
   }
+  WriteFileAtomically(dir / "meta.json", ToJson(spec).dump(2) + "\n");
+}
+
+void WriteModelSpec(const fs::path& dir, const ModelSpec& spec) {
+  ReadModelSpec(dir);  // refuses a folder that is not a model
   WriteFileAtomically(dir / "meta.json", ToJson(spec).dump(2) + "\n");
 }
 
@@ -156,7 +166,9 @@ ModelSpec ReadModelSpec(const fs::path& dir) {
                                           "normalisation",
                                           "storage",
                                           "step",
-                                          "note"};
+                                          "note",
+                                          "metres_per_unit",
+                                          "scale_source"};
   for (const auto& item : j.items()) {
     if (std::find(std::begin(kKeys), std::end(kKeys), item.key()) == std::end(kKeys)) {
       throw ConfigError(path, 0, fmt::format("unknown key '{}'", item.key()));
@@ -193,6 +205,11 @@ ModelSpec ReadModelSpec(const fs::path& dir) {
                     fmt::format("storage must be float32 or float16, got '{}'", s.storage));
     }
     s.note = j.value("note", std::string());
+    s.metres_per_unit = j.value("metres_per_unit", 0.0);
+    if (!(s.metres_per_unit >= 0) || !std::isfinite(s.metres_per_unit)) {
+      throw IoError(path, 0, "metres_per_unit must be a finite number >= 0 (0: unknown)");
+    }
+    s.scale_source = j.value("scale_source", std::string());
   } catch (const json::exception& e) {
     throw IoError(path, 0, fmt::format("malformed model description: {}", e.what()));
   }

@@ -19,6 +19,10 @@ void SaveModel(const std::filesystem::path& dir, DevNet& model, const ModelSpec&
 /// Reads meta.json (throws IoError/ConfigError naming the file and key).
 ModelSpec ReadModelSpec(const std::filesystem::path& dir);
 
+/// Rewrites meta.json of the model folder `dir` (model.pt untouched): for what describes the
+/// weights without changing them (its metric scale).
+void WriteModelSpec(const std::filesystem::path& dir, const ModelSpec& spec);
+
 /// Builds the model of meta.json and loads model.pt into it.
 DevNet LoadModel(const std::filesystem::path& dir, ModelSpec* spec_out = nullptr);
 

@@ -4,7 +4,12 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <cmath>
+
+#include <fmt/format.h>
+
 #include "core/common/error.h"
+#include "core/common/log.h"
 #include "core/net/checkpoint.h"
 #include "core/net/weight_import.h"
 
@@ -13,6 +18,7 @@ namespace devo {
 struct DepthPoseModel::Impl {
   net::DevNet model{nullptr};
   ModelSpec spec;
+  double scale = 1.0;  ///< metres per network unit applied to depth and translation
   torch::Tensor planes_depth, planes_disparity;
   // One reusable input buffer per role: no per-frame allocation of the network input.
   torch::Tensor image_buffer, pair_buffer;
@@ -63,6 +69,13 @@ DepthPoseModel DepthPoseModel::Load(const std::filesystem::path& dir,
   torch::set_num_threads(options.threads);
   DepthPoseModel m;
   m.impl_->model = net::LoadModel(dir, &m.impl_->spec);
+  if (m.impl_->spec.metres_per_unit > 0) {
+    m.impl_->scale = m.impl_->spec.metres_per_unit;
+  } else {
+    log::Warn(fmt::format("{}: no metres_per_unit: depth and translation stay in network units "
+                          "(find the scale with `devo calibrate`)",
+                          (dir / "meta.json").string()));
+  }
   m.impl_->model->eval();
   m.impl_->model->FoldBatchNorm();  // inference only: this model is never trained or saved
   const net::Planes planes =
@@ -99,6 +112,24 @@ DepthPoseModel::ImportSummary DepthPoseModel::ImportMonodepth2(
 
 const ModelSpec& DepthPoseModel::spec() const { return impl_->spec; }
 
+double DepthPoseModel::metres_per_unit() const { return impl_->scale; }
+
+void DepthPoseModel::OverrideMetresPerUnit(double metres_per_unit) {
+  DEVO_CHECK(metres_per_unit > 0 && std::isfinite(metres_per_unit),
+             "the metres per unit must be positive");
+  impl_->scale = metres_per_unit;
+}
+
+void DepthPoseModel::WriteScale(const std::filesystem::path& dir, double metres_per_unit,
+                                const std::string& source) {
+  DEVO_CHECK(metres_per_unit > 0 && std::isfinite(metres_per_unit),
+             "the metres per unit must be positive");
+  ModelSpec spec = net::ReadModelSpec(dir);
+  spec.metres_per_unit = metres_per_unit;
+  spec.scale_source = source;
+  net::WriteModelSpec(dir, spec);
+}
+
 PinholeCamera DepthPoseModel::DefaultCamera(int width, int height) const {
   const ModelSpec& s = impl_->spec;
   return {s.fx_norm * width,
@@ -130,6 +161,7 @@ DepthPrediction DepthPoseModel::PredictDepth(const cv::Mat& bgr,
     } else {
       cv::resize(small, full, bgr.size(), 0, 0, cv::INTER_LINEAR);
     }
+    if (impl_->scale != 1.0) full *= impl_->scale;
     return full;
   };
   return {to_mat(out.render[0].depth), to_mat(out.render[0].uncertainty)};
@@ -152,6 +184,7 @@ MotionPrediction DepthPoseModel::PredictMotion(const cv::Mat& first_bgr,
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 4; ++c) out.second_from_first(r, c) = d[r * 4 + c];
   }
+  out.second_from_first.topRightCorner<3, 1>() *= impl_->scale;
   out.a = p.a[0].item<double>();
   out.b = p.b[0].item<double>();
   return out;

@@ -1,7 +1,8 @@
 // DevNet inference for the rest of devo, without LibTorch in the interface: depth (and its
 // uncertainty) of one image, and relative motion and brightness of an image pair. Images of
 // any size are resized to the model's resolution with the intrinsics scaled alike; depth is
-// returned at the input size.
+// returned at the input size, in metres where the model knows its scale (meta.json's
+// metres_per_unit multiplies depth, uncertainty and translation).
 #pragma once
 
 #include <filesystem>
@@ -59,6 +60,14 @@ class DepthPoseModel {
   ~DepthPoseModel();
 
   const ModelSpec& spec() const;
+  /// Metres per network unit that PredictDepth and PredictMotion apply: meta.json's
+  /// metres_per_unit, or 1 (network units, with a warning at Load) where the folder has none.
+  double metres_per_unit() const;
+  /// Replaces it (a run config's network_scale).
+  void OverrideMetresPerUnit(double metres_per_unit);
+  /// Records a model's scale in its meta.json (`devo calibrate`); model.pt is untouched.
+  static void WriteScale(const std::filesystem::path& dir, double metres_per_unit,
+                         const std::string& source);
   /// Intrinsics the model assumes for an image of width x height without calibration.
   PinholeCamera DefaultCamera(int width, int height) const;
 

@@ -21,7 +21,11 @@ struct ModelSpec {
   double fx_norm = 0.58, fy_norm = 1.92, cx_norm = 0.5, cy_norm = 0.5;
   std::string normalisation = "(x - 0.45) / 0.225";  ///< informative; fixed by the encoder
   std::string storage = "float32";  ///< weights in model.pt: "float32" or "float16" (demo model)
-  int64_t step = 0;                 ///< training step that produced it
+  /// Metres per network unit of depth and translation (a monocular model's scale is its own):
+  /// 0 when unknown (old folders; `devo calibrate` finds it). DepthPoseModel applies it.
+  double metres_per_unit = 0.0;
+  std::string scale_source;  ///< how metres_per_unit was found
+  int64_t step = 0;          ///< training step that produced it
   std::string note;                 ///< free text (how it was made)
 };
 

@@ -45,7 +45,8 @@ Odometry::Odometry(const RunConfig& config, const DepthPoseModel* model,
       model_(model),
       camera_(camera),
       refiner_(std::move(refiner)),
-      tracker_(std::move(tracker)) {
+      tracker_(std::move(tracker)),
+      height_(config.camera_height) {
   const int w = std::min(config.work_width, camera.width);
   const int h =
       static_cast<int>(std::lround(camera.height * static_cast<double>(w) / camera.width));
@@ -61,7 +62,8 @@ cv::Mat Odometry::ToWork(const cv::Mat& image) const {
   return out;
 }
 
-void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
+void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e,
+                                     const double* restored_scale) {
   e->bgr = ToWork(in.bgr);
   cv::Mat grey;
   cv::cvtColor(e->bgr, grey, cv::COLOR_BGR2GRAY);
@@ -82,10 +84,15 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
     ++times_.depth_calls;
     e->data.depth_m = d.depth_m;
     e->data.uncertainty_m = d.uncertainty_m;
-    if (config_.network_scale != 1.0) {
-      e->data.depth_m.convertTo(e->data.depth_m, -1, config_.network_scale);
-      if (!e->data.uncertainty_m.empty()) {
-        e->data.uncertainty_m.convertTo(e->data.uncertainty_m, -1, config_.network_scale);
+    if (height_.enabled()) {
+      const double scale =
+          restored_scale != nullptr
+              ? *restored_scale
+              : height_.Add(in.index, FitGroundPlaneToDepth(d.depth_m, d.uncertainty_m,
+                                                            work_camera_));
+      if (scale != 1.0) {
+        e->data.depth_m *= scale;
+        e->data.uncertainty_m *= scale;
       }
     }
   }
@@ -151,7 +158,7 @@ void Odometry::Track(const FrameInput& in) {
     times_.pose_ms += MsSince(t0);
     ++times_.pose_calls;
     Pose cur_from_prev = m.second_from_first;
-    cur_from_prev.topRightCorner<3, 1>() *= config_.network_scale;
+    cur_from_prev.topRightCorner<3, 1>() *= height_.current();  // 1 unless the height scales
     const Pose prev_from_cur = InverseRigid(cur_from_prev);
     const FrameRecord& prev = records_.back();
     rec.raw_world_from_cam = prev.raw_world_from_cam * prev_from_cur;
@@ -202,7 +209,7 @@ void Odometry::Track(const FrameInput& in) {
     e.data.world_from_cam = world_from_cam;
     e.data.a = a;
     e.data.b = b;
-    keyframes_[in.index] = {world_from_cam, a, b};
+    keyframes_[in.index] = {world_from_cam, a, b, height_.enabled() ? height_.current() : 1.0};
     window_.push_back(std::move(e));
     rec.anchor = in.index;
     rec.anchor_from_frame = Pose::Identity();
@@ -369,7 +376,7 @@ std::vector<Pose> Odometry::RawPoses() const {
 std::string Odometry::SaveState() {
   JoinRefine();
   json j;
-  j["format"] = "devo-odometry-state-2";
+  j["format"] = "devo-odometry-state-3";
   json frames = json::array();
   for (const auto& r : records_) {
     frames.push_back({{"anchor", r.anchor},
@@ -382,7 +389,11 @@ std::string Odometry::SaveState() {
   j["frames"] = frames;
   json kfs = json::array();
   for (const auto& [frame, k] : keyframes_) {
-    kfs.push_back({{"frame", frame}, {"pose", PoseJson(k.world_from_cam)}, {"a", k.a}, {"b", k.b}});
+    kfs.push_back({{"frame", frame},
+                   {"pose", PoseJson(k.world_from_cam)},
+                   {"a", k.a},
+                   {"b", k.b},
+                   {"depth_scale", k.depth_scale}});
   }
   j["keyframes"] = kfs;
   json win = json::array();
@@ -427,13 +438,26 @@ std::string Odometry::SaveState() {
                     {"marginalized", s.marginalized}});
   }
   j["refine_summaries"] = sums;
+  json heights = json::array();
+  for (const auto& h : height_.estimates()) {
+    heights.push_back({{"frame", h.frame},
+                       {"found", h.found},
+                       {"fitted_height_m", h.fitted_height_m},
+                       {"tilt_deg", h.tilt_deg},
+                       {"inliers", h.inliers},
+                       {"points", h.points},
+                       {"ratio", h.ratio},
+                       {"applied", h.applied},
+                       {"reason", h.reason}});
+  }
+  j["camera_height"] = heights;
   return j.dump();
 }
 
 void Odometry::RestoreState(const std::string& text,
                             const std::function<FrameInput(size_t)>& load) {
   const json j = json::parse(text);
-  if (j.at("format").get<std::string>() != "devo-odometry-state-2") {
+  if (j.at("format").get<std::string>() != "devo-odometry-state-3") {
     throw IoError("state.json", 0,
                   "not a devo odometry state of this version (states of the previous backend "
                   "cannot be resumed: run again without --resume)");
@@ -452,8 +476,24 @@ void Odometry::RestoreState(const std::string& text,
   keyframes_.clear();
   for (const auto& k : j.at("keyframes")) {
     keyframes_[k.at("frame").get<size_t>()] = {PoseFromJson(k.at("pose")), k.at("a").get<double>(),
-                                               k.at("b").get<double>()};
+                                               k.at("b").get<double>(),
+                                               k.at("depth_scale").get<double>()};
   }
+  std::vector<HeightEstimate> heights;
+  for (const auto& h : j.at("camera_height")) {
+    HeightEstimate e;
+    e.frame = h.at("frame").get<size_t>();
+    e.found = h.at("found").get<bool>();
+    e.fitted_height_m = h.at("fitted_height_m").get<double>();
+    e.tilt_deg = h.at("tilt_deg").get<double>();
+    e.inliers = h.at("inliers").get<int>();
+    e.points = h.at("points").get<int>();
+    e.ratio = h.at("ratio").get<double>();
+    e.applied = h.at("applied").get<double>();
+    e.reason = h.at("reason").get<std::string>();
+    heights.push_back(e);
+  }
+  height_.Restore(std::move(heights));
   window_.clear();
   const json& t = j.at("times");
   const StageTimes saved_times{t.at("depth_ms").get<double>(),  t.at("pose_ms").get<double>(),
@@ -464,8 +504,8 @@ void Odometry::RestoreState(const std::string& text,
   for (const auto& w : j.at("window")) {
     WindowEntry e;
     e.frame = w.at("frame").get<size_t>();
-    PrepareKeyframeImages(load(e.frame), &e);
     const KeyframeState& k = keyframes_.at(e.frame);
+    PrepareKeyframeImages(load(e.frame), &e, &k.depth_scale);
     e.data.world_from_cam = k.world_from_cam;
     e.data.a = k.a;
     e.data.b = k.b;

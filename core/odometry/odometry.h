@@ -25,6 +25,7 @@
 #include "core/geometry/pinhole_camera.h"
 #include "core/geometry/trajectory.h"
 #include "core/net/depth_pose_model.h"
+#include "core/odometry/camera_height_scale.h"
 #include "core/refine/frame_tracker.h"
 #include "core/refine/window_refiner.h"
 
@@ -85,6 +86,8 @@ class Odometry {
   std::vector<Pose> RawPoses() const;
   const std::vector<RefineSummary>& refine_summaries() const { return summaries_; }
   const TrackingStats& tracking() const { return tracking_; }
+  /// The camera-height scale's estimates, one per keyframe (empty when it is off).
+  const std::vector<HeightEstimate>& height_estimates() const { return height_.estimates(); }
   StageTimes& times() { return times_; }
   const StageTimes& times() const { return times_; }
   const PinholeCamera& work_camera() const { return work_camera_; }
@@ -107,6 +110,7 @@ class Odometry {
   struct KeyframeState {
     Pose world_from_cam = Pose::Identity();
     double a = 1, b = 0;
+    double depth_scale = 1;  ///< the camera-height scale applied to its network depth
   };
   struct WindowEntry {
     size_t frame = 0;
@@ -115,7 +119,10 @@ class Odometry {
   };
 
   cv::Mat ToWork(const cv::Mat& bgr) const;
-  void PrepareKeyframeImages(const FrameInput& in, WindowEntry* entry);
+  /// Depth (scaled by the camera-height scale, which a new keyframe updates first; a
+  /// restored one passes the scale it had), points and pyramid of a keyframe.
+  void PrepareKeyframeImages(const FrameInput& in, WindowEntry* entry,
+                             const double* restored_scale = nullptr);
   struct RefineDone {
     RefineSummary summary;
     double ms = 0;
@@ -143,6 +150,7 @@ class Odometry {
   bool next_is_keyframe_ = false;  ///< the last tracking's error doubled
   double first_rmse_ = 0;          ///< rmse of the first frame tracked on the newest keyframe
   TrackingStats tracking_;
+  CameraHeightScale height_;
   std::vector<FrameRecord> records_;
   std::map<size_t, KeyframeState> keyframes_;
   std::vector<WindowEntry> window_;

@@ -239,9 +239,10 @@ void WriteKittiSequence(const SyntheticSequence& sequence, const std::filesystem
       fmt::format("{{\n  \"generator\": \"devo synth\",\n  \"seed\": {},\n  \"frames\": {},\n"
                   "  \"width\": {},\n  \"height\": {},\n  \"supersample\": {},\n"
                   "  \"noise_sigma\": {},\n  \"brightness_changes\": {},\n  \"stops\": {},\n"
-                  "  \"moving_objects\": {}\n}}\n",
+                  "  \"moving_objects\": {},\n  \"camera_height_m\": {}\n}}\n",
                   o.seed, o.frames, o.width, o.height, o.supersample, o.noise_sigma,
-                  o.brightness_changes, o.stops, o.moving_objects));
+                  o.brightness_changes, o.stops, o.moving_objects,
+                  synth::PathOptions{}.camera_height_m));
   WriteTrajectory(root / "poses" / (o.sequence + ".txt"), sequence.GroundTruth(),
                   TrajectoryFormat::kKitti);
 

@@ -7,7 +7,9 @@
 #include <opencv2/core.hpp>
 #include <random>
 
+#include "core/common/atomic_file.h"
 #include "core/common/error.h"
+#include "core/common/text_parse.h"
 #include "core/net/checkpoint.h"
 #include "core/net/depth_pose_model.h"
 #include "tests/support/error_matchers.h"
@@ -256,6 +258,55 @@ TEST(DepthPoseModel, AnyImageSizeGivesDepthAtThatSize) {
   const MotionPrediction m = model.PredictMotion(image, image);
   EXPECT_LT(OrthonormalityError(m.second_from_first.topLeftCorner<3, 3>()), 1e-5);
   EXPECT_GT(m.a, 0.0);
+}
+
+TEST(DepthPoseModel, MetaJsonScaleMultipliesDepthUncertaintyAndTranslation) {
+  testing::TempDir dir;
+  ModelSpec spec;
+  spec.planes = 8;
+  spec.height = 64;
+  spec.width = 128;
+  DepthPoseModel::CreateUntrained(dir.path(), spec, 3);
+  cv::Mat a(64, 128, CV_8UC3), b(64, 128, CV_8UC3);
+  cv::randu(a, 0, 255);
+  cv::randu(b, 0, 255);
+  const DepthPoseModel units = DepthPoseModel::Load(dir.path());  // no scale: network units
+  EXPECT_EQ(units.metres_per_unit(), 1.0);
+  const PinholeCamera cam = units.DefaultCamera(128, 64);
+  const DepthPrediction d1 = units.PredictDepth(a, cam);
+  const MotionPrediction m1 = units.PredictMotion(a, b);
+
+  DepthPoseModel::WriteScale(dir.path(), 2.5, "a test's value");
+  DepthPoseModel metric = DepthPoseModel::Load(dir.path());
+  EXPECT_EQ(metric.metres_per_unit(), 2.5);
+  EXPECT_EQ(metric.spec().scale_source, "a test's value");
+  const DepthPrediction d2 = metric.PredictDepth(a, cam);
+  EXPECT_LT(cv::norm(d2.depth_m, d1.depth_m * 2.5, cv::NORM_INF), 1e-5 * cv::norm(d1.depth_m, cv::NORM_INF));
+  EXPECT_LT(cv::norm(d2.uncertainty_m, d1.uncertainty_m * 2.5, cv::NORM_INF),
+            1e-5 * cv::norm(d1.uncertainty_m, cv::NORM_INF));
+  const MotionPrediction m2 = metric.PredictMotion(a, b);
+  const Eigen::Vector3d t1 = m1.second_from_first.topRightCorner<3, 1>();
+  const Eigen::Vector3d t2 = m2.second_from_first.topRightCorner<3, 1>();
+  EXPECT_LT((t2 - 2.5 * t1).norm(), 1e-6 * t1.norm() + 1e-12);
+  const Eigen::Matrix3d r1 = m1.second_from_first.topLeftCorner<3, 3>();
+  const Eigen::Matrix3d r2 = m2.second_from_first.topLeftCorner<3, 3>();
+  EXPECT_LT((r2 - r1).norm(), 1e-9);  // rotation is scale-free
+  // A run config's override replaces it.
+  metric.OverrideMetresPerUnit(1.0);
+  EXPECT_EQ(cv::norm(metric.PredictDepth(a, cam).depth_m, d1.depth_m, cv::NORM_INF), 0.0);
+  // A negative or malformed scale in meta.json is refused naming the file.
+  std::string meta = ReadTextFile(dir.path() / "meta.json");
+  const size_t at = meta.find("\"metres_per_unit\": 2.5");
+  ASSERT_NE(at, std::string::npos);
+  meta.replace(at, std::string("\"metres_per_unit\": 2.5").size(), "\"metres_per_unit\": -1");
+  WriteFileAtomically(dir.path() / "meta.json", meta);
+  try {
+    (void)DepthPoseModel::Load(dir.path());
+    FAIL() << "a negative scale was accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("meta.json"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("metres_per_unit"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
