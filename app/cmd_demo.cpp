@@ -62,7 +62,6 @@ void RegisterDemo(CLI::App& app) {
     args.model = model;
     args.out = a->out;
     args.gt = data / "poses" / "00.txt";
-    args.config = a->root / "configs" / "synthetic.yaml";
     args.resume = fs::exists(a->out / "state.json");
     if (args.resume) {
       // A finished or interrupted earlier demo: start afresh so numbers match this build.

@@ -23,10 +23,9 @@ for n in "${lengths[@]}"; do
   rm -rf "$out/run_$n"
   /usr/bin/time -f "%M" -o "$out/rss_$n.txt" \
     "$devo" run --sequence "$data/sequences/00" --gt "$data/poses/00.txt" --model "$model" \
-    --config configs/synthetic.yaml --out "$out/run_$n" > "$out/run_$n.log" 2>&1
+    --out "$out/run_$n" > "$out/run_$n.log" 2>&1
   rm -rf "$out/net_$n"
-  { grep -E '^(work_width|window|network_scale):' configs/synthetic.yaml
-    printf 'refine:\n  enabled: false\nmap:\n  enabled: false\n'; } > "$out/net_only.yaml"
+  printf 'refine:\n  enabled: false\nmap:\n  enabled: false\n' > "$out/net_only.yaml"
   "$devo" run --sequence "$data/sequences/00" --model "$model" --max-frames 200 \
     --config "$out/net_only.yaml" --out "$out/net_$n" > "$out/net_$n.log" 2>&1 ||
     { cat "$out/net_$n.log"; exit 1; }

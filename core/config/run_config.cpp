@@ -61,7 +61,7 @@ RunConfig ReadRunConfig(ConfigReader& r) {
     r.Fail("camera_height.height_m", "must be a finite number >= 0 (0: off)");
   }
   r.Read("camera_height.window", &c.camera_height.window);
-  if (c.camera_height.window < 1) r.Fail("camera_height.window", "must be at least 1");
+  if (c.camera_height.window < 0) r.Fail("camera_height.window", "must be >= 0 (0: all)");
   r.Read("checkpoint_every", &c.checkpoint_every);
   MapOptions& m = c.map;
   r.Read("map.enabled", &m.enabled);

@@ -1,5 +1,5 @@
 // Options of `devo run` (and `devo demo`), read from YAML by the one config loader; every key
-// is listed with its meaning in configs/kitti_odometry.yaml.
+// is listed with its meaning in configs/default.yaml.
 #pragma once
 
 #include <cstdint>
@@ -45,7 +45,9 @@ struct MapOptions {
 /// Metric scale from the camera's height above the road (core/odometry/camera_height_scale.h).
 struct CameraHeightOptions {
   double height_m = 0;  ///< the camera's height above the road (KITTI 1.65 m); 0: off
-  int window = 15;      ///< keyframes with a plane in the running median of the ratio
+  /// The trajectory's scale: 0, the median ratio of all keyframes (one scale, the backend's
+  /// shape kept); N, a running median of N keyframes centred on each.
+  int window = 0;
 };
 
 struct RunConfig {

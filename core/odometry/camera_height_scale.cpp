@@ -42,6 +42,49 @@ GroundPlane FitGroundPlaneToDepth(const cv::Mat& depth_m, const cv::Mat& sigma_m
   return FitGroundPlane(points, weights, GroundPlaneOptions{});
 }
 
+namespace {
+
+// The road region: rows from the principal point plus 30 % of the rest to the bottom, the
+// central 60 % of the columns.
+struct RoadRegion {
+  double row0, col0, col1;
+  RoadRegion(const PinholeCamera& cam, int width, int height)
+      : row0(std::ceil(cam.cy + 0.3 * (height - cam.cy))), col0(0.2 * width), col1(0.8 * width) {}
+  bool Contains(double u, double v) const { return v >= row0 && u >= col0 && u < col1; }
+};
+
+}  // namespace
+
+GroundPlane FitGroundPlaneToPoints(const KeyframeData& keyframe, const PinholeCamera& camera) {
+  const RoadRegion region(camera, camera.width, camera.height);
+  std::vector<Eigen::Vector3d> points;
+  std::vector<double> weights;
+  for (const DirectPoint& p : keyframe.points) {
+    if (!region.Contains(p.u, p.v) || !(p.rho > 0) || !std::isfinite(p.rho)) continue;
+    points.push_back(camera.Backproject(p.u, p.v, 1.0 / p.rho));
+    const double rel = p.sigma_rho > 0 ? p.sigma_rho / p.rho : 1.0;
+    weights.push_back(1.0 / (rel * rel));
+  }
+  double mean = 0;
+  for (double w : weights) mean += w / static_cast<double>(weights.size());
+  if (mean > 0)
+    for (double& w : weights) w /= mean;
+  GroundPlaneOptions o;
+  o.min_inliers = 10;
+  o.min_inlier_share = 0.3;
+  return FitGroundPlane(points, weights, o);
+}
+
+namespace {
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+}  // namespace
+
 double CameraHeightScale::Add(size_t frame, const GroundPlane& plane) {
   HeightEstimate e;
   e.frame = frame;
@@ -52,20 +95,43 @@ double CameraHeightScale::Add(size_t frame, const GroundPlane& plane) {
   e.points = plane.points;
   e.reason = plane.reason;
   if (plane.found && plane.height > 0) e.ratio = options_.height_m / plane.height;
-  std::vector<double> recent;
-  if (e.found) recent.push_back(e.ratio);
-  for (auto it = estimates_.rbegin();
-       it != estimates_.rend() && static_cast<int>(recent.size()) < options_.window; ++it) {
-    if (it->found) recent.push_back(it->ratio);
-  }
-  if (!recent.empty()) {
-    std::sort(recent.begin(), recent.end());
-    const size_t n = recent.size();
-    current_ = n % 2 == 1 ? recent[n / 2] : 0.5 * (recent[n / 2 - 1] + recent[n / 2]);
-  }
+  std::vector<double> found;
+  if (e.found) found.push_back(e.ratio);
+  for (const auto& h : estimates_)
+    if (h.found) found.push_back(h.ratio);
+  if (!found.empty()) current_ = Median(found);
   e.applied = current_;
   estimates_.push_back(e);
   return current_;
+}
+
+std::vector<double> CameraHeightScale::Smoothed() const {
+  std::vector<size_t> with;  // indices of the estimates with a plane
+  for (size_t i = 0; i < estimates_.size(); ++i)
+    if (estimates_[i].found) with.push_back(i);
+  std::vector<double> out(estimates_.size(), 1.0);
+  if (with.empty()) return out;
+  std::vector<double> all;
+  for (size_t i : with) all.push_back(estimates_[i].ratio);
+  const double global = Median(all);
+  if (options_.window <= 0) {
+    std::fill(out.begin(), out.end(), global);
+    return out;
+  }
+  // Centred on each keyframe: the window's estimates with a plane nearest to it in order.
+  const auto half = static_cast<std::ptrdiff_t>(options_.window / 2);
+  for (size_t i = 0; i < estimates_.size(); ++i) {
+    const auto pos = static_cast<std::ptrdiff_t>(
+        std::lower_bound(with.begin(), with.end(), i) - with.begin());
+    const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(with.size());
+    std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, pos - half);
+    std::ptrdiff_t hi = std::min<std::ptrdiff_t>(n, lo + options_.window);
+    lo = std::max<std::ptrdiff_t>(0, hi - options_.window);
+    std::vector<double> w;
+    for (std::ptrdiff_t k = lo; k < hi; ++k) w.push_back(estimates_[with[k]].ratio);
+    out[i] = Median(w);
+  }
+  return out;
 }
 
 void CameraHeightScale::Restore(std::vector<HeightEstimate> estimates) {

@@ -1,7 +1,8 @@
-// Metric scale from the camera's known height above the road (KITTI: 1.65 m): each keyframe's
-// road plane is fitted to its lower-image depth (core/geometry/ground_plane.h), the ratio of the
-// known to the fitted height is smoothed along the trajectory (running median of the last
-// keyframes with a plane) and multiplies depth and translation from then on.
+// Metric scale from the camera's known height above the road (KITTI: 1.65 m): the road plane
+// is fitted to the lower image's 3-D points (core/geometry/ground_plane.h): a depth map's, for
+// single images, or a keyframe's refined points, in a run; the ratio of the known to the
+// fitted height is smoothed along the trajectory (running median of the last keyframes with a
+// plane) and scales depth and translation.
 #pragma once
 
 #include <cstddef>
@@ -13,6 +14,7 @@
 #include "core/config/run_config.h"
 #include "core/geometry/ground_plane.h"
 #include "core/geometry/pinhole_camera.h"
+#include "core/refine/keyframe_data.h"
 
 namespace devo {
 
@@ -23,6 +25,10 @@ namespace devo {
 GroundPlane FitGroundPlaneToDepth(const cv::Mat& depth_m, const cv::Mat& sigma_m,
                                   const PinholeCamera& camera);
 
+/// The road plane of a keyframe's points at their (refined) inverse depths, from the same
+/// region of the image, weighted by (rho / sigma_rho)^2; sparse, so fewer inliers suffice.
+GroundPlane FitGroundPlaneToPoints(const KeyframeData& keyframe, const PinholeCamera& camera);
+
 struct HeightEstimate {
   size_t frame = 0;
   bool found = false;
@@ -30,7 +36,7 @@ struct HeightEstimate {
   double tilt_deg = 0;
   int inliers = 0, points = 0;
   double ratio = 0;    ///< known / fitted height (found only)
-  double applied = 1;  ///< the smoothed scale applied from this keyframe on
+  double applied = 1;  ///< the causal scale when it was added (its depth in the map)
   std::string reason;  ///< why no plane was found
 };
 
@@ -38,11 +44,15 @@ class CameraHeightScale {
  public:
   explicit CameraHeightScale(const CameraHeightOptions& options) : options_(options) {}
   bool enabled() const { return options_.height_m > 0; }
-  /// Adds the plane of keyframe `frame` (fitted to depth in the model's units) and returns the
-  /// scale to apply from now on: the median ratio of the last `window` keyframes with a plane
-  /// (1 until the first).
+  /// Adds the plane of keyframe `frame` (fitted in the backend's units) and returns the
+  /// causal scale: the median ratio of every keyframe with a plane so far (1 until the first).
+  /// The map, which is fused as the run goes, takes it.
   double Add(size_t frame, const GroundPlane& plane);
   double current() const { return current_; }
+  /// The scale of each estimate for the trajectory, written at the end: `window` 0, one scale
+  /// for all (the median of every ratio: the backend's shape is kept); N, the median of the N
+  /// ratios centred on it (follows a scale that drifts, at the price of wiggles).
+  std::vector<double> Smoothed() const;
   const std::vector<HeightEstimate>& estimates() const { return estimates_; }
   /// Resumes from estimates Add returned before (current() becomes the last one's applied).
   void Restore(std::vector<HeightEstimate> estimates);

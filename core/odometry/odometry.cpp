@@ -16,6 +16,13 @@ namespace devo {
 using nlohmann::json;
 namespace {
 
+// A rigid step with its translation scaled (a chain of steps all scaled by s is the chain's
+// relative pose with its translation scaled by s).
+Pose ScaledStep(Pose step, double s) {
+  step.topRightCorner<3, 1>() *= s;
+  return step;
+}
+
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -62,8 +69,7 @@ cv::Mat Odometry::ToWork(const cv::Mat& image) const {
   return out;
 }
 
-void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e,
-                                     const double* restored_scale) {
+void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
   e->bgr = ToWork(in.bgr);
   cv::Mat grey;
   cv::cvtColor(e->bgr, grey, cv::COLOR_BGR2GRAY);
@@ -84,17 +90,6 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e,
     ++times_.depth_calls;
     e->data.depth_m = d.depth_m;
     e->data.uncertainty_m = d.uncertainty_m;
-    if (height_.enabled()) {
-      const double scale =
-          restored_scale != nullptr
-              ? *restored_scale
-              : height_.Add(in.index, FitGroundPlaneToDepth(d.depth_m, d.uncertainty_m,
-                                                            work_camera_));
-      if (scale != 1.0) {
-        e->data.depth_m *= scale;
-        e->data.uncertainty_m *= scale;
-      }
-    }
   }
   // Points and pyramid once, when the keyframe enters (the window and the tracker share them).
   const int levels = std::max(config_.refine_options.pyramid_levels, config_.tracking.levels);
@@ -158,7 +153,6 @@ void Odometry::Track(const FrameInput& in) {
     times_.pose_ms += MsSince(t0);
     ++times_.pose_calls;
     Pose cur_from_prev = m.second_from_first;
-    cur_from_prev.topRightCorner<3, 1>() *= height_.current();  // 1 unless the height scales
     const Pose prev_from_cur = InverseRigid(cur_from_prev);
     const FrameRecord& prev = records_.back();
     rec.raw_world_from_cam = prev.raw_world_from_cam * prev_from_cur;
@@ -209,7 +203,7 @@ void Odometry::Track(const FrameInput& in) {
     e.data.world_from_cam = world_from_cam;
     e.data.a = a;
     e.data.b = b;
-    keyframes_[in.index] = {world_from_cam, a, b, height_.enabled() ? height_.current() : 1.0};
+    keyframes_[in.index] = {world_from_cam, a, b};
     window_.push_back(std::move(e));
     rec.anchor = in.index;
     rec.anchor_from_frame = Pose::Identity();
@@ -249,7 +243,7 @@ void Odometry::StartRefine() {
     done.summary = refiner_->Refine(&pending_problem_);
     done.ms = MsSince(t0);
     // The leaving keyframe is final now: hand it on here, beside the next frame's network.
-    if (pending_problem_.marginalize_front && on_final_keyframe) {
+    if (pending_problem_.marginalize_front) {
       const Pose& pose = done.summary.usable ? pending_problem_.frames.front().world_from_cam
                                              : window_.front().data.world_from_cam;
       done.map_ms = EmitFinal(window_.front(), pose);
@@ -311,16 +305,29 @@ double Odometry::EmitFinal(const WindowEntry& e, const Pose& world_from_cam) {
   f.depth_m = e.data.depth_m;
   f.uncertainty_m = e.data.uncertainty_m;
   f.camera = work_camera_;
-  on_final_keyframe(f);
+  if (height_.enabled()) {
+    // The road plane of its refined points gives this keyframe's scale; the step from the
+    // previous final keyframe is scaled by it (so are the frames between: RefinedPoses).
+    const double scale = height_.Add(e.frame, FitGroundPlaneToPoints(*e.data.data, work_camera_));
+    const Pose scaled = final_count_ == 0
+                            ? world_from_cam
+                            : last_final_scaled_ *
+                                  ScaledStep(InverseRigid(last_final_) * world_from_cam, scale);
+    last_final_ = world_from_cam;
+    last_final_scaled_ = scaled;
+    f.world_from_cam = scaled;
+    f.depth_m = e.data.depth_m * scale;
+    if (!f.uncertainty_m.empty()) f.uncertainty_m = e.data.uncertainty_m * scale;
+  }
+  ++final_count_;
+  if (on_final_keyframe) on_final_keyframe(f);
   return MsSince(t0);
 }
 
 void Odometry::FinaliseFront() {
   WindowEntry& e = window_.front();
-  if (on_final_keyframe) {
-    times_.map_ms += EmitFinal(e, keyframes_.at(e.frame).world_from_cam);
-    ++times_.map_calls;
-  }
+  times_.map_ms += EmitFinal(e, keyframes_.at(e.frame).world_from_cam);
+  ++times_.map_calls;
   window_.erase(window_.begin());
 }
 
@@ -363,13 +370,37 @@ std::vector<Pose> Odometry::RefinedPoses() const {
                     : static_cast<double>(i - r.anchor) / static_cast<double>(k1 - r.anchor);
     out.push_back(k0 * MotionShare(d, std::clamp(alpha, 0.0, 1.0)) * r.anchor_from_frame);
   }
-  return out;
+  return ScaledChain(out);
 }
 
 std::vector<Pose> Odometry::RawPoses() const {
   std::vector<Pose> out;
   out.reserve(records_.size());
   for (const auto& r : records_) out.push_back(r.raw_world_from_cam);
+  return ScaledChain(out);
+}
+
+std::vector<Pose> Odometry::ScaledChain(const std::vector<Pose>& poses) const {
+  if (!height_.enabled() || poses.empty()) return poses;
+  std::map<size_t, double> scale_of;  // final keyframe -> its scale
+  const std::vector<double> smoothed = height_.Smoothed();
+  for (size_t i = 0; i < smoothed.size(); ++i) scale_of[height_.estimates()[i].frame] = smoothed[i];
+  // The scale of each step i-1 -> i: that of the first keyframe at or after frame i (the last
+  // final keyframe's for frames after it).
+  std::vector<double> step(poses.size(), scale_of.empty() ? 1.0 : scale_of.rbegin()->second);
+  double next = step.back();
+  for (size_t i = poses.size(); i-- > 0;) {
+    if (records_[i].anchor == i) {
+      const auto it = scale_of.find(i);
+      if (it != scale_of.end()) next = it->second;
+    }
+    step[i] = next;
+  }
+  std::vector<Pose> out(poses.size());
+  out[0] = poses[0];
+  for (size_t i = 1; i < poses.size(); ++i) {
+    out[i] = out[i - 1] * ScaledStep(InverseRigid(poses[i - 1]) * poses[i], step[i]);
+  }
   return out;
 }
 
@@ -392,8 +423,7 @@ std::string Odometry::SaveState() {
     kfs.push_back({{"frame", frame},
                    {"pose", PoseJson(k.world_from_cam)},
                    {"a", k.a},
-                   {"b", k.b},
-                   {"depth_scale", k.depth_scale}});
+                   {"b", k.b}});
   }
   j["keyframes"] = kfs;
   json win = json::array();
@@ -451,6 +481,9 @@ std::string Odometry::SaveState() {
                        {"reason", h.reason}});
   }
   j["camera_height"] = heights;
+  j["final_count"] = final_count_;
+  j["last_final"] = PoseJson(last_final_);
+  j["last_final_scaled"] = PoseJson(last_final_scaled_);
   return j.dump();
 }
 
@@ -476,8 +509,7 @@ void Odometry::RestoreState(const std::string& text,
   keyframes_.clear();
   for (const auto& k : j.at("keyframes")) {
     keyframes_[k.at("frame").get<size_t>()] = {PoseFromJson(k.at("pose")), k.at("a").get<double>(),
-                                               k.at("b").get<double>(),
-                                               k.at("depth_scale").get<double>()};
+                                               k.at("b").get<double>()};
   }
   std::vector<HeightEstimate> heights;
   for (const auto& h : j.at("camera_height")) {
@@ -494,6 +526,9 @@ void Odometry::RestoreState(const std::string& text,
     heights.push_back(e);
   }
   height_.Restore(std::move(heights));
+  final_count_ = j.at("final_count").get<size_t>();
+  last_final_ = PoseFromJson(j.at("last_final"));
+  last_final_scaled_ = PoseFromJson(j.at("last_final_scaled"));
   window_.clear();
   const json& t = j.at("times");
   const StageTimes saved_times{t.at("depth_ms").get<double>(),  t.at("pose_ms").get<double>(),
@@ -504,8 +539,8 @@ void Odometry::RestoreState(const std::string& text,
   for (const auto& w : j.at("window")) {
     WindowEntry e;
     e.frame = w.at("frame").get<size_t>();
+    PrepareKeyframeImages(load(e.frame), &e);
     const KeyframeState& k = keyframes_.at(e.frame);
-    PrepareKeyframeImages(load(e.frame), &e, &k.depth_scale);
     e.data.world_from_cam = k.world_from_cam;
     e.data.a = k.a;
     e.data.b = k.b;

@@ -86,7 +86,11 @@ class Odometry {
   std::vector<Pose> RawPoses() const;
   const std::vector<RefineSummary>& refine_summaries() const { return summaries_; }
   const TrackingStats& tracking() const { return tracking_; }
-  /// The camera-height scale's estimates, one per keyframe (empty when it is off).
+  /// The camera-height scale's estimates, one per final keyframe (empty when it is off). With
+  /// it on, the camera height is an output correction: the backend runs in the model's scale;
+  /// each keyframe, when final, gets a scale from the road plane of its refined points
+  /// (running median), and the poses given out (on_final_keyframe, RefinedPoses, RawPoses) and
+  /// the final keyframes' depth are scaled along the trajectory by it.
   const std::vector<HeightEstimate>& height_estimates() const { return height_.estimates(); }
   StageTimes& times() { return times_; }
   const StageTimes& times() const { return times_; }
@@ -110,7 +114,6 @@ class Odometry {
   struct KeyframeState {
     Pose world_from_cam = Pose::Identity();
     double a = 1, b = 0;
-    double depth_scale = 1;  ///< the camera-height scale applied to its network depth
   };
   struct WindowEntry {
     size_t frame = 0;
@@ -119,10 +122,8 @@ class Odometry {
   };
 
   cv::Mat ToWork(const cv::Mat& bgr) const;
-  /// Depth (scaled by the camera-height scale, which a new keyframe updates first; a
-  /// restored one passes the scale it had), points and pyramid of a keyframe.
-  void PrepareKeyframeImages(const FrameInput& in, WindowEntry* entry,
-                             const double* restored_scale = nullptr);
+  /// Depth, points and pyramid of a keyframe.
+  void PrepareKeyframeImages(const FrameInput& in, WindowEntry* entry);
   struct RefineDone {
     RefineSummary summary;
     double ms = 0;
@@ -150,7 +151,12 @@ class Odometry {
   bool next_is_keyframe_ = false;  ///< the last tracking's error doubled
   double first_rmse_ = 0;          ///< rmse of the first frame tracked on the newest keyframe
   TrackingStats tracking_;
-  CameraHeightScale height_;
+  CameraHeightScale height_;  ///< the scale of each final keyframe (camera height)
+  size_t final_count_ = 0;    ///< keyframes made final so far
+  Pose last_final_ = Pose::Identity(), last_final_scaled_ = Pose::Identity();
+  /// Applies the keyframes' camera-height scales to `poses` (a chain over every frame): the
+  /// steps into keyframe k and the frames before it since the previous keyframe take k's.
+  std::vector<Pose> ScaledChain(const std::vector<Pose>& poses) const;
   std::vector<FrameRecord> records_;
   std::map<size_t, KeyframeState> keyframes_;
   std::vector<WindowEntry> window_;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include "core/config/run_config.h"
 #include "core/config/train_config.h"
 #include "tests/support/error_matchers.h"
@@ -155,6 +157,43 @@ TEST(ShippedConfigs, EveryConfigUnderConfigsLoads) {
     ++n;
   }
   EXPECT_GE(n, 4);
+}
+
+// The dotted keys of a YAML text as ConfigWriter writes it (two spaces a level).
+std::vector<std::string> DottedKeys(const std::string& yaml) {
+  std::vector<std::string> keys, stack;
+  std::istringstream in(yaml);
+  std::string line;
+  while (std::getline(in, line)) {
+    const size_t indent = line.find_first_not_of(' ');
+    const size_t colon = line.find(':');
+    if (indent == std::string::npos || colon == std::string::npos || line[indent] == '#') continue;
+    stack.resize(indent / 2);
+    const std::string key = line.substr(indent, colon - indent);
+    const bool leaf = line.find_first_not_of(' ', colon + 1) != std::string::npos &&
+                      line[line.find_first_not_of(' ', colon + 1)] != '#';
+    if (leaf) {
+      std::string dotted;
+      for (const auto& s : stack) dotted += s + ".";
+      keys.push_back(dotted + key);
+    } else {
+      stack.push_back(key);
+    }
+  }
+  return keys;
+}
+
+TEST(ShippedConfigs, DefaultYamlListsEveryKeyWithTheCompiledDefault) {
+  const auto path = std::filesystem::path(DEVO_SOURCE_DIR) / "configs" / "default.yaml";
+  ConfigReader file = ConfigReader::FromFile(path);
+  const RunConfig from_file = ReadRunConfig(file);  // unknown keys would throw here
+  ConfigWriter a, b;
+  WriteRunConfig(from_file, &a);
+  WriteRunConfig(RunConfig{}, &b);
+  EXPECT_EQ(a.Yaml(), b.Yaml()) << "configs/default.yaml and run_config.h disagree";
+  const std::vector<std::string> keys = DottedKeys(b.Yaml());
+  EXPECT_GT(keys.size(), 40u);
+  for (const auto& k : keys) EXPECT_TRUE(file.Has(k)) << k << " is not in configs/default.yaml";
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <fstream>
 #include <opencv2/core.hpp>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "core/common/atomic_file.h"
@@ -270,6 +271,12 @@ TEST(DepthPoseModel, MetaJsonScaleMultipliesDepthUncertaintyAndTranslation) {
   cv::Mat a(64, 128, CV_8UC3), b(64, 128, CV_8UC3);
   cv::randu(a, 0, 255);
   cv::randu(b, 0, 255);
+  {
+    // A folder written before meta.json had a scale: the keys are absent.
+    auto meta = nlohmann::json::parse(ReadTextFile(dir.path() / "meta.json"));
+    ASSERT_EQ(meta.erase("metres_per_unit") + meta.erase("scale_source"), 2u);
+    WriteFileAtomically(dir.path() / "meta.json", meta.dump(2));
+  }
   const DepthPoseModel units = DepthPoseModel::Load(dir.path());  // no scale: network units
   EXPECT_EQ(units.metres_per_unit(), 1.0);
   const PinholeCamera cam = units.DefaultCamera(128, 64);

@@ -15,28 +15,36 @@ GroundPlane Plane(double height) {
   return p;
 }
 
-TEST(CameraHeightScale, RunningMedianOfTheLastKeyframesWithAPlane) {
+TEST(CameraHeightScale, CausalMedianForTheMapSmoothedScalesForTheTrajectory) {
   CameraHeightOptions o;
   o.height_m = 1.5;
-  o.window = 3;
   CameraHeightScale s(o);
   EXPECT_DOUBLE_EQ(s.current(), 1.0);  // nothing yet: the model's scale
   GroundPlane none;
   none.reason = "no road";
   EXPECT_DOUBLE_EQ(s.Add(0, none), 1.0);
-  EXPECT_DOUBLE_EQ(s.Add(1, Plane(0.5)), 3.0);          // ratios {3}
-  EXPECT_DOUBLE_EQ(s.Add(2, Plane(1.0)), 2.25);         // {3, 1.5}: mean of the middle two
-  EXPECT_DOUBLE_EQ(s.Add(3, Plane(0.3)), 3.0);          // {3, 1.5, 5}
-  EXPECT_DOUBLE_EQ(s.Add(4, none), 3.0);                // unchanged without a plane
-  EXPECT_DOUBLE_EQ(s.Add(5, Plane(1.5)), 1.5);          // {1.5, 1, 5}: the first left
+  EXPECT_DOUBLE_EQ(s.Add(1, Plane(0.5)), 3.0);   // ratios {3}
+  EXPECT_DOUBLE_EQ(s.Add(2, Plane(1.0)), 2.25);  // {3, 1.5}: the mean of the middle two
+  EXPECT_DOUBLE_EQ(s.Add(3, Plane(0.3)), 3.0);   // {3, 1.5, 5}
+  EXPECT_DOUBLE_EQ(s.Add(4, none), 3.0);         // unchanged without a plane
+  EXPECT_DOUBLE_EQ(s.Add(5, Plane(1.5)), 2.25);  // {3, 1.5, 5, 1}
   ASSERT_EQ(s.estimates().size(), 6u);
   EXPECT_FALSE(s.estimates()[4].found);
   EXPECT_EQ(s.estimates()[4].reason, "no road");
   EXPECT_DOUBLE_EQ(s.estimates()[3].ratio, 5.0);
-  CameraHeightScale r(o);
-  r.Restore(s.estimates());
-  EXPECT_DOUBLE_EQ(r.current(), 1.5);
-  EXPECT_DOUBLE_EQ(r.Add(6, Plane(0.5)), s.Add(6, Plane(0.5)));
+  // window 0: one scale for the whole trajectory, the median of every ratio.
+  for (double v : s.Smoothed()) EXPECT_DOUBLE_EQ(v, 2.25);
+  // window 3: the three ratios centred on each keyframe ({3, 1.5, 5} at the start, {1.5, 5, 1}
+  // at the end).
+  o.window = 3;
+  CameraHeightScale w(o);
+  w.Restore(s.estimates());
+  EXPECT_DOUBLE_EQ(w.current(), 2.25);
+  const std::vector<double> sm = w.Smoothed();
+  ASSERT_EQ(sm.size(), 6u);
+  EXPECT_DOUBLE_EQ(sm[0], 3.0);
+  EXPECT_DOUBLE_EQ(sm[5], 1.5);
+  EXPECT_DOUBLE_EQ(w.Add(6, Plane(0.5)), s.Add(6, Plane(0.5)));
 }
 
 TEST(CameraHeightScale, TheGeneratorsExactDepthGivesItsCameraHeight) {

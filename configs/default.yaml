@@ -1,12 +1,25 @@
-# devo run: every key with its default and meaning (KITTI odometry, 1241x376 grey or colour).
-# Unknown keys are errors; remove a key to keep its default.
+# devo run: the one default configuration (used when --config is absent), every key with its
+# default and meaning. The same keys serve synthetic sequences and real KITTI (grey or colour):
+# what depends on the data is estimated from it (the photometric sigma, the model's metric
+# scale from its meta.json, the map's uncertainty bound from each keyframe's median).
+# Unknown keys are errors; a config file lists only the keys it changes.
 threads: 0               # LibTorch threads for DevNet; 0: 1 while refine.overlap runs Ceres beside
                          # it (a core each on 2 cores), else 2
 work_width: 640          # images are processed at most this wide (aspect kept, intrinsics scaled)
 window: 6                # keyframes in the sliding window refined together
 checkpoint_every: 50     # frames between saved states (state.json) for --resume
 oracle_depth: false      # use the sequence's ground-truth depth (synthetic depth_2/) instead of DevNet
-network_scale: 1.0       # metres per network unit (DevNet depth and translation are multiplied by it)
+network_scale: 0        # metres per network unit of DevNet's depth and translation; 0: the model's
+                         # own (meta.json metres_per_unit, found by `devo calibrate`); a value
+                         # overrides it (summary.json scale.source says which was used)
+camera_height:           # metric scale from the camera's known height above the road
+  height_m: 0            # metres (KITTI 1.65; --camera-height sets it); 0: off. When a keyframe is
+                         # final, the road plane is fitted to its refined points in the lower
+                         # image (RANSAC, normal within 5 deg of the camera's down axis); known /
+                         # fitted height is its scale. The map takes the median of the scales so
+                         # far; the trajectory (written at the end) as below
+  window: 0              # 0: one scale for the whole trajectory (the median of every keyframe's);
+                         # N: a running median of N keyframes centred on each (follows drift)
 keyframe:                # a keyframe when the newest keyframe's points, moved by the frame's
                          # predicted motion, flow far enough (DSO): the shares below add to >= 1
   max_gap: 8             # ... or at least every this many frames
@@ -57,7 +70,9 @@ map:
   max_range_m: 30        # rays are cut here (beyond: free space only)
   min_depth_m: 1.0       # nearer pixels are skipped
   pixel_step: 4          # every n-th pixel in both directions
-  max_relative_uncertainty: 0.3  # skip pixels whose DevNet uncertainty / depth is above this
+  max_relative_uncertainty: 0.3  # skip pixels whose DevNet uncertainty / depth is above this ...
+  uncertainty_vs_median: 1.25    # ... and above this x the keyframe's median uncertainty / depth
+                                 # (a model's uncertainty has its own scale); 0: the bound alone
   prob_hit: 0.7          # OctoMap sensor model
   prob_miss: 0.4
   clamp_min: 0.12
