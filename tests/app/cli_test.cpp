@@ -313,5 +313,103 @@ TEST(Cli, NetworkScaleMultipliesTheTranslations) {
   EXPECT_GT(moved, 0.0);
 }
 
+// Rows of a KITTI trajectory file.
+std::vector<std::vector<double>> ReadRows(const std::filesystem::path& path) {
+  std::vector<std::vector<double>> rows;
+  std::ifstream in(path);
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream ls(line);
+    std::vector<double> v(12);
+    for (double& x : v) ls >> x;
+    rows.push_back(v);
+  }
+  return rows;
+}
+
+double PathLength(const std::vector<std::vector<double>>& rows) {
+  double len = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    const double dx = rows[i][3] - rows[i - 1][3], dy = rows[i][7] - rows[i - 1][7],
+                 dz = rows[i][11] - rows[i - 1][11];
+    len += std::sqrt(dx * dx + dy * dy + dz * dz);
+  }
+  return len;
+}
+
+TEST(Cli, CameraHeightGivesTheTrajectoryItsMetricScale) {
+  // Exact depth (oracle), so the refined road points are exact: the camera's true height gives
+  // the true path length; claiming twice the height doubles every translation.
+  testing::TempDir dir;
+  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
+                 " --frames 16 --seed 9 --width 320 --height 96 --supersample 1")
+                .code,
+            0);
+  const std::string seq = (dir / "data" / "sequences" / "00").string();
+  const std::filesystem::path config = dir / "c.yaml";
+  std::ofstream(config) << "work_width: 320\noracle_depth: true\nmap:\n  enabled: false\n";
+  std::vector<std::vector<double>> rows[2];
+  const char* heights[2] = {"auto", "3.3"};
+  for (int i = 0; i < 2; ++i) {
+    const std::filesystem::path out = dir / ("run" + std::to_string(i));
+    const Result r = Devo("run --sequence " + seq + " --config " + config.string() +
+                          " --camera-height " + heights[i] + " --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.output;
+    rows[i] = ReadRows(out / "trajectory.txt");
+    ASSERT_EQ(rows[i].size(), 16u);
+    const auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+    const auto& ch = summary.at("camera_height");
+    EXPECT_DOUBLE_EQ(ch.at("height_m").get<double>(), i == 0 ? 1.65 : 3.3);
+    EXPECT_GE(ch.at("keyframes_with_plane").get<int>(), 4) << ch.dump();  // ~10 points each at 320x96
+  }
+  const auto truth = ReadRows(dir / "data" / "poses" / "00.txt");
+  EXPECT_NEAR(PathLength(rows[0]) / PathLength(truth), 1.0, 0.03);
+  EXPECT_NEAR(PathLength(rows[1]) / PathLength(rows[0]), 2.0, 1e-6);
+  // A height that is not a number is refused before anything is written.
+  const Result bad = Devo("run --sequence " + seq + " --config " + config.string() +
+                          " --camera-height tall --out " + (dir / "bad").string());
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--camera-height"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad"));
+}
+
+TEST(Cli, CalibrateWritesTheScaleThatMakesDepthMetric) {
+  testing::TempDir dir;
+  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
+                 " --frames 9 --seed 33 --width 320 --height 96 --supersample 1")
+                .code,
+            0);
+  const std::filesystem::path model = dir / "model";
+  std::filesystem::copy(std::filesystem::path(DEVO_SOURCE_DIR) / "models" /
+                            "devnet_r18_k24_96x320",
+                        model);
+  // Forget the bundled scale: the folder is in network units, as an uncalibrated model.
+  auto meta = nlohmann::json::parse(std::ifstream(model / "meta.json"));
+  meta.erase("metres_per_unit");
+  meta.erase("scale_source");
+  std::ofstream(model / "meta.json") << meta.dump(2);
+  const std::string data = (dir / "data").string();
+  const std::filesystem::path before = dir / "before.json", after = dir / "after.json";
+  const Result units = Devo("eval-depth --model " + model.string() + " --data " + data +
+                            " --every 4 --no-median-scaling --json " + before.string());
+  ASSERT_EQ(units.code, 0) << units.output;
+  EXPECT_NE(units.output.find("no metres_per_unit"), std::string::npos) << units.output;
+  const Result cal =
+      Devo("calibrate --model " + model.string() + " --data " + data + " --every 4");
+  ASSERT_EQ(cal.code, 0) << cal.output;
+  const auto written = nlohmann::json::parse(std::ifstream(model / "meta.json"));
+  const double scale = written.at("metres_per_unit").get<double>();
+  EXPECT_GT(scale, 5.0);  // the demo model's units are ~1/23 m
+  EXPECT_NE(written.at("scale_source").get<std::string>().find("devo calibrate"), std::string::npos);
+  const auto b = nlohmann::json::parse(std::ifstream(before));
+  EXPECT_NEAR(b.at("median_scale_mean").get<double>() / scale, 1.0, 0.1);  // the same ratio
+  ASSERT_EQ(Devo("eval-depth --model " + model.string() + " --data " + data +
+                 " --every 4 --no-median-scaling --json " + after.string())
+                .code,
+            0);
+  const auto a = nlohmann::json::parse(std::ifstream(after));
+  EXPECT_NEAR(a.at("median_scale_mean").get<double>(), 1.0, 0.1);  // now metric
+  EXPECT_LT(a.at("abs_rel").get<double>(), b.at("abs_rel").get<double>());
+}
+
 }  // namespace
 }  // namespace devo
