@@ -64,7 +64,7 @@ void RegisterCalibrate(CLI::App& app) {
     if (ratios.empty()) throw IoError(a->data, 0, "no image with valid ground-truth depth");
     std::sort(ratios.begin(), ratios.end());
     const auto at = [&](double q) {
-      return ratios[static_cast<size_t>(q * static_cast<double>(ratios.size() - 1) + 0.5)];
+      return ratios[static_cast<size_t>(std::lround(q * static_cast<double>(ratios.size() - 1)))];
     };
     const double scale = at(0.5);
     const std::string source = fmt::format(

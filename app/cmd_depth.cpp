@@ -71,10 +71,10 @@ void RegisterDepth(CLI::App& app) {
         cam.cy = 0.5 * image.rows - 0.5;
       }
       DepthPrediction p = model.PredictDepth(image, cam);
-      std::string scale = model.spec().metres_per_unit > 0
-                              ? fmt::format("metres: the model's scale, {:.4g} m a unit",
-                                            model.metres_per_unit())
-                              : std::string("network units: the model has no metric scale");
+      std::string scale =
+          model.spec().metres_per_unit > 0
+              ? fmt::format("metres: the model's scale, {:.4g} m a unit", model.metres_per_unit())
+              : std::string("network units: the model has no metric scale");
       if (*camera_height > 0) {
         const GroundPlane plane = FitGroundPlaneToDepth(p.depth_m, p.uncertainty_m, cam);
         if (!plane.found) {
@@ -96,8 +96,8 @@ void RegisterDepth(CLI::App& app) {
       WriteImage(*out / (stem + "_uncertainty.png"), ColourUncertainty(p.uncertainty_m, p.depth_m));
       double lo = 0, hi = 0;
       cv::minMaxLoc(p.depth_m, &lo, &hi);
-      std::printf("%s: %dx%d, depth %.2f..%.2f (%s) -> %s\n", path.c_str(), image.cols,
-                  image.rows, lo, hi, scale.c_str(), (*out / (stem + "_depth.png")).c_str());
+      std::printf("%s: %dx%d, depth %.2f..%.2f (%s) -> %s\n", path.c_str(), image.cols, image.rows,
+                  lo, hi, scale.c_str(), (*out / (stem + "_depth.png")).c_str());
     }
   });
 }

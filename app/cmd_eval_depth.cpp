@@ -110,9 +110,10 @@ void RegisterEvalDepth(CLI::App& app) {
                        found.end());
       fallback_scale = found[found.size() / 2];
       if (!without_plane.empty()) {
-        std::printf("camera height: no road plane in %zu of %zu images; those take the median "
-                    "scale of the others (%.3f)\n",
-                    without_plane.size(), items.size(), fallback_scale);
+        std::printf(
+            "camera height: no road plane in %zu of %zu images; those take the median "
+            "scale of the others (%.3f)\n",
+            without_plane.size(), items.size(), fallback_scale);
       }
       for (size_t i = 0; i < predictions.size(); ++i) {
         per_image.push_back(

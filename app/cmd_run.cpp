@@ -85,8 +85,9 @@ void RegisterRun(CLI::App& app) {
       "Visual odometry on a sequence: DevNet depth and pose, every frame tracked directly "
       "against the newest keyframe, a Ceres sliding window with free inverse depths and "
       "marginalisation, OctoMap/point-cloud map, KITTI trajectory and error report");
-  auto* sequence = cmd->add_option(
-      "--sequence", a->sequence, "Sequence folder (KITTI odometry layout), or a dataset root with --seq");
+  auto* sequence =
+      cmd->add_option("--sequence", a->sequence,
+                      "Sequence folder (KITTI odometry layout), or a dataset root with --seq");
   cmd->add_option("--seq", a->seq, "Sequence id under a dataset root (e.g. 09)");
   auto* root = cmd->add_option("--kitti-root", *kitti_root,
                                "KITTI odometry root: run the sequences of --seqs one after the "
@@ -112,7 +113,8 @@ void RegisterRun(CLI::App& app) {
     if (a->model.empty()) a->model = fs::path(DEVO_SOURCE_DIR) / "models" / "devnet_r18_k24_96x320";
     if (!kitti_root->empty()) {
       if (seqs->empty()) throw ConfigError("--seqs", 0, "--kitti-root needs --seqs (e.g. 09,10)");
-      if (!a->gt.empty()) throw ConfigError("--gt", 0, "with --kitti-root the poses come from ROOT/poses");
+      if (!a->gt.empty())
+        throw ConfigError("--gt", 0, "with --kitti-root the poses come from ROOT/poses");
       RunSequences(*a, *kitti_root, *seqs);
       return;
     }

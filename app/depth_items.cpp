@@ -59,7 +59,7 @@ std::vector<DepthItem> RawItems(const fs::path& root, const std::string& split) 
 }
 
 std::vector<DepthItem> SyntheticItems(const fs::path& root, std::vector<std::string> seqs,
-                                     int every) {
+                                      int every) {
   if (seqs.empty()) {
     for (const auto& e : fs::directory_iterator(root / "sequences")) {
       if (e.is_directory()) seqs.push_back(e.path().filename().string());

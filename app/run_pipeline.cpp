@@ -99,7 +99,6 @@ json HeightJson(const HeightEstimate& h) {
   return j;
 }
 
-
 void SaveKeyframe(const fs::path& dir, const FinalKeyframe& k) {
   fs::create_directories(dir);
   WriteImage(dir / (KeyframeName(k.frame) + ".png"), k.bgr);
@@ -417,9 +416,10 @@ RunResult RunPipeline(const RunArgs& args) {
                                 {"final_scale", est.empty() ? 1.0 : est.back().applied},
                                 {"keyframes_detail", per}};
     if (found == 0) {
-      log::Warn(fmt::format("--camera-height {}: no road plane was found in any keyframe, so the "
-                            "trajectory keeps the model's scale ({})",
-                            config.camera_height.height_m, scale_source));
+      log::Warn(
+          fmt::format("--camera-height {}: no road plane was found in any keyframe, so the "
+                      "trajectory keeps the model's scale ({})",
+                      config.camera_height.height_m, scale_source));
     }
   }
   if (result.evaluated) {

@@ -27,8 +27,8 @@ bool Orient(const GroundPlaneOptions& o, Plane* p) {
 }
 
 // Sum of the weights of the points within the inlier band, and their count.
-double Score(const std::vector<Eigen::Vector3d>& pts, const std::vector<double>& w,
-             const Plane& p, double share, int* count) {
+double Score(const std::vector<Eigen::Vector3d>& pts, const std::vector<double>& w, const Plane& p,
+             double share, int* count) {
   const double band = share * p.h;
   double s = 0;
   int n = 0;
@@ -112,8 +112,7 @@ GroundPlane FitGroundPlane(const std::vector<Eigen::Vector3d>& points,
   // Two refits, each on the inliers of the plane before (the band follows the refined height).
   for (int round = 0; round < 2; ++round) {
     Plane refined = best;
-    if (!Refit(points, w, options.inlier_share_of_height, &refined) ||
-        !Orient(options, &refined)) {
+    if (!Refit(points, w, options.inlier_share_of_height, &refined) || !Orient(options, &refined)) {
       break;
     }
     best = refined;

@@ -18,10 +18,10 @@ struct GroundPlaneOptions {
   /// A point is an inlier within this share of the plane's height (scale-free: 0.08 is 13 cm
   /// at KITTI's 1.65 m).
   double inlier_share_of_height = 0.08;
-  int iterations = 200;          ///< RANSAC hypotheses
-  int min_inliers = 30;          ///< fewer: no plane
+  int iterations = 200;           ///< RANSAC hypotheses
+  int min_inliers = 30;           ///< fewer: no plane
   double min_inlier_share = 0.2;  ///< of the points given; fewer: no plane
-  uint32_t seed = 1;             ///< the hypotheses are drawn deterministically from it
+  uint32_t seed = 1;              ///< the hypotheses are drawn deterministically from it
 };
 
 struct GroundPlane {

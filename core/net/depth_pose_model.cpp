@@ -72,9 +72,10 @@ DepthPoseModel DepthPoseModel::Load(const std::filesystem::path& dir,
   if (m.impl_->spec.metres_per_unit > 0) {
     m.impl_->scale = m.impl_->spec.metres_per_unit;
   } else {
-    log::Warn(fmt::format("{}: no metres_per_unit: depth and translation stay in network units "
-                          "(find the scale with `devo calibrate`)",
-                          (dir / "meta.json").string()));
+    log::Warn(
+        fmt::format("{}: no metres_per_unit: depth and translation stay in network units "
+                    "(find the scale with `devo calibrate`)",
+                    (dir / "meta.json").string()));
   }
   m.impl_->model->eval();
   m.impl_->model->FoldBatchNorm();  // inference only: this model is never trained or saved

@@ -26,7 +26,7 @@ struct ModelSpec {
   double metres_per_unit = 0.0;
   std::string scale_source;  ///< how metres_per_unit was found
   int64_t step = 0;          ///< training step that produced it
-  std::string note;                 ///< free text (how it was made)
+  std::string note;          ///< free text (how it was made)
 };
 
 }  // namespace devo

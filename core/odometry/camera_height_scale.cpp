@@ -112,6 +112,7 @@ std::vector<double> CameraHeightScale::Smoothed() const {
   std::vector<double> out(estimates_.size(), 1.0);
   if (with.empty()) return out;
   std::vector<double> all;
+  all.reserve(with.size());
   for (size_t i : with) all.push_back(estimates_[i].ratio);
   const double global = Median(all);
   if (options_.window <= 0) {
@@ -121,8 +122,8 @@ std::vector<double> CameraHeightScale::Smoothed() const {
   // Centred on each keyframe: the window's estimates with a plane nearest to it in order.
   const auto half = static_cast<std::ptrdiff_t>(options_.window / 2);
   for (size_t i = 0; i < estimates_.size(); ++i) {
-    const auto pos = static_cast<std::ptrdiff_t>(
-        std::lower_bound(with.begin(), with.end(), i) - with.begin());
+    const auto pos =
+        static_cast<std::ptrdiff_t>(std::lower_bound(with.begin(), with.end(), i) - with.begin());
     const std::ptrdiff_t n = static_cast<std::ptrdiff_t>(with.size());
     std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, pos - half);
     std::ptrdiff_t hi = std::min<std::ptrdiff_t>(n, lo + options_.window);

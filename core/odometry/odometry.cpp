@@ -309,10 +309,10 @@ double Odometry::EmitFinal(const WindowEntry& e, const Pose& world_from_cam) {
     // The road plane of its refined points gives this keyframe's scale; the step from the
     // previous final keyframe is scaled by it (so are the frames between: RefinedPoses).
     const double scale = height_.Add(e.frame, FitGroundPlaneToPoints(*e.data.data, work_camera_));
-    const Pose scaled = final_count_ == 0
-                            ? world_from_cam
-                            : last_final_scaled_ *
-                                  ScaledStep(InverseRigid(last_final_) * world_from_cam, scale);
+    const Pose scaled =
+        final_count_ == 0
+            ? world_from_cam
+            : last_final_scaled_ * ScaledStep(InverseRigid(last_final_) * world_from_cam, scale);
     last_final_ = world_from_cam;
     last_final_scaled_ = scaled;
     f.world_from_cam = scaled;
@@ -420,10 +420,7 @@ std::string Odometry::SaveState() {
   j["frames"] = frames;
   json kfs = json::array();
   for (const auto& [frame, k] : keyframes_) {
-    kfs.push_back({{"frame", frame},
-                   {"pose", PoseJson(k.world_from_cam)},
-                   {"a", k.a},
-                   {"b", k.b}});
+    kfs.push_back({{"frame", frame}, {"pose", PoseJson(k.world_from_cam)}, {"a", k.a}, {"b", k.b}});
   }
   j["keyframes"] = kfs;
   json win = json::array();

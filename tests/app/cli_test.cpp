@@ -359,7 +359,8 @@ TEST(Cli, CameraHeightGivesTheTrajectoryItsMetricScale) {
     const auto summary = nlohmann::json::parse(std::ifstream(out / "summary.json"));
     const auto& ch = summary.at("camera_height");
     EXPECT_DOUBLE_EQ(ch.at("height_m").get<double>(), i == 0 ? 1.65 : 3.3);
-    EXPECT_GE(ch.at("keyframes_with_plane").get<int>(), 4) << ch.dump();  // ~10 points each at 320x96
+    EXPECT_GE(ch.at("keyframes_with_plane").get<int>(), 4)
+        << ch.dump();  // ~10 points each at 320x96
   }
   const auto truth = ReadRows(dir / "data" / "poses" / "00.txt");
   EXPECT_NEAR(PathLength(rows[0]) / PathLength(truth), 1.0, 0.03);
@@ -379,8 +380,7 @@ TEST(Cli, CalibrateWritesTheScaleThatMakesDepthMetric) {
                 .code,
             0);
   const std::filesystem::path model = dir / "model";
-  std::filesystem::copy(std::filesystem::path(DEVO_SOURCE_DIR) / "models" /
-                            "devnet_r18_k24_96x320",
+  std::filesystem::copy(std::filesystem::path(DEVO_SOURCE_DIR) / "models" / "devnet_r18_k24_96x320",
                         model);
   // Forget the bundled scale: the folder is in network units, as an uncalibrated model.
   auto meta = nlohmann::json::parse(std::ifstream(model / "meta.json"));
@@ -393,13 +393,13 @@ TEST(Cli, CalibrateWritesTheScaleThatMakesDepthMetric) {
                             " --every 4 --no-median-scaling --json " + before.string());
   ASSERT_EQ(units.code, 0) << units.output;
   EXPECT_NE(units.output.find("no metres_per_unit"), std::string::npos) << units.output;
-  const Result cal =
-      Devo("calibrate --model " + model.string() + " --data " + data + " --every 4");
+  const Result cal = Devo("calibrate --model " + model.string() + " --data " + data + " --every 4");
   ASSERT_EQ(cal.code, 0) << cal.output;
   const auto written = nlohmann::json::parse(std::ifstream(model / "meta.json"));
   const double scale = written.at("metres_per_unit").get<double>();
   EXPECT_GT(scale, 5.0);  // the demo model's units are ~1/23 m
-  EXPECT_NE(written.at("scale_source").get<std::string>().find("devo calibrate"), std::string::npos);
+  EXPECT_NE(written.at("scale_source").get<std::string>().find("devo calibrate"),
+            std::string::npos);
   const auto b = nlohmann::json::parse(std::ifstream(before));
   EXPECT_NEAR(b.at("median_scale_mean").get<double>() / scale, 1.0, 0.1);  // the same ratio
   ASSERT_EQ(Devo("eval-depth --model " + model.string() + " --data " + data +

@@ -4,8 +4,8 @@
 
 #include <Eigen/Geometry>
 #include <fstream>
-#include <opencv2/core.hpp>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <random>
 
 #include "core/common/atomic_file.h"
@@ -288,7 +288,8 @@ TEST(DepthPoseModel, MetaJsonScaleMultipliesDepthUncertaintyAndTranslation) {
   EXPECT_EQ(metric.metres_per_unit(), 2.5);
   EXPECT_EQ(metric.spec().scale_source, "a test's value");
   const DepthPrediction d2 = metric.PredictDepth(a, cam);
-  EXPECT_LT(cv::norm(d2.depth_m, d1.depth_m * 2.5, cv::NORM_INF), 1e-5 * cv::norm(d1.depth_m, cv::NORM_INF));
+  EXPECT_LT(cv::norm(d2.depth_m, d1.depth_m * 2.5, cv::NORM_INF),
+            1e-5 * cv::norm(d1.depth_m, cv::NORM_INF));
   EXPECT_LT(cv::norm(d2.uncertainty_m, d1.uncertainty_m * 2.5, cv::NORM_INF),
             1e-5 * cv::norm(d1.uncertainty_m, cv::NORM_INF));
   const MotionPrediction m2 = metric.PredictMotion(a, b);
