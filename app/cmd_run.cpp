@@ -108,7 +108,14 @@ void RegisterRun(CLI::App& app) {
                   "1.65), or auto (a synthetic sequence's own): road planes fitted to the "
                   "keyframes' depth, their running median ratio scales depth and translation");
   cmd->add_option("--max-frames", a->max_frames, "Process only the first N frames");
-  cmd->add_flag("--resume", a->resume, "Continue a stopped run from its last saved state");
+  cmd->add_option("--on-bad-frame", a->on_bad_frame,
+                  "A frame that cannot be read: stop (the state is saved first: fix it and "
+                  "--resume) or skip (its pose interpolated, listed in summary.json)")
+      ->check(CLI::IsMember({"stop", "skip"}))
+      ->capture_default_str();
+  cmd->add_flag("--resume", a->resume,
+                "Continue a stopped run from its last saved state (SIGINT/SIGTERM save it after "
+                "the current frame, with the trajectory so far, and exit 130/143)");
   cmd->callback([a, kitti_root, seqs] {
     if (a->model.empty()) a->model = fs::path(DEVO_SOURCE_DIR) / "models" / "devnet_r18_k24_96x320";
     if (!kitti_root->empty()) {

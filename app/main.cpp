@@ -7,6 +7,7 @@
 #include <string>
 
 #include "app/commands.h"
+#include "app/stop_signal.h"
 #include "core/common/error.h"
 #include "core/common/log.h"
 
@@ -36,6 +37,9 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
     std::fprintf(stderr, "devo: error: %s (see --help)\n", e.what());
     return 2;
+  } catch (const devo::app::Stopped& e) {
+    std::fprintf(stderr, "devo: %s\n", e.what());
+    return 128 + e.signal();
   } catch (const devo::InputError& e) {
     std::fprintf(stderr, "devo: error: %s\n", e.what());
     return 2;

@@ -13,6 +13,7 @@
 
 #include "app/camera_height.h"
 #include "app/eval_command.h"
+#include "app/stop_signal.h"
 #include "app/map_settings.h"
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
@@ -145,6 +146,9 @@ RunResult RunPipeline(const RunArgs& args) {
   const size_t total =
       args.max_frames > 0 ? std::min(seq.size(), static_cast<size_t>(args.max_frames)) : seq.size();
   if (total < 2) throw IoError(seq.sequence_dir(), 0, "needs at least two frames");
+  if (args.on_bad_frame != "stop" && args.on_bad_frame != "skip") {
+    throw ConfigError("--on-bad-frame", 0, "must be stop or skip");
+  }
 
   const fs::path out = args.out;
   const fs::path state_path = out / "state.json";
@@ -250,12 +254,54 @@ RunResult RunPipeline(const RunArgs& args) {
     memory_trace.push_back(
         {{"frames", frames}, {"rss_mb", ProcMemoryMb("VmRSS")}, {"map_mb", map_mb}});
   };
+  // What a stop (signal) leaves beside the state: the trajectory so far and a partial summary.
+  auto write_partial = [&](size_t done, const std::string& why) {
+    const Trajectory refined = MakeTrajectory(odometry.RefinedPoses(), seq);
+    WriteTrajectory(out / "trajectory.txt", refined, TrajectoryFormat::kKitti);
+    WriteTrajectory(out / "raw_trajectory.txt", MakeTrajectory(odometry.RawPoses(), seq),
+                    TrajectoryFormat::kKitti);
+    const json partial{{"partial", true},
+                       {"stopped_by", why},
+                       {"frames_done", done},
+                       {"frames", total},
+                       {"resumed_from", first},
+                       {"skipped_frames", odometry.skipped_frames()},
+                       {"resume", "devo run ... --resume continues from frame " +
+                                      std::to_string(done)}};
+    WriteFileAtomically(out / "summary.json", partial.dump(2) + "\n");
+  };
+  InstallStopHandlers();
   {
     Progress progress("frames", total - first);
     for (size_t i = first; i < total; ++i) {
-      odometry.Track(load(i));
+      FrameInput in;
+      try {
+        in = load(i);
+      } catch (const InputError& e) {
+        if (args.on_bad_frame != "skip") {
+          // Nothing tracked so far is lost: --resume continues here once the file is fixed.
+          save_state();
+          log::Warn(fmt::format("frame {} cannot be read; the state of the {} frames before it "
+                                "is saved: fix the file and run again with --resume, or pass "
+                                "--on-bad-frame skip",
+                                i, i));
+          throw;
+        }
+        log::Warn(fmt::format("frame {} skipped ({}); its pose is interpolated", i, e.what()));
+        odometry.SkipFrame(i);
+        progress.Advance();
+        continue;
+      }
+      odometry.Track(in);
       drain();
       progress.Advance();
+      if (const int sig = StopSignal(); sig != 0) {
+        save_state();
+        write_partial(i + 1, SignalName(sig));
+        throw Stopped(sig, fmt::format("{}: stopped after frame {} of {}; state, trajectory so far "
+                                       "and summary written to {} (--resume continues)",
+                                       SignalName(sig), i + 1, total, out.string()));
+      }
       if ((i + 1) % static_cast<size_t>(config.checkpoint_every) != 0) continue;
       odometry.Sync();  // the map may be growing on the refinement's worker
       trace_memory(i + 1);
@@ -393,6 +439,8 @@ RunResult RunPipeline(const RunArgs& args) {
                  {"search_moved", tracking.search_moved},
                  {"mean_rmse", tracking.tracked > 0 ? tracking.rmse_sum / tracking.tracked : 0.0}}},
                {"keyframes", finals.size()},
+               {"partial", false},
+               {"skipped_frames", odometry.skipped_frames()},
                {"memory",
                 {{"peak_rss_tracking_mb", peak_tracking_mb},
                  {"peak_rss_mb", ProcMemoryMb("VmHWM")},

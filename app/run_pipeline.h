@@ -18,6 +18,9 @@ struct RunArgs {
   /// --camera-height: metres, or "auto" (the synthetic sequence's synth.json); empty: the
   /// config's camera_height.height_m.
   std::string camera_height;
+  /// A frame that cannot be read: "stop" (state written, exit 2; --resume continues once it is
+  /// fixed) or "skip" (its pose interpolated, listed in summary.json).
+  std::string on_bad_frame = "stop";
   bool overrides_set = false;
   RunConfig overrides;  ///< used instead of --config when overrides_set (demo)
 };

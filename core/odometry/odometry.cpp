@@ -370,6 +370,7 @@ std::vector<Pose> Odometry::RefinedPoses() const {
                     : static_cast<double>(i - r.anchor) / static_cast<double>(k1 - r.anchor);
     out.push_back(k0 * MotionShare(d, std::clamp(alpha, 0.0, 1.0)) * r.anchor_from_frame);
   }
+  InterpolateSkipped(&out);
   return ScaledChain(out);
 }
 
@@ -377,7 +378,44 @@ std::vector<Pose> Odometry::RawPoses() const {
   std::vector<Pose> out;
   out.reserve(records_.size());
   for (const auto& r : records_) out.push_back(r.raw_world_from_cam);
+  InterpolateSkipped(&out);
   return ScaledChain(out);
+}
+
+void Odometry::SkipFrame(size_t index) {
+  DEVO_CHECK(index == records_.size(), "frames must come in order");
+  if (records_.empty()) {
+    throw IoError(fmt::format("frame {}", index), 0,
+                  "the first frame cannot be skipped: a run starts from a frame it can read");
+  }
+  FrameRecord rec = records_.back();  // the frame before, until the output interpolates it
+  rec.skipped = true;
+  records_.push_back(rec);
+}
+
+std::vector<size_t> Odometry::skipped_frames() const {
+  std::vector<size_t> out;
+  for (size_t i = 0; i < records_.size(); ++i)
+    if (records_[i].skipped) out.push_back(i);
+  return out;
+}
+
+void Odometry::InterpolateSkipped(std::vector<Pose>* poses) const {
+  const size_t n = records_.size();
+  for (size_t i = 0; i < n; ++i) {
+    if (!records_[i].skipped) continue;
+    size_t before = i;
+    while (before > 0 && records_[before].skipped) --before;
+    size_t after = i;
+    while (after < n && records_[after].skipped) ++after;
+    if (after >= n) {
+      (*poses)[i] = (*poses)[before];
+      continue;
+    }
+    const double t = static_cast<double>(i - before) / static_cast<double>(after - before);
+    const Pose& a = (*poses)[before];
+    (*poses)[i] = a * MotionShare(InverseRigid(a) * (*poses)[after], t);
+  }
 }
 
 std::vector<Pose> Odometry::ScaledChain(const std::vector<Pose>& poses) const {
@@ -415,7 +453,8 @@ std::string Odometry::SaveState() {
                       {"net_anchor_from_frame", PoseJson(r.net_anchor_from_frame)},
                       {"made_from_previous", PoseJson(r.made_from_previous)},
                       {"net_log_exposure", r.net_log_exposure},
-                      {"raw", PoseJson(r.raw_world_from_cam)}});
+                      {"raw", PoseJson(r.raw_world_from_cam)},
+                      {"skipped", r.skipped}});
   }
   j["frames"] = frames;
   json kfs = json::array();
@@ -501,6 +540,7 @@ void Odometry::RestoreState(const std::string& text,
     r.made_from_previous = PoseFromJson(f.at("made_from_previous"));
     r.net_log_exposure = f.at("net_log_exposure").get<double>();
     r.raw_world_from_cam = PoseFromJson(f.at("raw"));
+    r.skipped = f.at("skipped").get<bool>();
     records_.push_back(r);
   }
   keyframes_.clear();
@@ -586,7 +626,13 @@ void Odometry::RestoreState(const std::string& text,
     r.marginalized = s.at("marginalized").get<bool>();
     summaries_.push_back(r);
   }
-  if (!records_.empty()) prev_bgr_ = load(records_.size() - 1).bgr;
+  // The next frame is predicted from the last frame that was read (skipped ones were not).
+  for (size_t i = records_.size(); i-- > 0;) {
+    if (!records_[i].skipped) {
+      prev_bgr_ = load(i).bgr;
+      break;
+    }
+  }
 }
 
 }  // namespace devo

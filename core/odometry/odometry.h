@@ -70,6 +70,12 @@ class Odometry {
 
   /// Processes the next frame (indices must follow each other).
   void Track(const FrameInput& frame);
+  /// Records frame `index` (the next) as unreadable: it gets the pose of the frames beside it
+  /// (interpolated in RefinedPoses/RawPoses) and the next frame is predicted from the frame
+  /// before it. Not for the first frame (throws IoError).
+  void SkipFrame(size_t index);
+  /// Frames recorded by SkipFrame.
+  std::vector<size_t> skipped_frames() const;
   /// Ends the run: the window's keyframes become final.
   void Finish();
   /// Waits for the refinement (and the final-keyframe call) in flight, if any.
@@ -110,6 +116,7 @@ class Odometry {
     Pose made_from_previous = Pose::Identity();
     double net_log_exposure = 0;  ///< log(a_frame / a_anchor) by the pose network's brightness
     Pose raw_world_from_cam = Pose::Identity();
+    bool skipped = false;  ///< unreadable (SkipFrame): its pose comes from its neighbours
   };
   struct KeyframeState {
     Pose world_from_cam = Pose::Identity();
@@ -157,6 +164,9 @@ class Odometry {
   /// Applies the keyframes' camera-height scales to `poses` (a chain over every frame): the
   /// steps into keyframe k and the frames before it since the previous keyframe take k's.
   std::vector<Pose> ScaledChain(const std::vector<Pose>& poses) const;
+  /// Replaces the poses of skipped frames by the interpolation between the nearest frames
+  /// that were read (the last one's where none follows).
+  void InterpolateSkipped(std::vector<Pose>* poses) const;
   std::vector<FrameRecord> records_;
   std::map<size_t, KeyframeState> keyframes_;
   std::vector<WindowEntry> window_;

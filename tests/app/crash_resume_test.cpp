@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -36,9 +37,11 @@ std::string Slurp(const fs::path& p) {
   return s.str();
 }
 
-// Starts devo with `args`, waits until `marker` exists (and `extra_s` more), then SIGKILLs it.
-// Returns false when the process ended before the marker appeared.
-bool KillWhen(const std::vector<std::string>& args, const fs::path& marker, double extra_s) {
+// Starts devo with `args`, waits until `marker` exists (and `extra_s` more), then sends it
+// `sig`. Returns false when the process ended before the marker appeared; `status` gets the
+// wait status.
+bool SignalWhen(const std::vector<std::string>& args, const fs::path& marker, double extra_s,
+                int sig, int* status_out) {
   std::vector<std::string> argv_s{DEVO_BINARY};
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
@@ -64,10 +67,20 @@ bool KillWhen(const std::vector<std::string>& args, const fs::path& marker, doub
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   if (seen) std::this_thread::sleep_for(std::chrono::duration<double>(extra_s));
-  kill(pid, SIGKILL);
+  kill(pid, sig);
   int status = 0;
   waitpid(pid, &status, 0);
-  return seen && WIFSIGNALED(status);
+  *status_out = status;
+  return seen;
+}
+
+bool KillWhen(const std::vector<std::string>& args, const fs::path& marker, double extra_s) {
+  int status = 0;
+  return SignalWhen(args, marker, extra_s, SIGKILL, &status) && WIFSIGNALED(status);
+}
+
+size_t Lines(const std::string& text) {
+  return static_cast<size_t>(std::count(text.begin(), text.end(), '\n'));
 }
 
 // No file under `dir` is a temporary left behind or a half-written JSON.
@@ -148,6 +161,49 @@ TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
   EXPECT_EQ(Slurp(dir / "killed" / "trajectory.txt"), whole);
   const auto summary = nlohmann::json::parse(Slurp(dir / "killed" / "summary.json"));
   EXPECT_GT(summary.at("resumed_from").get<int>(), 0);
+
+  // SIGTERM (and SIGINT alike): the frame in hand is finished, the state, the trajectory so
+  // far and a partial summary are written, exit 143; --resume gives the same bytes.
+  args.back() = (dir / "termed").string();
+  int status = 0;
+  ASSERT_TRUE(SignalWhen(args, dir / "termed" / "state.json", 0.1, SIGTERM, &status))
+      << "the run ended before it could be stopped";
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 143);
+  const auto partial = nlohmann::json::parse(Slurp(dir / "termed" / "summary.json"));
+  EXPECT_TRUE(partial.at("partial").get<bool>());
+  EXPECT_EQ(partial.at("stopped_by").get<std::string>(), "SIGTERM");
+  const size_t done = partial.at("frames_done").get<size_t>();
+  EXPECT_GT(done, 0u);
+  EXPECT_LT(done, 80u);
+  EXPECT_EQ(Lines(Slurp(dir / "termed" / "trajectory.txt")), done);
+  ExpectNoHalfFiles(dir / "termed");
+  ASSERT_EQ(Devo("run " + common + " --out " + (dir / "termed").string() + " --resume"), 0);
+  EXPECT_EQ(Slurp(dir / "termed" / "trajectory.txt"), whole);
+  const auto resumed = nlohmann::json::parse(Slurp(dir / "termed" / "summary.json"));
+  EXPECT_EQ(resumed.at("resumed_from").get<size_t>(), done);
+  EXPECT_FALSE(resumed.at("partial").get<bool>());
+
+  // A corrupt frame: exit 2 with the state of the frames before it saved; once the file is
+  // back, --resume continues to the same bytes. With --on-bad-frame skip the run completes,
+  // one pose a frame, the frame listed.
+  const fs::path frame = dir / "data" / "sequences" / "00" / "image_2" / "000030.png";
+  const fs::path grey = dir / "data" / "sequences" / "00" / "image_0" / "000030.png";
+  const std::string good = Slurp(frame), good_grey = Slurp(grey);
+  std::ofstream(frame, std::ios::binary) << good.substr(0, good.size() / 3);  // truncated PNG
+  std::ofstream(grey, std::ios::binary) << good_grey.substr(0, good_grey.size() / 3);
+  EXPECT_EQ(Devo("run " + common + " --out " + (dir / "bad").string()), 2);
+  const auto state = nlohmann::json::parse(Slurp(dir / "bad" / "state.json"));
+  EXPECT_EQ(state.at("odometry").at("frames").size(), 30u);
+  ASSERT_EQ(Devo("run " + common + " --on-bad-frame skip --out " + (dir / "skipped").string()),
+            0);
+  EXPECT_EQ(Lines(Slurp(dir / "skipped" / "trajectory.txt")), 80u);
+  const auto skipped = nlohmann::json::parse(Slurp(dir / "skipped" / "summary.json"));
+  EXPECT_EQ(skipped.at("skipped_frames"), nlohmann::json::array({30}));
+  std::ofstream(frame, std::ios::binary) << good;
+  std::ofstream(grey, std::ios::binary) << good_grey;
+  ASSERT_EQ(Devo("run " + common + " --out " + (dir / "bad").string() + " --resume"), 0);
+  EXPECT_EQ(Slurp(dir / "bad" / "trajectory.txt"), whole);
 }
 
 TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
