@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "app/commands.h"
+#include "app/stop_signal.h"
 #include "core/common/error.h"
 #include "core/config/config_reader.h"
 #include "core/config/train_config.h"
@@ -52,7 +53,16 @@ void RegisterTrain(CLI::App& app) {
     }
     if (!a->seqs.empty()) config.data.sequences = a->seqs;
     if (a->steps >= 0) config.optim.max_steps = a->steps;
-    const train::TrainSummary s = train::RunTraining(config, a->out, a->resume);
+    InstallStopHandlers();
+    train::TrainHooks hooks;
+    hooks.stop_requested = [] { return StopSignal() != 0; };
+    const train::TrainSummary s = train::RunTraining(config, a->out, a->resume, hooks);
+    if (s.stopped) {
+      throw Stopped(StopSignal(),
+                    fmt::format("{}: stopped after step {}; checkpoint and log written to {} "
+                                "(--resume continues)",
+                                SignalName(StopSignal()), s.steps, a->out.string()));
+    }
     std::printf(
         "trained %lld steps (%lld skipped as non-finite) in %.1f s, %.2f samples/s; "
         "final loss %.4f\nmodel: %s\n",

@@ -264,9 +264,19 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
     } else if (done % config.optim.log_every == 0) {
       WriteLog(log_path, log_lines);
     }
+    if (done < total_steps && hooks.stop_requested && hooks.stop_requested()) {
+      if (done % config.optim.checkpoint_every != 0) {
+        SaveCheckpoint(out, model, optimizer, spec, done, summary.bad_steps);
+        WriteLog(log_path, log_lines);
+      }
+      summary.stopped = true;
+      ++step;
+      break;
+    }
   }
   if (progress) progress->Finish();
   summary.steps = step;
+  if (summary.stopped) return summary;
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.samples_per_s =
       summary.seconds > 0

@@ -27,6 +27,7 @@ struct TrainSummary {
   double seconds = 0;        ///< wall time of this invocation
   double samples_per_s = 0;  ///< of this invocation
   double final_loss = 0;     ///< mean total loss over the last logged steps
+  bool stopped = false;      ///< stop_requested ended it early (checkpoint written, no model)
   std::filesystem::path model_dir;
 };
 
@@ -34,6 +35,9 @@ struct TrainHooks {
   /// Called after every step with (step, total loss); tests use it.
   std::function<void(int64_t, double)> on_step;
   bool show_progress = true;
+  /// Asked after every step; true: a checkpoint of the steps so far is written and training
+  /// returns with TrainSummary::stopped (no final model; --resume continues).
+  std::function<bool()> stop_requested;
 };
 
 /// Trains as `config` says into `out`. With `resume`, continues from the newest checkpoint in

@@ -252,6 +252,25 @@ TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
   const bool same_weights =
       Slurp(dir / "killed" / "model" / "model.pt") == Slurp(dir / "whole" / "model" / "model.pt");
   EXPECT_TRUE(same_weights) << "final model.pt differs";
+
+  // SIGTERM: the step in hand is finished, a checkpoint of it written, exit 143, no final
+  // model; --resume ends where the uninterrupted run did.
+  args.back() = (dir / "termed").string();
+  int status = 0;
+  ASSERT_TRUE(SignalWhen(args, dir / "termed" / "train_log.jsonl", 0.0, SIGTERM, &status))
+      << "training ended before it could be stopped";
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 143);
+  EXPECT_FALSE(fs::exists(dir / "termed" / "model" / "model.pt"));
+  const size_t before = losses(dir / "termed" / "train_log.jsonl").size();
+  EXPECT_GE(before, 1u);
+  EXPECT_LT(before, 6u);
+  ExpectNoHalfFiles(dir / "termed");
+  ASSERT_EQ(Devo(common + " --out " + (dir / "termed").string() + " --resume"), 0);
+  EXPECT_EQ(losses(dir / "termed" / "train_log.jsonl"), losses(dir / "whole" / "train_log.jsonl"));
+  const bool same_after_term =
+      Slurp(dir / "termed" / "model" / "model.pt") == Slurp(dir / "whole" / "model" / "model.pt");
+  EXPECT_TRUE(same_after_term) << "final model.pt differs after SIGTERM and --resume";
 }
 
 }  // namespace
