@@ -54,6 +54,37 @@ torch::Tensor DevNetImpl::RayFactors(int scale, double fx, double fy, double cx,
 
 DepthOutputs DevNetImpl::PredictDepth(const torch::Tensor& images, const Planes& planes, double fx,
                                       double fy, double cx, double cy, bool all_scales) {
+  return Render(images, planes, all_scales, [&](int s) { return RayFactors(s, fx, fy, cx, cy); });
+}
+
+DepthOutputs DevNetImpl::PredictDepth(const torch::Tensor& images, const Planes& planes,
+                                      const torch::Tensor& k, bool all_scales) {
+  TORCH_CHECK(k.dim() == 3 && k.size(0) == images.size(0) && k.size(1) == 3 && k.size(2) == 3,
+              "intrinsics must be [B, 3, 3], one per image");
+  const torch::Tensor kd = k.to(torch::kFloat64).contiguous();
+  const auto* p = kd.data_ptr<double>();
+  const int64_t b = k.size(0);
+  bool same = true;
+  for (int64_t i = 1; i < b && same; ++i) {
+    for (int j = 0; j < 9; ++j) same = same && p[i * 9 + j] == p[j];
+  }
+  if (same) return PredictDepth(images, planes, p[0], p[4], p[2], p[5], all_scales);
+  return Render(images, planes, all_scales, [&](int s) {
+    const double f = 1.0 / static_cast<double>(1 << s);
+    std::vector<torch::Tensor> per;
+    per.reserve(static_cast<size_t>(b));
+    for (int64_t i = 0; i < b; ++i) {
+      const double* ki = p + i * 9;
+      per.push_back(RayLengthFactors(ki[0] * f, ki[4] * f, (ki[2] + 0.5) * f - 0.5,
+                                     (ki[5] + 0.5) * f - 0.5, config_.height >> s,
+                                     config_.width >> s));
+    }
+    return torch::cat(per, 0);  // [B, 1, h, w]
+  });
+}
+
+DepthOutputs DevNetImpl::Render(const torch::Tensor& images, const Planes& planes, bool all_scales,
+                                const std::function<torch::Tensor(int)>& rays) {
   DepthOutputs out;
   out.planes = planes;
   const auto features = depth_encoder->forward(images);
@@ -63,9 +94,9 @@ DepthOutputs DevNetImpl::PredictDepth(const torch::Tensor& images, const Planes&
   out.sigma.resize(static_cast<size_t>(scales));
   for (int s = 0; s < scales; ++s) {
     const torch::Tensor& sigma = out.sigma[static_cast<size_t>(s)];
-    const torch::Tensor ray = RayFactors(s, fx, fy, cx, cy);
+    const torch::Tensor ray = rays(s);
     // Inference (no autograd, channels-last): depth and uncertainty in one pass, no weights.
-    out.render.push_back(FusedInferencePath(sigma)
+    out.render.push_back(FusedInferencePath(sigma) && ray.size(0) == 1
                              ? RenderDepthInference(sigma, planes.depth, ray, config_.render)
                              : RenderDepth(sigma, planes.depth, ray, config_.render));
   }

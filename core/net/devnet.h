@@ -3,6 +3,8 @@
 
 #include <torch/torch.h>
 
+#include <array>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -52,6 +54,10 @@ class DevNetImpl : public torch::nn::Module {
   /// the scale-0 density head runs).
   DepthOutputs PredictDepth(const torch::Tensor& images, const Planes& planes, double fx, double fy,
                             double cx, double cy, bool all_scales);
+  /// The same with each sample's own intrinsics `k` [B, 3, 3] (pixels of the network
+  /// resolution): a training batch whose flipped samples have their principal point mirrored.
+  DepthOutputs PredictDepth(const torch::Tensor& images, const Planes& planes,
+                            const torch::Tensor& k, bool all_scales);
   /// Inference only (eval mode): folds the encoders' BatchNorms into their convolutions
   /// (ResnetEncoder::FoldBatchNorm); such a model is refused by SaveModel.
   void FoldBatchNorm();
@@ -70,6 +76,9 @@ class DevNetImpl : public torch::nn::Module {
 
  private:
   torch::Tensor RayFactors(int scale, double fx, double fy, double cx, double cy);
+  /// Renders the decoder's densities of `images` with the ray factors `rays(scale)`.
+  DepthOutputs Render(const torch::Tensor& images, const Planes& planes, bool all_scales,
+                      const std::function<torch::Tensor(int)>& rays);
   DevNetConfig config_;
   // Ray length factors per scale, recomputed only when the intrinsics change.
   std::vector<torch::Tensor> ray_cache_;

@@ -29,7 +29,8 @@ struct RenderOutput {
 torch::Tensor RayLengthFactors(double fx, double fy, double cx, double cy, int64_t height,
                                int64_t width);
 
-/// `sigma` [B, K, H, W] >= 0, `plane_depth` [B, K] increasing, `ray_factor` [1, 1, H, W].
+/// `sigma` [B, K, H, W] >= 0, `plane_depth` [B, K] increasing, `ray_factor` [1, 1, H, W] (or
+/// [B, 1, H, W]: each sample its own intrinsics).
 /// Differentiable in sigma (and plane_depth).
 RenderOutput RenderDepth(const torch::Tensor& sigma, const torch::Tensor& plane_depth,
                          const torch::Tensor& ray_factor, const RenderOptions& options = {});

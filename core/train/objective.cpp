@@ -123,19 +123,18 @@ torch::Tensor Brighten(const torch::Tensor& warped, const torch::Tensor& a, cons
 
 Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& planes,
                     const TrainLossOptions& o) {
-  const auto k0 = batch.k;
-  const double fx = k0[0][0][0].item<double>(), fy = k0[0][1][1].item<double>();
-  const double cx = k0[0][0][2].item<double>(), cy = k0[0][1][2].item<double>();
   const int64_t b = batch.colour.size(0);
   Predictions pred;
-  pred.target = model->PredictDepth(batch.colour_aug.select(1, 0), planes, fx, fy, cx, cy, true);
+  // Each sample its own intrinsics (a flipped one has its principal point mirrored).
+  pred.target = model->PredictDepth(batch.colour_aug.select(1, 0), planes, batch.k, true);
   pred.motion = PredictPairMotion(model, batch.colour_aug);
   if (o.occlusion_mask || o.depth_consistency) {
     torch::NoGradGuard no_grad;
     const torch::Tensor both =
         torch::cat({batch.colour_aug.select(1, 1), batch.colour_aug.select(1, 2)}, 0);
     net::Planes p2{planes.depth.repeat({2, 1}), planes.disparity.repeat({2, 1})};
-    const net::DepthOutputs d = model->PredictDepth(both, p2, fx, fy, cx, cy, true);
+    const net::DepthOutputs d =
+        model->PredictDepth(both, p2, torch::cat({batch.k, batch.k}, 0), true);
     for (int64_t j = 0; j < 2; ++j) {
       net::DepthOutputs& source = pred.sources[static_cast<size_t>(j)];
       for (size_t s = 0; s < d.sigma.size(); ++s) {

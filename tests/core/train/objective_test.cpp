@@ -288,6 +288,54 @@ TEST_F(GroundTruthObjective, BrightnessTransformUndoesAnExposureChange) {
   EXPECT_LT(right, 0.95 * inverse);
 }
 
+TEST(Objective, EachSampleIsRenderedWithItsOwnIntrinsics) {
+  // A batch of the same triplet twice, the second with its principal point mirrored (as a
+  // flipped sample has): each sample's depth must be the one rendered with its own
+  // intrinsics (the renderer used sample 0's for the whole batch).
+  torch::manual_seed(5);
+  net::DevNet model(TinyConfig());
+  model->eval();  // batch-independent BatchNorm: the batch equals its samples one by one
+  const OneTriplet data;
+  TrainAugmentOptions no_aug{false, false};
+  const Batch one = MakeBatch(data, {0}, 64, 96, no_aug, 1, 0);
+  Batch batch;
+  batch.colour = torch::cat({one.colour, one.colour}, 0);
+  batch.colour_aug = torch::cat({one.colour_aug, one.colour_aug}, 0);
+  torch::Tensor k1 = one.k.clone();
+  k1[0][0][2] = 95.0 - one.k[0][0][2].item<double>() + 7.0;  // mirrored and moved off-centre
+  batch.k = torch::cat({one.k, k1}, 0);
+  batch.ids = {"a", "b"};
+  const net::Planes planes = net::MakePlanes(2, model->config().plane_options(), false);
+  torch::NoGradGuard no_grad;
+  TrainLossOptions o;
+  o.occlusion_mask = false;
+  o.depth_consistency = false;
+  const Predictions pred = Predict(model, batch, planes, o);
+  const net::Planes p1{planes.depth.narrow(0, 0, 1), planes.disparity.narrow(0, 0, 1)};
+  const torch::Tensor image = one.colour_aug.select(1, 0);
+  for (int64_t i = 0; i < 2; ++i) {
+    const torch::Tensor ki = batch.k[i];
+    const net::DepthOutputs alone =
+        model->PredictDepth(image, p1, ki[0][0].item<double>(), ki[1][1].item<double>(),
+                            ki[0][2].item<double>(), ki[1][2].item<double>(), true);
+    for (size_t s = 0; s < 4; ++s) {
+      const torch::Tensor got = pred.target.render[s].depth.narrow(0, i, 1);
+      EXPECT_LT((got - alone.render[s].depth).abs().max().item<double>(), 1e-5)
+          << "sample " << i << " scale " << s;
+    }
+  }
+  // The two intrinsics render differently (so the check above can tell them apart).
+  const torch::Tensor k0 = batch.k[0];
+  const net::DepthOutputs with_k0 =
+      model->PredictDepth(image, p1, k0[0][0].item<double>(), k0[1][1].item<double>(),
+                          k0[0][2].item<double>(), k0[1][2].item<double>(), true);
+  EXPECT_GT((pred.target.render[0].depth.narrow(0, 1, 1) - with_k0.render[0].depth)
+                .abs()
+                .max()
+                .item<double>(),
+            1e-4);
+}
+
 TEST(Objective, GradientsFiniteAndOneTripletOverfits) {
   torch::manual_seed(3);
   net::DevNet model(TinyConfig());
