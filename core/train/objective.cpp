@@ -121,6 +121,12 @@ torch::Tensor Brighten(const torch::Tensor& warped, const torch::Tensor& a, cons
 
 }  // namespace
 
+net::Planes TrainingPlanes(const net::DevNetConfig& config, int64_t batch,
+                           at::Generator& generator) {
+  const bool random = config.decoder != "released";
+  return net::MakePlanes(batch, config.plane_options(), random, generator);
+}
+
 Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& planes,
                     const TrainLossOptions& o) {
   const int64_t b = batch.colour.size(0);

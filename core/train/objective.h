@@ -64,6 +64,13 @@ struct Predictions {
   PairMotion motion;
 };
 
+/// The planes a training step renders with: the paper's decoder is conditioned on each
+/// plane's embedding, so every image gets one uniform sample per inverse-depth bin (drawn from
+/// `generator`); the released decoder has no plane input (its K outputs belong to fixed bins),
+/// so it gets the bin centres, the planes it is evaluated with.
+net::Planes TrainingPlanes(const net::DevNetConfig& config, int64_t batch,
+                           at::Generator& generator);
+
 /// Runs the networks on `batch` as the loss `options` needs them.
 Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& planes,
                     const TrainLossOptions& options);

@@ -198,7 +198,6 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
   const auto start = std::chrono::steady_clock::now();
   int consecutive_bad = 0;
   std::vector<double> recent;
-  const net::PlaneOptions planes_options = model->config().plane_options();
   const int64_t first = step;
   for (; step < total_steps; ++step) {
     const int64_t epoch = step / loader.steps_per_epoch();
@@ -209,7 +208,7 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
     const Batch batch = loader.Next();
     torch::manual_seed(StepSeed(config.optim.seed, step));  // dropout, if the decoder has it
     auto gen = at::detail::createCPUGenerator(StepSeed(config.optim.seed ^ 0xA5A5ULL, step));
-    const net::Planes planes = net::MakePlanes(batch.colour.size(0), planes_options, true, gen);
+    const net::Planes planes = TrainingPlanes(model->config(), batch.colour.size(0), gen);
     LossTerms terms = ComputeLoss(model, batch, planes, config.loss);
     const double total = terms.total.item<double>();
     bool good = std::isfinite(total);

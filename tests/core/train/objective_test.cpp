@@ -288,6 +288,28 @@ TEST_F(GroundTruthObjective, BrightnessTransformUndoesAnExposureChange) {
   EXPECT_LT(right, 0.95 * inverse);
 }
 
+TEST(Objective, TrainingPlanesAreRandomOnlyForADecoderThatSeesThem) {
+  net::DevNetConfig paper = TinyConfig();
+  net::DevNetConfig released = TinyConfig();
+  released.decoder = "released";
+  auto gen = at::detail::createCPUGenerator(11);
+  const net::Planes centres = net::MakePlanes(3, paper.plane_options(), false);
+  // The released decoder (no plane input) trains on the bin centres it is evaluated with.
+  const net::Planes r = TrainingPlanes(released, 3, gen);
+  EXPECT_TRUE(torch::equal(r.depth, centres.depth));
+  EXPECT_TRUE(torch::equal(r.disparity, centres.disparity));
+  // The paper's decoder gets one random plane per bin and image: off the centres, inside the
+  // bins (disparity increasing within [0, 1]), and different between images.
+  const net::Planes p = TrainingPlanes(paper, 3, gen);
+  EXPECT_GT((p.disparity - centres.disparity).abs().max().item<double>(), 1e-3);
+  EXPECT_GT((p.disparity[0] - p.disparity[1]).abs().max().item<double>(), 1e-3);
+  const int64_t k = paper.planes;
+  const torch::Tensor d = p.disparity;
+  EXPECT_GE(d.min().item<double>(), 0.0);
+  EXPECT_LE(d.max().item<double>(), 1.0);
+  EXPECT_TRUE((d.narrow(1, 1, k - 1) - d.narrow(1, 0, k - 1)).abs().min().item<double>() > 0);
+}
+
 TEST(Objective, EachSampleIsRenderedWithItsOwnIntrinsics) {
   // A batch of the same triplet twice, the second with its principal point mirrored (as a
   // flipped sample has): each sample's depth must be the one rendered with its own
