@@ -13,8 +13,8 @@
 
 #include "app/camera_height.h"
 #include "app/eval_command.h"
-#include "app/stop_signal.h"
 #include "app/map_settings.h"
+#include "app/stop_signal.h"
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
 #include "core/common/log.h"
@@ -260,14 +260,14 @@ RunResult RunPipeline(const RunArgs& args) {
     WriteTrajectory(out / "trajectory.txt", refined, TrajectoryFormat::kKitti);
     WriteTrajectory(out / "raw_trajectory.txt", MakeTrajectory(odometry.RawPoses(), seq),
                     TrajectoryFormat::kKitti);
-    const json partial{{"partial", true},
-                       {"stopped_by", why},
-                       {"frames_done", done},
-                       {"frames", total},
-                       {"resumed_from", first},
-                       {"skipped_frames", odometry.skipped_frames()},
-                       {"resume", "devo run ... --resume continues from frame " +
-                                      std::to_string(done)}};
+    const json partial{
+        {"partial", true},
+        {"stopped_by", why},
+        {"frames_done", done},
+        {"frames", total},
+        {"resumed_from", first},
+        {"skipped_frames", odometry.skipped_frames()},
+        {"resume", "devo run ... --resume continues from frame " + std::to_string(done)}};
     WriteFileAtomically(out / "summary.json", partial.dump(2) + "\n");
   };
   InstallStopHandlers();
@@ -281,10 +281,11 @@ RunResult RunPipeline(const RunArgs& args) {
         if (args.on_bad_frame != "skip") {
           // Nothing tracked so far is lost: --resume continues here once the file is fixed.
           save_state();
-          log::Warn(fmt::format("frame {} cannot be read; the state of the {} frames before it "
-                                "is saved: fix the file and run again with --resume, or pass "
-                                "--on-bad-frame skip",
-                                i, i));
+          log::Warn(
+              fmt::format("frame {} cannot be read; the state of the {} frames before it "
+                          "is saved: fix the file and run again with --resume, or pass "
+                          "--on-bad-frame skip",
+                          i, i));
           throw;
         }
         log::Warn(fmt::format("frame {} skipped ({}); its pose is interpolated", i, e.what()));

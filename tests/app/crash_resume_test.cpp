@@ -195,8 +195,7 @@ TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
   EXPECT_EQ(Devo("run " + common + " --out " + (dir / "bad").string()), 2);
   const auto state = nlohmann::json::parse(Slurp(dir / "bad" / "state.json"));
   EXPECT_EQ(state.at("odometry").at("frames").size(), 30u);
-  ASSERT_EQ(Devo("run " + common + " --on-bad-frame skip --out " + (dir / "skipped").string()),
-            0);
+  ASSERT_EQ(Devo("run " + common + " --on-bad-frame skip --out " + (dir / "skipped").string()), 0);
   EXPECT_EQ(Lines(Slurp(dir / "skipped" / "trajectory.txt")), 80u);
   const auto skipped = nlohmann::json::parse(Slurp(dir / "skipped" / "summary.json"));
   EXPECT_EQ(skipped.at("skipped_frames"), nlohmann::json::array({30}));
