@@ -411,5 +411,35 @@ TEST(Cli, CalibrateWritesTheScaleThatMakesDepthMetric) {
   EXPECT_LT(a.at("abs_rel").get<double>(), b.at("abs_rel").get<double>());
 }
 
+TEST(Cli, KittiRootRunsEachSequenceAndWritesThePooledReport) {
+  testing::TempDir dir;
+  for (const char* id : {"00", "01"}) {
+    ASSERT_EQ(Devo("synth --out " + (dir / "root").string() + " --sequence " + id +
+                   " --frames 5 --seed 1" + id + " --width 320 --height 96 --supersample 1")
+                  .code,
+              0);
+  }
+  const std::filesystem::path config = dir / "c.yaml";
+  std::ofstream(config) << "work_width: 320\nrefine:\n  enabled: false\nmap:\n  enabled: false\n";
+  const std::filesystem::path out = dir / "out";
+  const Result r = Devo("run --kitti-root " + (dir / "root").string() + " --seqs 00,01 --config " +
+                        config.string() + " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* id : {"00", "01"}) {
+    EXPECT_EQ(ReadRows(out / id / "trajectory.txt").size(), 5u) << id;
+    EXPECT_EQ(ReadRows(out / "trajectories" / (std::string(id) + ".txt")).size(), 5u) << id;
+    EXPECT_TRUE(std::filesystem::exists(out / id / "eval.json")) << id;
+  }
+  const auto pooled = nlohmann::json::parse(std::ifstream(out / "eval.json"));
+  EXPECT_NE(pooled.dump().find("\"01\""), std::string::npos) << pooled.dump().substr(0, 300);
+  EXPECT_NE(r.output.find("pooled"), std::string::npos) << r.output;
+  // --sequence and --kitti-root exclude each other; --seqs needs --kitti-root.
+  EXPECT_EQ(Devo("run --kitti-root " + (dir / "root").string() + " --sequence x --seqs 00 --out " +
+                 (dir / "x").string())
+                .code,
+            2);
+  EXPECT_EQ(Devo("run --seqs 00 --out " + (dir / "y").string()).code, 2);
+}
+
 }  // namespace
 }  // namespace devo
