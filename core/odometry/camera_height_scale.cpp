@@ -5,19 +5,44 @@
 
 namespace devo {
 
+namespace {
+
+// The road region: rows from the principal point plus 30 % of the rest to the bottom, the
+// central 60 % of the columns.
+struct RoadRegion {
+  double row0, col0, col1;
+  explicit RoadRegion(const PinholeCamera& cam)
+      : row0(std::ceil(cam.cy + 0.3 * (cam.height - cam.cy))),
+        col0(0.2 * cam.width),
+        col1(0.8 * cam.width) {}
+  bool Contains(double u, double v) const { return v >= row0 && u >= col0 && u < col1; }
+};
+
+// FitGroundPlane with the weights made relative to their mean, so that the score does not
+// depend on the depth's units.
+GroundPlane FitWithRelativeWeights(const std::vector<Eigen::Vector3d>& points,
+                                   std::vector<double> weights, const GroundPlaneOptions& o) {
+  double mean = 0;
+  for (double w : weights) mean += w / static_cast<double>(weights.size());
+  if (mean > 0)
+    for (double& w : weights) w /= mean;
+  return FitGroundPlane(points, weights, o);
+}
+
+}  // namespace
+
 GroundPlane FitGroundPlaneToDepth(const cv::Mat& depth_m, const cv::Mat& sigma_m,
                                   const PinholeCamera& camera) {
   CV_Assert(depth_m.type() == CV_32FC1);
   CV_Assert(sigma_m.empty() || (sigma_m.type() == CV_32FC1 && sigma_m.size() == depth_m.size()));
-  const double sx = depth_m.cols / static_cast<double>(camera.width);
-  const double sy = depth_m.rows / static_cast<double>(camera.height);
-  const PinholeCamera cam =
-      sx == 1.0 && sy == 1.0 ? camera : camera.Resized(depth_m.cols, depth_m.rows);
+  const PinholeCamera cam = depth_m.cols == camera.width && depth_m.rows == camera.height
+                                ? camera
+                                : camera.Resized(depth_m.cols, depth_m.rows);
+  const RoadRegion region(cam);
   constexpr int kStep = 4;
-  const int row0 = std::clamp(static_cast<int>(std::ceil(cam.cy + 0.3 * (depth_m.rows - cam.cy))),
-                              0, depth_m.rows);
-  const int col0 = static_cast<int>(0.2 * depth_m.cols);
-  const int col1 = static_cast<int>(0.8 * depth_m.cols);
+  const int row0 = std::clamp(static_cast<int>(region.row0), 0, depth_m.rows);
+  const int col0 = static_cast<int>(region.col0);
+  const int col1 = static_cast<int>(region.col1);
   std::vector<Eigen::Vector3d> points;
   std::vector<double> weights;
   for (int v = row0; v < depth_m.rows; v += kStep) {
@@ -34,29 +59,11 @@ GroundPlane FitGroundPlaneToDepth(const cv::Mat& depth_m, const cv::Mat& sigma_m
       weights.push_back(w);
     }
   }
-  // Weights relative to their mean, so the score does not depend on the depth's units.
-  double mean = 0;
-  for (double w : weights) mean += w / static_cast<double>(weights.size());
-  if (mean > 0)
-    for (double& w : weights) w /= mean;
-  return FitGroundPlane(points, weights, GroundPlaneOptions{});
+  return FitWithRelativeWeights(points, std::move(weights), GroundPlaneOptions{});
 }
 
-namespace {
-
-// The road region: rows from the principal point plus 30 % of the rest to the bottom, the
-// central 60 % of the columns.
-struct RoadRegion {
-  double row0, col0, col1;
-  RoadRegion(const PinholeCamera& cam, int width, int height)
-      : row0(std::ceil(cam.cy + 0.3 * (height - cam.cy))), col0(0.2 * width), col1(0.8 * width) {}
-  bool Contains(double u, double v) const { return v >= row0 && u >= col0 && u < col1; }
-};
-
-}  // namespace
-
 GroundPlane FitGroundPlaneToPoints(const KeyframeData& keyframe, const PinholeCamera& camera) {
-  const RoadRegion region(camera, camera.width, camera.height);
+  const RoadRegion region(camera);
   std::vector<Eigen::Vector3d> points;
   std::vector<double> weights;
   for (const DirectPoint& p : keyframe.points) {
@@ -65,14 +72,10 @@ GroundPlane FitGroundPlaneToPoints(const KeyframeData& keyframe, const PinholeCa
     const double rel = p.sigma_rho > 0 ? p.sigma_rho / p.rho : 1.0;
     weights.push_back(1.0 / (rel * rel));
   }
-  double mean = 0;
-  for (double w : weights) mean += w / static_cast<double>(weights.size());
-  if (mean > 0)
-    for (double& w : weights) w /= mean;
   GroundPlaneOptions o;
   o.min_inliers = 10;
   o.min_inlier_share = 0.3;
-  return FitGroundPlane(points, weights, o);
+  return FitWithRelativeWeights(points, std::move(weights), o);
 }
 
 namespace {

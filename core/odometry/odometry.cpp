@@ -308,18 +308,17 @@ double Odometry::EmitFinal(const WindowEntry& e, const Pose& world_from_cam) {
   if (height_.enabled()) {
     // The road plane of its refined points gives this keyframe's scale; the step from the
     // previous final keyframe is scaled by it (so are the frames between: RefinedPoses).
+    const bool first = height_.estimates().empty();  // one estimate per final keyframe
     const double scale = height_.Add(e.frame, FitGroundPlaneToPoints(*e.data.data, work_camera_));
     const Pose scaled =
-        final_count_ == 0
-            ? world_from_cam
-            : last_final_scaled_ * ScaledStep(InverseRigid(last_final_) * world_from_cam, scale);
+        first ? world_from_cam
+              : last_final_scaled_ * ScaledStep(InverseRigid(last_final_) * world_from_cam, scale);
     last_final_ = world_from_cam;
     last_final_scaled_ = scaled;
     f.world_from_cam = scaled;
     f.depth_m = e.data.depth_m * scale;
     if (!f.uncertainty_m.empty()) f.uncertainty_m = e.data.uncertainty_m * scale;
   }
-  ++final_count_;
   if (on_final_keyframe) on_final_keyframe(f);
   return MsSince(t0);
 }
@@ -517,7 +516,6 @@ std::string Odometry::SaveState() {
                        {"reason", h.reason}});
   }
   j["camera_height"] = heights;
-  j["final_count"] = final_count_;
   j["last_final"] = PoseJson(last_final_);
   j["last_final_scaled"] = PoseJson(last_final_scaled_);
   return j.dump();
@@ -563,7 +561,6 @@ void Odometry::RestoreState(const std::string& text,
     heights.push_back(e);
   }
   height_.Restore(std::move(heights));
-  final_count_ = j.at("final_count").get<size_t>();
   last_final_ = PoseFromJson(j.at("last_final"));
   last_final_scaled_ = PoseFromJson(j.at("last_final_scaled"));
   window_.clear();

@@ -159,7 +159,6 @@ class Odometry {
   double first_rmse_ = 0;          ///< rmse of the first frame tracked on the newest keyframe
   TrackingStats tracking_;
   CameraHeightScale height_;  ///< the scale of each final keyframe (camera height)
-  size_t final_count_ = 0;    ///< keyframes made final so far
   Pose last_final_ = Pose::Identity(), last_final_scaled_ = Pose::Identity();
   /// Applies the keyframes' camera-height scales to `poses` (a chain over every frame): the
   /// steps into keyframe k and the frames before it since the previous keyframe take k's.

@@ -271,6 +271,19 @@ TEST(Cli, MapAccuracyAgainstTheGeneratorsSurfaces) {
   EXPECT_NE(bad.output.find("synth.json"), std::string::npos) << bad.output;
 }
 
+// Rows of a KITTI trajectory file.
+std::vector<std::vector<double>> ReadRows(const std::filesystem::path& path) {
+  std::vector<std::vector<double>> rows;
+  std::ifstream in(path);
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream ls(line);
+    std::vector<double> v(12);
+    for (double& x : v) ls >> x;
+    rows.push_back(v);
+  }
+  return rows;
+}
+
 TEST(Cli, NetworkScaleMultipliesTheTranslations) {
   // The raw pose-network chain with network_scale 2.5 is the chain with 1, translations times
   // 2.5 and rotations equal (refinement off, so nothing else depends on the scale).
@@ -291,13 +304,7 @@ TEST(Cli, NetworkScaleMultipliesTheTranslations) {
                           "/models/devnet_r18_k24_96x320 --config " + config.string() + " --out " +
                           out.string());
     ASSERT_EQ(r.code, 0) << r.output;
-    std::ifstream in(out / "raw_trajectory.txt");
-    for (std::string line; std::getline(in, line);) {
-      std::istringstream ls(line);
-      std::vector<double> v(12);
-      for (double& x : v) ls >> x;
-      poses[i].push_back(v);
-    }
+    poses[i] = ReadRows(out / "raw_trajectory.txt");
   }
   ASSERT_EQ(poses[0].size(), 6u);
   ASSERT_EQ(poses[1].size(), 6u);
@@ -311,19 +318,6 @@ TEST(Cli, NetworkScaleMultipliesTheTranslations) {
     }
   }
   EXPECT_GT(moved, 0.0);
-}
-
-// Rows of a KITTI trajectory file.
-std::vector<std::vector<double>> ReadRows(const std::filesystem::path& path) {
-  std::vector<std::vector<double>> rows;
-  std::ifstream in(path);
-  for (std::string line; std::getline(in, line);) {
-    std::istringstream ls(line);
-    std::vector<double> v(12);
-    for (double& x : v) ls >> x;
-    rows.push_back(v);
-  }
-  return rows;
 }
 
 double PathLength(const std::vector<std::vector<double>>& rows) {

@@ -240,13 +240,18 @@ TEST(Checkpoint, BadModelFoldersAreClearErrors) {
   EXPECT_INPUT_ERROR(ReadModelSpec(dir / "other"), IoError, 0, "not valid JSON");
 }
 
-TEST(DepthPoseModel, AnyImageSizeGivesDepthAtThatSize) {
-  testing::TempDir dir;
+// An untrained 8-plane model folder at 128x64 (seed 3).
+void WriteSmallModel(const std::filesystem::path& dir) {
   ModelSpec spec;
   spec.planes = 8;
   spec.height = 64;
   spec.width = 128;
-  DepthPoseModel::CreateUntrained(dir.path(), spec, 3);
+  DepthPoseModel::CreateUntrained(dir, spec, 3);
+}
+
+TEST(DepthPoseModel, AnyImageSizeGivesDepthAtThatSize) {
+  testing::TempDir dir;
+  WriteSmallModel(dir.path());
   const DepthPoseModel model = DepthPoseModel::Load(dir.path());
   cv::Mat image(150, 300, CV_8UC3);
   cv::randu(image, 0, 255);
@@ -263,11 +268,7 @@ TEST(DepthPoseModel, AnyImageSizeGivesDepthAtThatSize) {
 
 TEST(DepthPoseModel, MetaJsonScaleMultipliesDepthUncertaintyAndTranslation) {
   testing::TempDir dir;
-  ModelSpec spec;
-  spec.planes = 8;
-  spec.height = 64;
-  spec.width = 128;
-  DepthPoseModel::CreateUntrained(dir.path(), spec, 3);
+  WriteSmallModel(dir.path());
   cv::Mat a(64, 128, CV_8UC3), b(64, 128, CV_8UC3);
   cv::randu(a, 0, 255);
   cv::randu(b, 0, 255);
