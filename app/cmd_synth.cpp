@@ -35,6 +35,10 @@ void RegisterSynth(CLI::App& app) {
   cmd->add_option("--moving", o->moving_objects, "Cars driving on the road")->capture_default_str();
   cmd->add_flag("--stops", o->stops, "Let the car stop now and then");
   cmd->add_flag("--no-brightness", *no_brightness, "Constant exposure (gain 1, bias 0)");
+  cmd->add_option("--faults", o->faults,
+                  "Faults to inject, comma-separated: black@F (a black frame), freeze@A-B (the "
+                  "camera stands still), exposure@A-B (exposure x2), blur@F (motion blur), "
+                  "corrupt@F (truncated PNG files); e.g. black@40,freeze@60-64");
   cmd->callback([=] {
     SynthOptions options = SynthPreset(*preset);
     options.frames = o->frames;
@@ -45,12 +49,14 @@ void RegisterSynth(CLI::App& app) {
     options.moving_objects = o->moving_objects;
     options.stops = o->stops;
     options.brightness_changes = !*no_brightness;
+    options.faults = o->faults;
     if (*width > 0) options.width = *width;
     if (*height > 0) options.height = *height;
     const SyntheticSequence sequence(options);
-    std::fprintf(stderr, "synth: seed %llu, %d frames, %dx%d, %dx%d supersampling -> %s\n",
+    std::fprintf(stderr, "synth: seed %llu, %d frames, %dx%d, %dx%d supersampling%s%s -> %s\n",
                  static_cast<unsigned long long>(options.seed), options.frames, options.width,
-                 options.height, options.supersample, options.supersample, out->c_str());
+                 options.height, options.supersample, options.supersample,
+                 options.faults.empty() ? "" : ", faults ", options.faults.c_str(), out->c_str());
     WriteKittiSequence(sequence, *out);
     std::printf("synth: wrote %s/sequences/%s (%zu frames, path %.1f m) and %s/poses/%s.txt\n",
                 out->c_str(), options.sequence.c_str(), sequence.size(),

@@ -267,6 +267,8 @@ RunResult RunPipeline(const RunArgs& args) {
         {"frames", total},
         {"resumed_from", first},
         {"skipped_frames", odometry.skipped_frames()},
+        {"blank_frames", odometry.blank_frames()},
+        {"static_frames", odometry.static_frames()},
         {"resume", "devo run ... --resume continues from frame " + std::to_string(done)}};
     WriteFileAtomically(out / "summary.json", partial.dump(2) + "\n");
   };
@@ -438,10 +440,13 @@ RunResult RunPipeline(const RunArgs& args) {
                  {"failed", tracking.failed},
                  {"failed_frames", tracking.failed_frames},
                  {"search_moved", tracking.search_moved},
+                 {"gap_starts", tracking.gap_starts},
                  {"mean_rmse", tracking.tracked > 0 ? tracking.rmse_sum / tracking.tracked : 0.0}}},
                {"keyframes", finals.size()},
                {"partial", false},
                {"skipped_frames", odometry.skipped_frames()},
+               {"blank_frames", odometry.blank_frames()},
+               {"static_frames", odometry.static_frames()},
                {"memory",
                 {{"peak_rss_tracking_mb", peak_tracking_mb},
                  {"peak_rss_mb", ProcMemoryMb("VmHWM")},

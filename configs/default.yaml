@@ -6,6 +6,13 @@
 threads: 0               # LibTorch threads for DevNet; 0: 1 while refine.overlap runs Ceres beside
                          # it (a core each on 2 cores), else 2
 work_width: 640          # images are processed at most this wide (aspect kept, intrinsics scaled)
+min_frame_contrast: 2.0  # a frame whose grey levels vary less than this standard deviation is
+                         # blank (black or washed out, a lens cap): skipped like an unreadable
+                         # frame, its pose interpolated (summary.json blank_frames); 0: off
+static_frame_difference: 0.1   # a frame differing from the one before by less than this mean
+                         # absolute difference (quarter size, each normalised to zero mean and
+                         # unit deviation: exposure does not count) shows a standing camera: it
+                         # keeps the pose before, the networks skip it (static_frames); 0: off
 window: 6                # keyframes in the sliding window refined together
 checkpoint_every: 50     # frames between saved states (state.json) for --resume
 oracle_depth: false      # use the sequence's ground-truth depth (synthetic depth_2/) instead of DevNet

@@ -59,7 +59,7 @@ devo_test(depth_metrics_test
   SOURCES core/eval/depth_metrics_test.cpp
   LIBS devo_eval)
 devo_test(crash_resume_test
-  SOURCES app/crash_resume_test.cpp
+  SOURCES app/crash_resume_test.cpp app/fault_injection_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(crash_resume_test devo)
 devo_test(mapping_test

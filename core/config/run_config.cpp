@@ -18,6 +18,8 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   RunConfig c;
   r.Read("threads", &c.threads);
   r.Read("work_width", &c.work_width);
+  r.Read("min_frame_contrast", &c.min_frame_contrast);
+  r.Read("static_frame_difference", &c.static_frame_difference);
   r.Read("keyframe.max_gap", &c.keyframe.max_gap);
   r.Read("keyframe.flow_t", &c.keyframe.flow_t);
   r.Read("keyframe.flow", &c.keyframe.flow);
@@ -83,6 +85,10 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   if (!(m.min_turn_deg > 0)) r.Fail("map.min_turn_deg", "must be positive");
   if (c.threads < 0) r.Fail("threads", "must be 0 (automatic) or a thread count");
   if (c.work_width < 64) r.Fail("work_width", "must be at least 64");
+  if (!(c.min_frame_contrast >= 0 && c.min_frame_contrast < 128))
+    r.Fail("min_frame_contrast", "must be 0 (off) to 128 grey levels");
+  if (!(c.static_frame_difference >= 0 && c.static_frame_difference < 1))
+    r.Fail("static_frame_difference", "must be 0 (off) to 1");
   if (c.keyframe.max_gap < 1) r.Fail("keyframe.max_gap", "must be at least 1");
   if (c.window < 2) r.Fail("window", "must be at least 2");
   if (o.max_iterations < 1) r.Fail("refine.max_iterations", "must be at least 1");
@@ -121,6 +127,8 @@ RunConfig ReadRunConfig(ConfigReader& r) {
 void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("threads", c.threads);
   w->Add("work_width", c.work_width);
+  w->Add("min_frame_contrast", c.min_frame_contrast);
+  w->Add("static_frame_difference", c.static_frame_difference);
   w->Add("keyframe.max_gap", c.keyframe.max_gap);
   w->Add("keyframe.flow_t", c.keyframe.flow_t);
   w->Add("keyframe.flow", c.keyframe.flow);

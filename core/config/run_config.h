@@ -55,6 +55,15 @@ struct RunConfig {
   /// two), else two. See InferenceThreads.
   int threads = 0;
   int work_width = 640;  ///< images are processed at most this wide (aspect kept)
+  /// A frame whose grey levels (work size) vary less than this standard deviation is blank
+  /// (a black or washed-out frame, a lens cap): it is skipped as an unreadable one is, its
+  /// pose interpolated; 0: off.
+  double min_frame_contrast = 2.0;
+  /// A frame differing from the one before by less than this mean absolute difference (both
+  /// at a quarter of the work size, normalised to zero mean and unit deviation, so exposure
+  /// changes do not count) shows a camera standing still: it keeps the pose of the frame
+  /// before and is not given to the networks; 0: off.
+  double static_frame_difference = 0.1;
   KeyframeOptions keyframe;
   int window = 6;      ///< keyframes in the sliding window
   bool refine = true;  ///< false: the raw pose-network chain

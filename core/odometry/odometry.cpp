@@ -112,8 +112,8 @@ bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>*
     pyramid = &own;
   }
   const KeyframeState& ks = keyframes_.at(kf.frame);
-  const TrackResult r =
-      tracker_->Track(*kf.data.data, ks.a, ks.b, *pyramid, rec->anchor_from_frame, *a, *b);
+  const TrackResult r = tracker_->Track(*kf.data.data, ks.a, ks.b, *pyramid, rec->anchor_from_frame,
+                                        *a, *b, GapGuesses(in.index, *rec));
   times_.track_ms += MsSince(t0);
   ++times_.track_calls;
   if (!r.ok) {
@@ -126,6 +126,7 @@ bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>*
   ++tracking_.tracked;
   tracking_.rmse_sum += r.rmse;
   if (r.search_yaw_deg != 0 || r.search_pitch_deg != 0) ++tracking_.search_moved;
+  if (r.start > 0) ++tracking_.gap_starts;
   rec->anchor_from_frame = r.keyframe_from_frame;
   *a = r.a;
   *b = r.b;
@@ -138,8 +139,65 @@ bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>*
   return true;
 }
 
+bool Odometry::IsStatic(const cv::Mat& bgr) const {
+  auto normalised = [&](const cv::Mat& image) {
+    cv::Mat grey, small, out;
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+    cv::resize(grey, small, cv::Size(work_camera_.width / 4, work_camera_.height / 4), 0, 0,
+               cv::INTER_AREA);
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(small, mean, stddev);
+    small.convertTo(out, CV_32F, 1.0 / std::max(stddev[0], 1e-3),
+                    -mean[0] / std::max(stddev[0], 1e-3));
+    return out;
+  };
+  cv::Mat diff;
+  cv::absdiff(normalised(bgr), normalised(prev_bgr_), diff);
+  return cv::mean(diff)[0] < config_.static_frame_difference;
+}
+
+std::vector<Pose> Odometry::GapGuesses(size_t index, const FrameRecord& rec) const {
+  // The pose network saw the last frame read and this one, frames apart: a pair it was not
+  // trained on. The constant-velocity guess carries the last step over the gap (DSO's first
+  // motion hypothesis), from the last two frames read one after the other.
+  if (records_.empty() || !records_.back().skipped) return {};
+  size_t last = records_.size() - 1;
+  while (last > 0 && records_[last].skipped) --last;
+  if (last == 0 || records_[last].skipped || records_[last - 1].skipped) return {};
+  auto world = [&](size_t k) {
+    return keyframes_.at(records_[k].anchor).world_from_cam * records_[k].anchor_from_frame;
+  };
+  const Pose step = InverseRigid(world(last - 1)) * world(last);
+  Pose guess = world(last);
+  for (size_t k = last; k < index; ++k) guess = guess * step;
+  return {InverseRigid(keyframes_.at(rec.anchor).world_from_cam) * guess};
+}
+
 void Odometry::Track(const FrameInput& in) {
   DEVO_CHECK(in.index == records_.size(), "frames must come in order");
+  if (!records_.empty() && config_.min_frame_contrast > 0) {
+    cv::Mat grey;
+    cv::cvtColor(ToWork(in.bgr), grey, cv::COLOR_BGR2GRAY);
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(grey, mean, stddev);
+    if (stddev[0] < config_.min_frame_contrast) {
+      log::Warn(
+          fmt::format("frame {} is blank (grey levels {:.1f} +- {:.2f}): skipped, its pose "
+                      "interpolated",
+                      in.index, mean[0], stddev[0]));
+      SkipFrame(in.index);
+      records_.back().blank = true;
+      return;
+    }
+  }
+  if (!records_.empty() && config_.static_frame_difference > 0 && IsStatic(in.bgr)) {
+    FrameRecord held = records_.back();
+    held.skipped = held.blank = false;
+    held.held = true;
+    records_.push_back(held);
+    log::Debug(fmt::format("frame {} repeats the frame before: the camera stands", in.index));
+    return;
+  }
   // First what only the network and the raw chain decide (this may run while the previous
   // window is still being refined) ...
   FrameRecord rec;
@@ -197,7 +255,11 @@ void Odometry::Track(const FrameInput& in) {
     if (!records_.empty()) {
       world_from_cam = keyframes_.at(rec.anchor).world_from_cam * rec.anchor_from_frame;
       e.data.prior_prev_from_this = rec.net_anchor_from_frame;
-      e.data.has_prior = !window_.empty() && window_.back().frame == rec.anchor;
+      // The pose network's chain is the prior, unless it spans a skipped frame: it saw the
+      // frames beside the gap as a pair, a motion it was not trained on.
+      bool gap = false;
+      for (size_t k = rec.anchor + 1; k < in.index; ++k) gap = gap || records_[k].skipped;
+      e.data.has_prior = !window_.empty() && window_.back().frame == rec.anchor && !gap;
       rec.made_from_previous = rec.anchor_from_frame;
     }
     e.data.world_from_cam = world_from_cam;
@@ -389,13 +451,28 @@ void Odometry::SkipFrame(size_t index) {
   }
   FrameRecord rec = records_.back();  // the frame before, until the output interpolates it
   rec.skipped = true;
+  rec.blank = rec.held = false;
   records_.push_back(rec);
 }
 
 std::vector<size_t> Odometry::skipped_frames() const {
   std::vector<size_t> out;
   for (size_t i = 0; i < records_.size(); ++i)
-    if (records_[i].skipped) out.push_back(i);
+    if (records_[i].skipped && !records_[i].blank) out.push_back(i);
+  return out;
+}
+
+std::vector<size_t> Odometry::static_frames() const {
+  std::vector<size_t> out;
+  for (size_t i = 0; i < records_.size(); ++i)
+    if (records_[i].held) out.push_back(i);
+  return out;
+}
+
+std::vector<size_t> Odometry::blank_frames() const {
+  std::vector<size_t> out;
+  for (size_t i = 0; i < records_.size(); ++i)
+    if (records_[i].blank) out.push_back(i);
   return out;
 }
 
@@ -453,7 +530,9 @@ std::string Odometry::SaveState() {
                       {"made_from_previous", PoseJson(r.made_from_previous)},
                       {"net_log_exposure", r.net_log_exposure},
                       {"raw", PoseJson(r.raw_world_from_cam)},
-                      {"skipped", r.skipped}});
+                      {"skipped", r.skipped},
+                      {"blank", r.blank},
+                      {"held", r.held}});
   }
   j["frames"] = frames;
   json kfs = json::array();
@@ -483,11 +562,10 @@ std::string Odometry::SaveState() {
   j["prev_b"] = prev_b_;
   j["next_is_keyframe"] = next_is_keyframe_;
   j["first_rmse"] = first_rmse_;
-  j["tracking"] = {{"tracked", tracking_.tracked},
-                   {"failed", tracking_.failed},
-                   {"search_moved", tracking_.search_moved},
-                   {"rmse_sum", tracking_.rmse_sum},
-                   {"failed_frames", tracking_.failed_frames}};
+  j["tracking"] = {
+      {"tracked", tracking_.tracked},           {"failed", tracking_.failed},
+      {"search_moved", tracking_.search_moved}, {"gap_starts", tracking_.gap_starts},
+      {"rmse_sum", tracking_.rmse_sum},         {"failed_frames", tracking_.failed_frames}};
   j["times"] = {{"depth_ms", times_.depth_ms},     {"pose_ms", times_.pose_ms},
                 {"refine_ms", times_.refine_ms},   {"map_ms", times_.map_ms},
                 {"track_ms", times_.track_ms},     {"depth_calls", times_.depth_calls},
@@ -539,6 +617,8 @@ void Odometry::RestoreState(const std::string& text,
     r.net_log_exposure = f.at("net_log_exposure").get<double>();
     r.raw_world_from_cam = PoseFromJson(f.at("raw"));
     r.skipped = f.at("skipped").get<bool>();
+    r.blank = f.value("blank", false);  // absent in states of runs before blank frames
+    r.held = f.value("held", false);    // ... and static ones
     records_.push_back(r);
   }
   keyframes_.clear();
@@ -610,6 +690,7 @@ void Odometry::RestoreState(const std::string& text,
   tracking_.tracked = tr.at("tracked").get<int>();
   tracking_.failed = tr.at("failed").get<int>();
   tracking_.search_moved = tr.at("search_moved").get<int>();
+  tracking_.gap_starts = tr.value("gap_starts", 0);  // absent before skipped-frame guesses
   tracking_.rmse_sum = tr.at("rmse_sum").get<double>();
   tracking_.failed_frames = tr.at("failed_frames").get<std::vector<size_t>>();
   summaries_.clear();
@@ -623,9 +704,10 @@ void Odometry::RestoreState(const std::string& text,
     r.marginalized = s.at("marginalized").get<bool>();
     summaries_.push_back(r);
   }
-  // The next frame is predicted from the last frame that was read (skipped ones were not).
+  // The next frame is predicted from the last frame given to the networks (not a skipped or a
+  // static one).
   for (size_t i = records_.size(); i-- > 0;) {
-    if (!records_[i].skipped) {
+    if (!records_[i].skipped && !records_[i].held) {
       prev_bgr_ = load(i).bgr;
       break;
     }

@@ -57,6 +57,7 @@ struct TrackingStats {
   int tracked = 0;       ///< frames tracked successfully
   int failed = 0;        ///< frames where tracking failed (the network's motion was kept)
   int search_moved = 0;  ///< frames whose start a rotation hypothesis replaced
+  int gap_starts = 0;    ///< frames after skipped ones started from the constant-velocity guess
   double rmse_sum = 0;   ///< sum of the successful frames' rmse (grey levels)
   std::vector<size_t> failed_frames;
 };
@@ -68,7 +69,8 @@ class Odometry {
   Odometry(const RunConfig& config, const DepthPoseModel* model, const PinholeCamera& camera,
            std::unique_ptr<WindowRefiner> refiner, std::unique_ptr<FrameTracker> tracker);
 
-  /// Processes the next frame (indices must follow each other).
+  /// Processes the next frame (indices must follow each other). A blank frame after the first
+  /// is recorded as skipped (blank_frames).
   void Track(const FrameInput& frame);
   /// Records frame `index` (the next) as unreadable: it gets the pose of the frames beside it
   /// (interpolated in RefinedPoses/RawPoses) and the next frame is predicted from the frame
@@ -76,6 +78,12 @@ class Odometry {
   void SkipFrame(size_t index);
   /// Frames recorded by SkipFrame.
   std::vector<size_t> skipped_frames() const;
+  /// Frames Track found blank (grey levels flatter than RunConfig::min_frame_contrast) and
+  /// skipped the same way: the networks are not asked about a frame that shows nothing.
+  std::vector<size_t> blank_frames() const;
+  /// Frames Track found to repeat the frame before (a camera standing still): each keeps the
+  /// pose of the frame before it.
+  std::vector<size_t> static_frames() const;
   /// Ends the run: the window's keyframes become final.
   void Finish();
   /// Waits for the refinement (and the final-keyframe call) in flight, if any.
@@ -116,7 +124,9 @@ class Odometry {
     Pose made_from_previous = Pose::Identity();
     double net_log_exposure = 0;  ///< log(a_frame / a_anchor) by the pose network's brightness
     Pose raw_world_from_cam = Pose::Identity();
-    bool skipped = false;  ///< unreadable (SkipFrame): its pose comes from its neighbours
+    bool skipped = false;  ///< unreadable (SkipFrame) or blank: its pose from its neighbours
+    bool blank = false;    ///< skipped because it was blank (RunConfig::min_frame_contrast)
+    bool held = false;     ///< static (RunConfig::static_frame_difference): the pose before
   };
   struct KeyframeState {
     Pose world_from_cam = Pose::Identity();
@@ -146,6 +156,11 @@ class Odometry {
   double EmitFinal(const WindowEntry& e, const Pose& world_from_cam);
   /// Tracks the frame against the newest keyframe (its pyramid given, or built when null);
   /// true when it succeeded.
+  /// Whether `bgr` repeats the last frame given to the networks (static_frame_difference).
+  bool IsStatic(const cv::Mat& bgr) const;
+  /// Extra starting poses (anchor_from_frame) for tracking frame `index` when the frames
+  /// before it were skipped: the last step read, carried across the gap.
+  std::vector<Pose> GapGuesses(size_t index, const FrameRecord& rec) const;
   bool TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>* pyramid, FrameRecord* rec,
                   double* a, double* b);
 

@@ -36,6 +36,7 @@ struct TrackResult {
   double inlier_share = 0;
   int points = 0;                                   ///< points seen at the finest level
   double search_yaw_deg = 0, search_pitch_deg = 0;  ///< the hypothesis taken ((0,0): the guess)
+  int start = 0;  ///< the start the solve took: 0 the guess, i alternatives[i - 1]
   std::string message;
 };
 
@@ -44,9 +45,18 @@ class FrameTracker {
   virtual ~FrameTracker() = default;
   /// Tracks `frame` (its pyramid, at least options.levels deep) against keyframe `kf` of
   /// exposure (kf_a, kf_b), from the guess `keyframe_from_frame` and exposure (a, b).
+  /// `alternatives` are more starting poses (constant velocity across skipped frames, say):
+  /// each is costed on the coarsest level beside the guess and the cheapest starts the solve
+  /// (one seeing at least half the points the guess sees).
   virtual TrackResult Track(const KeyframeData& kf, double kf_a, double kf_b,
                             const std::vector<PyramidLevel>& frame, const Pose& keyframe_from_frame,
-                            double a, double b) const = 0;
+                            double a, double b, const std::vector<Pose>& alternatives) const = 0;
+  /// From the guess alone.
+  TrackResult Track(const KeyframeData& kf, double kf_a, double kf_b,
+                    const std::vector<PyramidLevel>& frame, const Pose& keyframe_from_frame,
+                    double a, double b) const {
+    return Track(kf, kf_a, kf_b, frame, keyframe_from_frame, a, b, {});
+  }
 };
 
 std::unique_ptr<FrameTracker> MakeCeresTracker(const TrackOptions& options);

@@ -18,12 +18,14 @@
 #include "core/io/image_io.h"
 #include "core/io/trajectory_io.h"
 #include "core/synth/camera_path.h"
+#include "core/synth/frame_faults.h"
 #include "core/synth/street_world.h"
 
 namespace devo {
 namespace {
 
 using synth::CameraPath;
+using synth::FaultKind;
 using synth::StreetWorld;
 
 void Validate(const SynthOptions& o) {
@@ -52,7 +54,7 @@ struct Exposure {
   std::vector<double> gain, bias;
 };
 
-Exposure MakeExposure(const SynthOptions& o) {
+Exposure MakeExposure(const SynthOptions& o, const std::vector<synth::FrameFault>& faults) {
   Exposure e;
   std::mt19937_64 rng(o.seed * 0x2545F4914F6CDD1DULL + 5);
   std::uniform_real_distribution<double> period(25.0, 90.0), phase(0.0, 2 * M_PI);
@@ -69,13 +71,31 @@ Exposure MakeExposure(const SynthOptions& o) {
     e.gain.push_back(std::exp(0.5 * g));
     e.bias.push_back(0.02 * (std::sin(2 * M_PI * t / pb + fb) - std::sin(fb)));
   }
+  for (int t = 0; t < o.frames; ++t) {
+    if (synth::HasFault(faults, FaultKind::kExposure, t)) {
+      e.gain[static_cast<size_t>(t)] *= 2.0;
+      e.bias[static_cast<size_t>(t)] *= 2.0;
+    }
+  }
   return e;
+}
+
+// The path frame each frame shows: a frozen frame shows the one before it (the camera stands).
+std::vector<size_t> PathFrames(int frames, const std::vector<synth::FrameFault>& faults) {
+  std::vector<size_t> out(static_cast<size_t>(frames), 0);
+  for (int t = 1; t < frames; ++t) {
+    out[static_cast<size_t>(t)] =
+        out[static_cast<size_t>(t - 1)] + (synth::HasFault(faults, FaultKind::kFreeze, t) ? 0 : 1);
+  }
+  return out;
 }
 
 }  // namespace
 
 struct SyntheticSequence::Impl {
   SynthOptions options;
+  std::vector<synth::FrameFault> faults;
+  std::vector<size_t> path_frame;  ///< the path's frame seen at each frame (freezes repeat)
   PinholeCamera camera;
   CameraPath path;
   StreetWorld world;
@@ -83,18 +103,21 @@ struct SyntheticSequence::Impl {
 
   explicit Impl(const SynthOptions& o)
       : options(o),
+        faults(synth::ParseFrameFaults(o.faults, o.frames)),
+        path_frame(PathFrames(o.frames, faults)),
         camera(MakeCamera(o.width, o.height)),
+        // As long as without freezes, so that the world (built along it) is the same one.
         path(synth::PathOptions{o.frames, o.seed, o.stops}),
         world(path, o.seed, o.moving_objects),
-        exposure(MakeExposure(o)) {}
+        exposure(MakeExposure(o, faults)) {}
 
   // The primitives near the camera of one frame, kept for the last frame asked for: Cast is
   // called once per pixel by checks and would otherwise rebuild the list every ray.
   std::shared_ptr<const StreetWorld::View> ViewOf(size_t frame) const {
     const std::lock_guard<std::mutex> lock(view_mutex);
     if (!view || view_frame != frame) {
-      view =
-          std::make_shared<const StreetWorld::View>(world.ViewAt(path.WorldFromCam(frame), frame));
+      view = std::make_shared<const StreetWorld::View>(
+          world.ViewAt(path.WorldFromCam(path_frame[frame]), frame));
       view_frame = frame;
     }
     return view;
@@ -130,18 +153,20 @@ SyntheticSequence::SyntheticSequence(SyntheticSequence&&) noexcept = default;
 SyntheticSequence& SyntheticSequence::operator=(SyntheticSequence&&) noexcept = default;
 
 const SynthOptions& SyntheticSequence::options() const { return impl_->options; }
-size_t SyntheticSequence::size() const { return impl_->path.frames(); }
+size_t SyntheticSequence::size() const { return impl_->path_frame.size(); }
 const PinholeCamera& SyntheticSequence::camera() const { return impl_->camera; }
 const Pose& SyntheticSequence::WorldFromCam(size_t frame) const {
-  return impl_->path.WorldFromCam(frame);
+  return impl_->path.WorldFromCam(impl_->path_frame.at(frame));
 }
 double SyntheticSequence::Gain(size_t frame) const { return impl_->exposure.gain.at(frame); }
 double SyntheticSequence::Bias(size_t frame) const { return impl_->exposure.bias.at(frame); }
 
 Trajectory SyntheticSequence::GroundTruth() const {
   Trajectory t;
-  t.world_from_cam = impl_->path.poses();
-  for (size_t i = 0; i < size(); ++i) t.timestamps_s.push_back(0.1 * static_cast<double>(i));
+  for (size_t i = 0; i < size(); ++i) {
+    t.world_from_cam.push_back(WorldFromCam(i));
+    t.timestamps_s.push_back(0.1 * static_cast<double>(i));
+  }
   return t;
 }
 
@@ -208,11 +233,18 @@ SynthFrame SyntheticSequence::Render(size_t frame) const {
       }
     }
   });
+  const int f = static_cast<int>(frame);
+  if (synth::HasFault(m.faults, FaultKind::kBlack, f)) out.image.setTo(cv::Scalar::all(0));
+  if (synth::HasFault(m.faults, FaultKind::kBlur, f)) {
+    const int length = std::max(3, w / 80);
+    cv::blur(out.image, out.image, cv::Size(length, 1), cv::Point(-1, -1), cv::BORDER_REPLICATE);
+  }
   return out;
 }
 
 void WriteKittiSequence(const SyntheticSequence& sequence, const std::filesystem::path& root) {
   const SynthOptions& o = sequence.options();
+  const auto faults = synth::ParseFrameFaults(o.faults, o.frames);
   const auto dir = root / "sequences" / o.sequence;
   const PinholeCamera& cam = sequence.camera();
   // Cameras 0 and 2 share a centre here (P0 = P2); 1 and 3 sit 0.54 m to the right.
@@ -239,10 +271,11 @@ void WriteKittiSequence(const SyntheticSequence& sequence, const std::filesystem
       fmt::format("{{\n  \"generator\": \"devo synth\",\n  \"seed\": {},\n  \"frames\": {},\n"
                   "  \"width\": {},\n  \"height\": {},\n  \"supersample\": {},\n"
                   "  \"noise_sigma\": {},\n  \"brightness_changes\": {},\n  \"stops\": {},\n"
-                  "  \"moving_objects\": {},\n  \"camera_height_m\": {}\n}}\n",
+                  "  \"moving_objects\": {},\n  \"camera_height_m\": {},\n"
+                  "  \"faults\": \"{}\"\n}}\n",
                   o.seed, o.frames, o.width, o.height, o.supersample, o.noise_sigma,
                   o.brightness_changes, o.stops, o.moving_objects,
-                  synth::PathOptions{}.camera_height_m));
+                  synth::PathOptions{}.camera_height_m, o.faults));
   WriteTrajectory(root / "poses" / (o.sequence + ".txt"), sequence.GroundTruth(),
                   TrajectoryFormat::kKitti);
 
@@ -254,6 +287,12 @@ void WriteKittiSequence(const SyntheticSequence& sequence, const std::filesystem
     cv::Mat grey;
     cv::cvtColor(f.image, grey, cv::COLOR_BGR2GRAY);
     WriteImage(dir / "image_0" / name, grey);
+    if (synth::HasFault(faults, FaultKind::kCorrupt, static_cast<int>(i))) {
+      for (const char* camera : {"image_2", "image_0"}) {
+        const auto path = dir / camera / name;
+        std::filesystem::resize_file(path, std::filesystem::file_size(path) / 3);
+      }
+    }
     WriteDepthPng(dir / "depth_2" / name, f.depth_m);
     WriteImage(dir / "moving_2" / name, f.moving);
     progress.Advance();
@@ -281,11 +320,17 @@ SynthOptions ReadSynthOptions(const std::filesystem::path& synth_json) {
     o.brightness_changes = j.at("brightness_changes").get<bool>();
     o.stops = j.at("stops").get<bool>();
     o.moving_objects = j.at("moving_objects").get<int>();
+    o.faults = j.value("faults", std::string());
   } catch (const nlohmann::json::exception& e) {
     throw IoError(synth_json, 0, std::string("missing or malformed key: ") + e.what());
   }
   if (o.frames <= 0 || o.width <= 0 || o.height <= 0 || o.supersample <= 0) {
     throw IoError(synth_json, 0, "frames, width, height and supersample must be positive");
+  }
+  try {
+    synth::ParseFrameFaults(o.faults, o.frames);
+  } catch (const ConfigError& e) {
+    throw IoError(synth_json, 0, "key 'faults': " + e.message());
   }
   return o;
 }

@@ -29,6 +29,8 @@ struct SynthOptions {
   bool stops = false;              ///< the car stops now and then
   int moving_objects = 3;          ///< cars driving on the road
   std::string sequence = "00";     ///< sequence id in the KITTI layout
+  /// Injected faults, "black@40,freeze@60-64,..." (core/synth/frame_faults.h); "" for none.
+  std::string faults;
 };
 
 /// "kitti" (1242x375) or "small" (640x192, the usual network resolution). Throws ConfigError.
@@ -79,6 +81,7 @@ class SyntheticSequence {
 /// Writes the sequence under `root` in the KITTI odometry layout:
 /// sequences/NN/{image_2, image_0, depth_2, moving_2}/%06d.png, calib.txt (P0..P3, Tr),
 /// times.txt, brightness.txt ("gain bias" a line), synth.json (options), and poses/NN.txt.
+/// Frames with a `corrupt` fault have their image_2 and image_0 files cut to a third.
 /// Every file goes through a temporary file and a rename; progress is shown.
 void WriteKittiSequence(const SyntheticSequence& sequence, const std::filesystem::path& root);
 

@@ -10,27 +10,15 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "tests/support/devo_cli.h"
 #include "tests/support/shared_data.h"
 #include "tests/support/temp_dir.h"
 
 namespace devo {
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-Result Devo(const std::string& args) {
-  const std::string cmd = std::string("'") + DEVO_BINARY + "' " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  char buf[4096];
-  while (pipe && std::fgets(buf, sizeof buf, pipe)) r.output += buf;
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = testing::DevoResult;
+Result Devo(const std::string& args) { return testing::RunDevo(args); }
 
 std::string Line12(double z) {
   std::ostringstream s;
@@ -173,17 +161,41 @@ TEST(Cli, DemoRunsTheWholePipeline) {
   std::ifstream in(dir / "demo" / "summary.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j.at("frames").get<int>(), 12);
-  for (const char* stage : {"depth", "pose", "refine", "map"}) {
-    EXPECT_GE(j.at("stage_ms").at(stage).get<double>(), 0.0) << stage;
+  // Every stage ran: the network's two on every frame, the tracker on every frame after the
+  // first, the window and the map at least once, each taking time.
+  const auto& calls = j.at("stage_calls");
+  EXPECT_EQ(calls.at("depth").get<int>(), 12);
+  EXPECT_EQ(calls.at("pose").get<int>(), 11);
+  EXPECT_EQ(calls.at("track").get<int>(), 11);
+  for (const char* stage : {"depth", "pose", "track", "refine", "map"}) {
+    EXPECT_GT(calls.at(stage).get<int>(), 0) << stage;
+    EXPECT_GT(j.at("stage_ms").at(stage).get<double>(), 0.0) << stage;
   }
   EXPECT_GT(j.at("refine").at("windows").get<int>(), 0);
-  EXPECT_GE(j.at("fps").get<double>(), 0.0);
-  EXPECT_GT(j.at("seconds").get<double>(), 0.0);
+  EXPECT_EQ(j.at("refine").at("usable").get<int>(), j.at("refine").at("windows").get<int>());
+  EXPECT_EQ(j.at("tracking").at("failed").get<int>(), 0);
+  EXPECT_NEAR(j.at("fps").get<double>() * j.at("seconds").get<double>(), 12.0, 1e-6);
+  EXPECT_FALSE(j.at("partial").get<bool>());
+  // The printed figure is the evaluation's, and the backend improves on the pose network's
+  // chain (seed 101, held out of the demo model's training; measured on these 12 frames:
+  // refined 0.005 m, raw 0.057 m).
+  const auto e = nlohmann::json::parse(std::ifstream(dir / "demo" / "eval.json"));
+  const double refined = j.at("eval").at("ate_rmse_m").at("refined").get<double>();
+  const double raw = j.at("eval").at("ate_rmse_m").at("raw").get<double>();
+  EXPECT_NEAR(e.at("ate").at("rmse_m").get<double>(), refined, 1e-9);
+  char printed[64];
+  std::snprintf(printed, sizeof printed, "refined %.3f m", refined);
+  EXPECT_NE(r.output.find(printed), std::string::npos) << r.output;
+  EXPECT_LT(refined, 0.02);
+  EXPECT_LT(refined, 0.5 * raw);
   // The trajectory has a pose for every frame, not only keyframes.
   std::ifstream t(dir / "demo" / "trajectory.txt");
   int lines = 0;
   for (std::string l; std::getline(t, l);) ++lines;
   EXPECT_EQ(lines, 12);
+  // The map holds points where the generator put surfaces (the demo map's accuracy is checked
+  // by Cli.MapAccuracyAgainstTheGeneratorsSurfaces).
+  EXPECT_GT(j.at("map").at("cloud_points").get<int64_t>(), 1000) << j.at("map").dump();
 }
 
 TEST(Cli, MapAccuracyAgainstTheGeneratorsSurfaces) {

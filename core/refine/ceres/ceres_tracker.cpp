@@ -26,18 +26,33 @@ class CeresTracker final : public FrameTracker {
  public:
   explicit CeresTracker(const TrackOptions& o) : o_(o) {}
 
+  using FrameTracker::Track;
   TrackResult Track(const KeyframeData& kf, double kf_a, double kf_b,
                     const std::vector<PyramidLevel>& frame, const Pose& keyframe_from_frame,
-                    double a, double b) const override {
+                    double a, double b, const std::vector<Pose>& alternatives) const override {
     TrackResult out;
     const int levels =
         std::min({o_.levels, static_cast<int>(frame.size()), static_cast<int>(kf.pyramid.size())});
     DEVO_CHECK(levels >= 1, "the tracker needs a pyramid");
     PoseBlock host = ToBlock(Pose::Identity());
     std::array<double, 2> ab_host{std::log(std::max(kf_a, 1e-6)), kf_b};
-    PoseBlock pose = ToBlock(keyframe_from_frame);
     std::array<double, 2> ab{std::log(std::max(a, 1e-6)), b};
     const int coarsest = levels - 1;
+    Pose start = keyframe_from_frame;
+    if (!alternatives.empty()) {
+      const auto pts = LevelPoints(kf, coarsest);
+      auto [best, seen0] = Cost(pts, frame[coarsest], host, ab_host, ToBlock(start), ab);
+      for (size_t i = 0; i < alternatives.size(); ++i) {
+        const auto [c, seen] =
+            Cost(pts, frame[coarsest], host, ab_host, ToBlock(alternatives[i]), ab);
+        if (2 * seen >= seen0 && c < best) {
+          best = c;
+          start = alternatives[i];
+          out.start = static_cast<int>(i) + 1;
+        }
+      }
+    }
+    PoseBlock pose = ToBlock(start);
     const auto finest = LevelPoints(kf, 0);
     const double guess_cost = Cost(finest, frame[0], host, ab_host, pose, ab).first;
     if (o_.search_deg > 0) {
@@ -45,7 +60,7 @@ class CeresTracker final : public FrameTracker {
       const auto [c0, seen0] = Cost(pts, frame[coarsest], host, ab_host, pose, ab);
       double best = c0;
       PoseBlock best_pose = pose;
-      const Pose& guess = keyframe_from_frame;
+      const Pose& guess = start;
       const int steps = static_cast<int>(std::floor(o_.search_deg));
       for (int yaw = -steps; yaw <= steps; ++yaw) {
         for (int pitch = -1; pitch <= 1; ++pitch) {

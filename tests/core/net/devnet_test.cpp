@@ -72,20 +72,69 @@ TEST(DevNet, OutputShapesAndRangesAtEveryScale) {
   EXPECT_TRUE(torch::equal(again.render[0].depth, out.render[0].depth));
 }
 
-TEST(DevNet, ReleasedDecoderOptionGivesTheSameOutputs) {
+// The released decoder written again from the spec's table (devnet-spec.md, section 3) in
+// plain functional ops over the module's named parameters: stage n = 0..4 runs on f(4 - n).
+std::vector<torch::Tensor> ReleasedByTheTable(const torch::nn::Module& decoder,
+                                              const std::vector<torch::Tensor>& f) {
+  namespace F = torch::nn::functional;
+  const auto p = decoder.named_parameters();
+  auto conv3_reflect = [&](const torch::Tensor& x, const std::string& name) {
+    return F::conv2d(F::pad(x, F::PadFuncOptions({1, 1, 1, 1}).mode(torch::kReflect)),
+                     p[name + ".weight"], F::Conv2dFuncOptions().bias(p[name + ".bias"]));
+  };
+  auto lrelu = [](const torch::Tensor& x) {
+    return F::leaky_relu(x, F::LeakyReLUFuncOptions().negative_slope(0.01));
+  };
+  std::vector<torch::Tensor> sigma(4);
+  torch::Tensor x, previous;
+  for (int n = 0; n < 5; ++n) {
+    const std::string k = std::to_string(n);
+    torch::Tensor in = F::conv2d(f[static_cast<size_t>(4 - n)], p["reduce." + k + ".weight"]);
+    if (n > 0) in = torch::cat({in, 0.5 * x, 0.1 * previous}, 1);
+    x = lrelu(conv3_reflect(in, "iconv." + k + ".conv"));
+    // Channel attention: GAP, fc, ReLU, fc, sigmoid, scale; then a zero-padded 3x3 and ReLU.
+    const torch::Tensor gap = x.mean({2, 3});
+    const torch::Tensor w =
+        torch::sigmoid(F::linear(torch::relu(F::linear(gap, p["merge." + k + ".ca.fc.0.weight"])),
+                                 p["merge." + k + ".ca.fc.2.weight"]));
+    x = torch::relu(
+        F::conv2d(x * w.unsqueeze(2).unsqueeze(3), p["merge." + k + ".conv_se.weight"],
+                  F::Conv2dFuncOptions().padding(1).bias(p["merge." + k + ".conv_se.bias"])));
+    x = F::interpolate(
+        lrelu(x),
+        F::InterpolateFuncOptions().scale_factor(std::vector<double>{2, 2}).mode(torch::kNearest));
+    previous = torch::relu(conv3_reflect(x, "disp." + k + ".0.conv")) + 1e-8;
+    if (n > 0) sigma[static_cast<size_t>(4 - n)] = previous;
+  }
+  return sigma;
+}
+
+TEST(DevNet, ReleasedDecoderFollowsTheSpecsTable) {
   torch::manual_seed(3);
   DevNetConfig c = Tiny();
   c.decoder = "released";
   DevNet model(c);
   model->eval();
   torch::NoGradGuard no_grad;
-  const Planes planes = MakePlanes(1, c.plane_options(), false);
-  const DepthOutputs out =
-      model->PredictDepth(torch::rand({1, 3, 64, 128}), planes, 74, 123, 63.5, 31.5, true);
+  // Weights away from their initialisation so that no ReLU sits dead everywhere.
+  for (auto& q : model->decoder_module().parameters()) q.add_(0.02 * torch::randn_like(q));
+  const torch::Tensor images = torch::rand({2, 3, 64, 128});
+  const Planes planes = MakePlanes(2, c.plane_options(), false);
+  const DepthOutputs out = model->PredictDepth(images, planes, 74, 123, 63.5, 31.5, true);
+  const auto expected =
+      ReleasedByTheTable(model->decoder_module(), model->depth_encoder->forward(images));
   for (int s = 0; s < 4; ++s) {
-    EXPECT_EQ(out.sigma[s].sizes(), (std::vector<int64_t>{1, 8, 64 >> s, 128 >> s}));
-    EXPECT_GE(out.sigma[s].min().item<float>(), 0.0f);
+    ASSERT_EQ(out.sigma[s].sizes(), expected[s].sizes()) << "scale " << s;
+    EXPECT_TRUE(torch::allclose(out.sigma[s], expected[s], 1e-4, 1e-6))
+        << "scale " << s << ": max difference "
+        << (out.sigma[s] - expected[s]).abs().max().item<float>();
+    // Not a dead head: the densities vary over the image.
+    EXPECT_GT(out.sigma[s].std().item<float>(), 1e-4f) << "scale " << s;
   }
+  // No plane input: other planes give the very same densities.
+  const Planes other = MakePlanes(2, c.plane_options(), true);
+  const DepthOutputs moved = model->PredictDepth(images, other, 74, 123, 63.5, 31.5, false);
+  EXPECT_TRUE(torch::equal(moved.sigma[0], out.sigma[0]));
   EXPECT_TRUE(model->named_parameters().contains("depth_decoder.merge.0.ca.fc.0.weight"));
   EXPECT_TRUE(model->named_parameters().contains("depth_decoder.disp.4.0.conv.weight"));
   // The spec's arithmetic for the released decoder: ~8.20 M parameters for R18 and S = 32.
@@ -96,6 +145,10 @@ TEST(DevNet, ReleasedDecoderOptionGivesTheSameOutputs) {
 }
 
 TEST(DevNet, PlaneEmbeddingConditionsTheDensities) {
+  // The paper decoder sees the planes only through their embedding, [q, sin(2^l pi q),
+  // cos(2^l pi q)] for l = 0..2 (E = 7, laid out component by component over the K planes),
+  // which enters the decoder's stages: other planes change the densities at every scale, a
+  // decoder without the embedding does not see them at all.
   torch::manual_seed(2);
   DevNet model(Tiny());
   model->eval();
@@ -103,10 +156,33 @@ TEST(DevNet, PlaneEmbeddingConditionsTheDensities) {
   const torch::Tensor images = torch::rand({1, 3, 64, 128});
   const Planes a = MakePlanes(1, model->config().plane_options(), false);
   const Planes b = MakePlanes(1, model->config().plane_options(), true);
-  const auto sa = model->PredictDepth(images, a, 74, 123, 63.5, 31.5, false).sigma[0];
-  const auto sb = model->PredictDepth(images, b, 74, 123, 63.5, 31.5, false).sigma[0];
-  EXPECT_FALSE(torch::allclose(sa, sb));
-  EXPECT_EQ(model->depth_decoder->Embed(a.disparity).size(1), 8 * 7);  // E = 1 + 2 * 3
+  const auto oa = model->PredictDepth(images, a, 74, 123, 63.5, 31.5, true);
+  const auto ob = model->PredictDepth(images, b, 74, 123, 63.5, 31.5, true);
+  for (int s = 0; s < 4; ++s) {
+    const float change = (oa.sigma[s] - ob.sigma[s]).abs().mean().item<float>() /
+                         oa.sigma[s].abs().mean().item<float>();
+    EXPECT_GT(change, 1e-3f) << "scale " << s << ": the planes barely change the densities";
+  }
+  const torch::Tensor e = model->depth_decoder->Embed(a.disparity);
+  ASSERT_EQ(e.sizes(), (std::vector<int64_t>{1, 8 * 7}));
+  for (int64_t k = 0; k < 8; ++k) {
+    const double q = a.disparity[0][k].item<double>();
+    std::vector<double> expected{q};
+    for (int l = 0; l < 3; ++l) {
+      expected.push_back(std::sin(std::pow(2.0, l) * M_PI * q));
+      expected.push_back(std::cos(std::pow(2.0, l) * M_PI * q));
+    }
+    for (int64_t j = 0; j < 7; ++j)
+      EXPECT_NEAR(e[0][j * 8 + k].item<double>(), expected[static_cast<size_t>(j)], 1e-5)
+          << "plane " << k << ", component " << j;
+  }
+  DevNetConfig plain = Tiny();
+  plain.embedding_frequencies = 0;
+  torch::manual_seed(2);
+  DevNet blind(plain);
+  blind->eval();
+  EXPECT_TRUE(torch::equal(blind->PredictDepth(images, a, 74, 123, 63.5, 31.5, false).sigma[0],
+                           blind->PredictDepth(images, b, 74, 123, 63.5, 31.5, false).sigma[0]));
 }
 
 TEST(DensityDecoder, FusedEmbeddingEqualsTheConcatenation) {

@@ -74,10 +74,20 @@ TEST(FrameTracker, RecoversTheTrueMotionFromAWrongGuess) {
   ExpectNear(r.keyframe_from_frame, p.truth, 0.01, 0.03);
 }
 
+Pose Pitched(const Pose& p, double pitch_deg) {
+  Pose out = p;
+  out.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd(pitch_deg * M_PI / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix() *
+      p.topLeftCorner<3, 3>();
+  return out;
+}
+
 TEST(FrameTracker, RotationHypothesesReachAMissedTurn) {
-  // 4 deg of yaw off: beyond the basin of the pyramid alone; the search starts it inside.
+  // 3.6 deg of yaw and 0.7 deg of pitch off, between the search's 1-degree hypotheses and
+  // beyond the basin of the pyramid alone: the search starts the solve near it and the solve
+  // has to close the remaining fraction of a degree.
   const Pair p = MakePair(32);
-  const Pose guess = Turned(p.truth, 4.0, Eigen::Vector3d::Zero());
+  const Pose guess = Pitched(Turned(p.truth, 3.6, Eigen::Vector3d::Zero()), -0.7);
   TrackOptions without;
   without.search_deg = 0;
   const TrackResult a = MakeCeresTracker(without)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
@@ -88,7 +98,9 @@ TEST(FrameTracker, RotationHypothesesReachAMissedTurn) {
   with.search_deg = 5;
   const TrackResult b = MakeCeresTracker(with)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
   ASSERT_TRUE(b.ok) << b.message;
-  EXPECT_NEAR(b.search_yaw_deg, -4.0, 1.0);
+  // The hypothesis taken is a grid point near the true offset, not the offset itself.
+  EXPECT_NEAR(b.search_yaw_deg, -3.6, 1.0);
+  EXPECT_NE(b.search_yaw_deg, 0.0);
   ExpectNear(b.keyframe_from_frame, p.truth, 0.01, 0.03);
 }
 

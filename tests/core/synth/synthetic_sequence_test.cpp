@@ -14,6 +14,7 @@
 #include "core/io/image_io.h"
 #include "core/io/kitti_odometry.h"
 #include "core/io/trajectory_io.h"
+#include "core/synth/frame_faults.h"
 #include "tests/support/temp_dir.h"
 
 namespace devo {
@@ -295,6 +296,78 @@ TEST(SynthOptions, InvalidOptionsAreConfigErrors) {
   EXPECT_THROW(SyntheticSequence{o}, ConfigError);
   EXPECT_THROW(SynthPreset("huge"), ConfigError);
   EXPECT_EQ(SynthPreset("small").width, 640);
+}
+
+TEST(SynthFaults, SpecParsesRoundTripsAndRefusesBadEntries) {
+  using synth::FaultKind;
+  const auto f = synth::ParseFrameFaults("black@4,freeze@6-8,exposure@10-11,blur@3,corrupt@12", 20);
+  ASSERT_EQ(f.size(), 5u);
+  EXPECT_EQ(f[1].kind, FaultKind::kFreeze);
+  EXPECT_EQ(f[1].first, 6);
+  EXPECT_EQ(f[1].last, 8);
+  EXPECT_EQ(synth::FrameFaultsSpec(f), "black@4,freeze@6-8,exposure@10-11,blur@3,corrupt@12");
+  EXPECT_TRUE(synth::HasFault(f, FaultKind::kFreeze, 8));
+  EXPECT_FALSE(synth::HasFault(f, FaultKind::kFreeze, 9));
+  EXPECT_TRUE(synth::ParseFrameFaults("", 20).empty());
+  for (const char* bad : {"smoke@3", "black", "black@", "black@x", "black@3-2", "black@20",
+                          "freeze@0-2", "black@-1", "black@3,"}) {
+    EXPECT_THROW(synth::ParseFrameFaults(bad, 20), ConfigError) << bad;
+  }
+}
+
+TEST(SynthFaults, EachFaultDoesWhatItSays) {
+  SynthOptions clean = Small(12, 4);
+  clean.moving_objects = 0;  // a frozen frame then shows exactly what the frame before showed
+  clean.brightness_changes = false;
+  SynthOptions faulty = clean;
+  faulty.faults = "black@2,freeze@4-6,exposure@8,blur@9";
+  const SyntheticSequence a(clean), b(faulty);
+  ASSERT_EQ(b.size(), 12u);
+  // Black: no light, the geometry (depth) unchanged.
+  const SynthFrame black = b.Render(2);
+  EXPECT_EQ(cv::countNonZero(black.image.reshape(1)), 0);
+  EXPECT_EQ(cv::norm(black.depth_m, a.Render(2).depth_m, cv::NORM_INF), 0.0);
+  // Freeze: frames 4..6 stand where frame 3 stood, then the path goes on from there.
+  for (size_t t = 4; t <= 6; ++t) EXPECT_TRUE(b.WorldFromCam(t).isApprox(a.WorldFromCam(3)));
+  EXPECT_TRUE(b.WorldFromCam(7).isApprox(a.WorldFromCam(4)));
+  EXPECT_TRUE(b.WorldFromCam(11).isApprox(a.WorldFromCam(8)));
+  EXPECT_EQ(b.GroundTruth().world_from_cam.size(), 12u);
+  EXPECT_EQ(cv::norm(b.Render(5).image, b.Render(3).image, cv::NORM_INF), 0.0);
+  // Exposure: gain and bias doubled on that frame only, the image brighter.
+  EXPECT_DOUBLE_EQ(b.Gain(8), 2 * a.Gain(8));  // exposure follows the clock, not the path
+  EXPECT_DOUBLE_EQ(b.Bias(8), 2 * a.Bias(8));
+  EXPECT_DOUBLE_EQ(b.Gain(7), a.Gain(7));
+  EXPECT_GT(cv::mean(b.Render(8).image)[0], 1.4 * cv::mean(b.Render(7).image)[0]);
+  // Blur: the same light spread along rows, so the mean stays and horizontal detail goes.
+  const cv::Mat sharp = a.Render(6).image;    // path frame 6 ...
+  const cv::Mat blurred = b.Render(9).image;  // ... is b's frame 9
+  EXPECT_NEAR(cv::mean(blurred)[1], cv::mean(sharp)[1], 0.5);
+  cv::Mat gs, gb;
+  cv::Sobel(sharp, gs, CV_32F, 1, 0);
+  cv::Sobel(blurred, gb, CV_32F, 1, 0);
+  EXPECT_LT(cv::norm(gb, cv::NORM_L1), 0.8 * cv::norm(gs, cv::NORM_L1));  // measured 0.72
+}
+
+TEST(SynthFaults, CorruptFramesAreCutOnDiskAndTheSpecIsKept) {
+  testing::TempDir dir;
+  SynthOptions o = Small(6, 5);
+  o.faults = "corrupt@3";
+  WriteKittiSequence(SyntheticSequence(o), dir.path());
+  const auto seq = dir / "sequences" / "00";
+  EXPECT_NO_THROW(ReadColourImage(seq / "image_2" / "000002.png"));
+  EXPECT_THROW(ReadColourImage(seq / "image_2" / "000003.png"), IoError);
+  EXPECT_THROW(ReadColourImage(seq / "image_0" / "000003.png"), IoError);
+  EXPECT_EQ(ReadSynthOptions(seq / "synth.json").faults, "corrupt@3");
+  // A hand-edited, broken spec in synth.json names the file.
+  std::string json = Slurp(seq / "synth.json");
+  json.replace(json.find("corrupt@3"), 9, "corrupt@9");
+  std::ofstream(seq / "synth.json") << json;
+  try {
+    ReadSynthOptions(seq / "synth.json");
+    ADD_FAILURE() << "a fault beyond the last frame was accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("synth.json"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

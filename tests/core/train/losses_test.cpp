@@ -100,15 +100,65 @@ TEST(AutoMask, HidesAStaticCameraPair) {
   EXPECT_GT(l.item<float>(), 0.05f);
 }
 
-TEST(Smoothness, ZeroForConstantDisparityAndFiniteGradients) {
+// The edge-aware smoothness by hand (monodepth2's get_smooth_loss): the disparity divided by
+// its mean, |first differences| weighted by exp(-mean over channels of the image's |differences|),
+// each direction's mean, summed.
+double HandSmoothness(const torch::Tensor& disp, const torch::Tensor& image) {
+  const int64_t h = disp.size(2), w = disp.size(3), channels = image.size(1);
+  double mean = 0;
+  for (int64_t r = 0; r < h; ++r)
+    for (int64_t c = 0; c < w; ++c) mean += disp[0][0][r][c].item<double>() / double(h * w);
+  mean += 1e-7;  // the loss's guard against a zero mean
+  auto d = [&](int64_t r, int64_t c) { return disp[0][0][r][c].item<double>() / mean; };
+  auto edge = [&](int64_t r0, int64_t c0, int64_t r1, int64_t c1) {
+    double g = 0;
+    for (int64_t k = 0; k < channels; ++k)
+      g += std::abs(image[0][k][r0][c0].item<double>() - image[0][k][r1][c1].item<double>());
+    return std::exp(-g / double(channels));
+  };
+  double gx = 0, gy = 0;
+  for (int64_t r = 0; r < h; ++r)
+    for (int64_t c = 0; c + 1 < w; ++c)
+      gx += std::abs(d(r, c) - d(r, c + 1)) * edge(r, c, r, c + 1) / double(h * (w - 1));
+  for (int64_t r = 0; r + 1 < h; ++r)
+    for (int64_t c = 0; c < w; ++c)
+      gy += std::abs(d(r, c) - d(r + 1, c)) * edge(r, c, r + 1, c) / double((h - 1) * w);
+  return gx + gy;
+}
+
+TEST(Smoothness, EqualsTheHandComputedEdgeAwareSum) {
   torch::manual_seed(4);
-  const torch::Tensor image = torch::rand({1, 3, 12, 14});
-  EXPECT_NEAR(SmoothnessLoss(torch::full({1, 1, 12, 14}, 0.3), image).item<float>(), 0.0f, 1e-7f);
-  torch::Tensor disp = (torch::rand({1, 1, 12, 14}) + 0.1).requires_grad_(true);
-  const torch::Tensor l = SmoothnessLoss(disp, image);
-  l.backward();
-  EXPECT_GT(l.item<float>(), 0.0f);
-  EXPECT_TRUE(torch::isfinite(disp.grad()).all().item<bool>());
+  const torch::Tensor image = torch::rand({1, 3, 5, 7}, torch::kFloat64);
+  const torch::Tensor disp = torch::rand({1, 1, 5, 7}, torch::kFloat64) + 0.1;
+  EXPECT_NEAR(SmoothnessLoss(disp, image).item<double>(), HandSmoothness(disp, image), 1e-12);
+  // Scale-free (to the guard's 1e-7): the disparity is divided by its mean.
+  EXPECT_NEAR(SmoothnessLoss(disp * 7.0, image).item<double>(), HandSmoothness(disp * 7.0, image),
+              1e-12);
+  EXPECT_NEAR(SmoothnessLoss(disp * 7.0, image).item<double>(), HandSmoothness(disp, image), 1e-6);
+  EXPECT_NEAR(SmoothnessLoss(torch::full({1, 1, 5, 7}, 0.3), image).item<float>(), 0.0f, 1e-7f);
+}
+
+TEST(Smoothness, ADisparityEdgeOnAnImageEdgeCostsLess) {
+  // A disparity step between columns 3 and 4 (a near object against the far background).
+  torch::Tensor disp = torch::full({1, 1, 6, 8}, 0.2, torch::kFloat64);
+  disp.narrow(3, 4, 4).fill_(0.6);
+  const torch::Tensor flat = torch::full({1, 3, 6, 8}, 0.5, torch::kFloat64);
+  torch::Tensor edge_there = flat.clone(), edge_elsewhere = flat.clone();
+  edge_there.narrow(3, 4, 4).fill_(0.9);      // the image's edge where the depth's is
+  edge_elsewhere.narrow(3, 2, 6).fill_(0.9);  // the same edge two columns off
+  const double on_flat = SmoothnessLoss(disp, flat).item<double>();
+  const double on_edge = SmoothnessLoss(disp, edge_there).item<double>();
+  const double off_edge = SmoothnessLoss(disp, edge_elsewhere).item<double>();
+  // Only the 6 step differences count; an image step of 0.4 weighs them by exp(-0.4).
+  EXPECT_NEAR(on_edge / on_flat, std::exp(-0.4), 1e-12);
+  EXPECT_NEAR(off_edge, on_flat, 1e-12);
+  // Gradients are finite and flatten the step: a descent step raises the low side (column 3)
+  // and lowers the high side (column 4).
+  torch::Tensor d = disp.clone().requires_grad_(true);
+  SmoothnessLoss(d, flat).backward();
+  EXPECT_TRUE(torch::isfinite(d.grad()).all().item<bool>());
+  EXPECT_LT(d.grad()[0][0][0][3].item<double>(), 0.0);
+  EXPECT_GT(d.grad()[0][0][0][4].item<double>(), 0.0);
 }
 
 TEST(Regularisers, BrightnessAndOcclusionMask) {

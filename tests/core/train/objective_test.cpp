@@ -288,6 +288,50 @@ TEST_F(GroundTruthObjective, BrightnessTransformUndoesAnExposureChange) {
   EXPECT_LT(right, 0.95 * inverse);
 }
 
+TEST_F(GroundTruthObjective, DepthConsistencyPrefersTheTrueVolumes) {
+  // L_d renders each source's density volume along the target's rays and compares with the
+  // target's depth. Volumes made from the generator's depths (opaque from the true depth on,
+  // 192 planes) are consistent with the true target depth; sources 30 % too deep, or the true
+  // volumes seen through a wrong motion, are not (measured: 0.019, 0.070, 0.045).
+  const net::Planes planes = net::MakePlanes(1, {192, 1.0, 100.0}, false);
+  auto volume = [&](const torch::Tensor& depth) {
+    return (planes.depth.view({1, -1, 1, 1}) >= depth).to(torch::kFloat32) * 50.0;
+  };
+  TrainLossOptions o = options_;
+  o.depth_consistency = true;
+  o.occlusion_mask = true;  // M_o: what a source cannot see is not compared (measured: without
+                            // it the disocclusions alone give the true volumes 0.056)
+  o.scales = 1;
+  auto ld = [&](double source_scale, const Pose& prev, const Pose& next) {
+    Predictions p;
+    net::RenderOutput target;
+    target.depth = true_depth_;
+    p.target.render.push_back(target);
+    for (size_t j = 0; j < 2; ++j) {
+      net::RenderOutput r;
+      r.depth = source_depth_[j] * source_scale;
+      p.sources[j].render.push_back(r);
+      p.sources[j].sigma.push_back(volume(r.depth));
+    }
+    p.motion.prev_from_target = testing::FromPose(prev);
+    p.motion.next_from_target = testing::FromPose(next);
+    p.motion.a_prev = p.motion.a_next = torch::ones({1});
+    p.motion.b_prev = p.motion.b_next = torch::zeros({1});
+    return ComputeLoss(batch_, p, planes, o, net::RenderOptions{}).depth_consistency;
+  };
+  const double truth = ld(1.0, prev_from_target_, next_from_target_);
+  const double deeper = ld(1.3, prev_from_target_, next_from_target_);
+  Pose shifted_prev = prev_from_target_, shifted_next = next_from_target_;
+  shifted_prev(0, 3) += 0.5;  // half a metre sideways
+  shifted_next(0, 3) += 0.5;
+  const double moved = ld(1.0, shifted_prev, shifted_next);
+  std::printf("L_d: true volumes %.4f, sources 30 %% deeper %.4f, motion 0.5 m off %.4f\n", truth,
+              deeper, moved);
+  EXPECT_LT(truth, 0.03);
+  EXPECT_GT(deeper, 2.5 * truth);
+  EXPECT_GT(moved, 1.8 * truth);
+}
+
 TEST(Objective, TrainingPlanesAreRandomOnlyForADecoderThatSeesThem) {
   net::DevNetConfig paper = TinyConfig();
   net::DevNetConfig released = TinyConfig();
