@@ -134,9 +134,11 @@ void RegisterImportWeights(CLI::App& app) {
   auto spec = std::make_shared<ModelSpec>();
   auto from = std::make_shared<fs::path>();
   auto out = std::make_shared<fs::path>();
-  CLI::App* cmd = app.add_subcommand("import-weights",
-                                     "Make a model folder from Monodepth2-style PyTorch weights "
-                                     "(run tools/convert_pth.py on the .pth files first)");
+  auto plane_order = std::make_shared<std::string>("far-to-near");
+  CLI::App* cmd = app.add_subcommand(
+      "import-weights",
+      "Make a model folder from Monodepth2-style or DevNet's released PyTorch weights (run "
+      "tools/convert_pth.py on the .pth files first)");
   cmd->add_option("--from", *from, "Folder of converted encoder/depth/pose_encoder/pose .pt files")
       ->required();
   cmd->add_option("--out", *out, "Model folder to write")->required();
@@ -146,8 +148,19 @@ void RegisterImportWeights(CLI::App& app) {
   cmd->add_option("--planes", spec->planes, "K of the new density heads")->capture_default_str();
   cmd->add_option("--height", spec->height, "Network input height")->capture_default_str();
   cmd->add_option("--width", spec->width, "Network input width")->capture_default_str();
+  cmd->add_option("--decoder", spec->decoder,
+                  "paper (Monodepth2 weights: its decoder convolutions, new density heads) or "
+                  "released (DevNet's released checkpoint: its whole attention decoder)")
+      ->check(CLI::IsMember({"paper", "released"}))
+      ->capture_default_str();
+  cmd->add_option("--released-plane-order", *plane_order,
+                  "Density channel 0 of released weights is the far plane (the released code) "
+                  "or the near one (devo)")
+      ->check(CLI::IsMember({"far-to-near", "near-to-far"}))
+      ->capture_default_str();
   cmd->callback([=] {
-    const auto summary = DepthPoseModel::ImportMonodepth2(*from, *out, *spec, 1);
+    const auto summary =
+        DepthPoseModel::ImportMonodepth2(*from, *out, *spec, 1, *plane_order == "near-to-far");
     std::printf(
         "import-weights: %d tensors copied, %d copied into the leading part (rest zeroed), %zu "
         "skipped -> %s\n",

@@ -44,7 +44,7 @@ devo_test(synth_test
 devo_test(net_test
   SOURCES core/net/volume_renderer_test.cpp core/net/devnet_test.cpp core/net/weight_import_test.cpp
           core/net/inference_ops_test.cpp core/net/packed_conv_test.cpp
-  LIBS devo_net_torch devo_common nlohmann_json::nlohmann_json)
+  LIBS devo_net_torch devo_common nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
 devo_test(train_test
   SOURCES core/train/losses_test.cpp core/train/objective_test.cpp
   LIBS devo_train_torch devo_synth devo_common nlohmann_json::nlohmann_json opencv_imgproc)

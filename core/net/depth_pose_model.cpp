@@ -101,11 +101,16 @@ void DepthPoseModel::CreateUntrained(const std::filesystem::path& dir, const Mod
 
 DepthPoseModel::ImportSummary DepthPoseModel::ImportMonodepth2(
     const std::filesystem::path& converted_dir, const std::filesystem::path& out_dir,
-    const ModelSpec& spec, uint64_t seed) {
+    const ModelSpec& spec, uint64_t seed, bool released_near_to_far) {
   net::DevNet model = NewModel(spec, seed);
-  const net::ImportReport report = net::ImportMonodepth2Weights(converted_dir, model);
+  const net::ImportReport report =
+      net::ImportMonodepth2Weights(converted_dir, model,
+                                   released_near_to_far ? net::ReleasedPlaneOrder::kNearToFar
+                                                        : net::ReleasedPlaneOrder::kFarToNear);
   ModelSpec saved = spec;
-  saved.note = "imported from Monodepth2-style weights in " + converted_dir.string();
+  saved.note = (spec.decoder == "released" ? "imported from DevNet's released weights in "
+                                           : "imported from Monodepth2-style weights in ") +
+               converted_dir.string();
   net::SaveModel(out_dir, model, saved);
   return {static_cast<int>(report.copied.size()), static_cast<int>(report.partial.size()),
           report.skipped};

@@ -50,10 +50,12 @@ class DepthPoseModel {
   };
   /// Builds a model of `spec` (seeded), imports the Monodepth2-style weights converted by
   /// tools/convert_pth.py from `converted_dir` (see core/net/weight_import.h for the key
-  /// mapping) and writes the model folder `out_dir`.
+  /// mapping; `spec.decoder` "released" takes DevNet's released decoder, whose density
+  /// channel 0 is the far plane unless `released_near_to_far`) and writes the model folder
+  /// `out_dir`.
   static ImportSummary ImportMonodepth2(const std::filesystem::path& converted_dir,
                                         const std::filesystem::path& out_dir, const ModelSpec& spec,
-                                        uint64_t seed);
+                                        uint64_t seed, bool released_near_to_far = false);
 
   DepthPoseModel(DepthPoseModel&&) noexcept;
   DepthPoseModel& operator=(DepthPoseModel&&) noexcept;

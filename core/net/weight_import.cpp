@@ -49,9 +49,40 @@ int CopyInto(torch::Tensor& dst, const torch::Tensor& src) {
   return 1;
 }
 
+// DevNet's released decoder key "<part><i>.<rest>" (stage i = 4..0) as devo's
+// "<part>.<4 - i>.<rest>"; "" for any other key.
+std::string ReleasedName(const std::string& key) {
+  for (const char* part : {"reduce", "iconv", "merge", "disp"}) {
+    const std::string p = part;
+    if (key.size() > p.size() + 2 && key.compare(0, p.size(), p) == 0 && key[p.size()] >= '0' &&
+        key[p.size()] <= '4' && key[p.size() + 1] == '.') {
+      return fmt::format("{}.{}.{}", p, 4 - (key[p.size()] - '0'), key.substr(p.size() + 2));
+    }
+  }
+  return "";
+}
+
+// Reverses the plane order of a released decoder's densities in `src` (devo's name `name`):
+// the heads' outputs, and the 0.1 x sigma inputs of the next stage's iconv (the last `planes`
+// input channels).
+torch::Tensor ReversePlanes(const std::string& name, const torch::Tensor& src, int64_t planes) {
+  const auto flip_tail = [&](const torch::Tensor& t, int64_t dim) {
+    torch::Tensor out = t.clone();
+    const int64_t n = t.size(dim);
+    out.narrow(dim, n - planes, planes).copy_(t.narrow(dim, n - planes, planes).flip({dim}));
+    return out;
+  };
+  if (name.rfind("disp.", 0) == 0) return src.flip({0});
+  if (name.rfind("iconv.", 0) == 0 && name.rfind("iconv.0.", 0) != 0 &&
+      name.find(".weight") != std::string::npos) {
+    return flip_tail(src, 1);
+  }
+  return src;
+}
+
 }  // namespace
 
-ImportReport ImportMonodepth2Weights(const fs::path& dir, DevNet& model) {
+ImportReport ImportMonodepth2Weights(const fs::path& dir, DevNet& model, ReleasedPlaneOrder order) {
   if (!fs::is_directory(dir)) throw IoError(dir, 0, "weights folder not found");
   ImportReport report;
   auto params = model->named_parameters();
@@ -70,8 +101,25 @@ ImportReport ImportMonodepth2Weights(const fs::path& dir, DevNet& model) {
         report.skipped.push_back(fmt::format("{}:{} (not a tensor)", file, key));
         continue;
       }
-      const torch::Tensor src = item.value().toTensor().to(torch::kFloat32);
-      const std::string name = prefix + key;
+      torch::Tensor src = item.value().toTensor().to(torch::kFloat32);
+      const std::string released = file == "depth" ? ReleasedName(key) : "";
+      const bool released_model = model->config().decoder == "released";
+      if (!released.empty() && !released_model) {
+        throw IoError(path, 0,
+                      fmt::format("key '{}' is DevNet's released decoder: import it into a model "
+                                  "with decoder 'released' (--decoder released)",
+                                  key));
+      }
+      if (file == "depth" && released_model && released.empty()) {
+        throw IoError(path, 0,
+                      fmt::format("key '{}' is not DevNet's released decoder (reduce<i>, iconv<i>, "
+                                  "merge<i>, disp<i>), which the model has",
+                                  key));
+      }
+      if (!released.empty() && order == ReleasedPlaneOrder::kFarToNear) {
+        src = ReversePlanes(released, src, model->config().planes);
+      }
+      const std::string name = prefix + (released.empty() ? key : released);
       torch::Tensor* dst = params.find(name);
       if (dst == nullptr) dst = buffers.find(name);
       if (dst == nullptr) {

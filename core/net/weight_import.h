@@ -12,6 +12,17 @@
 // and the pose head has 8 outputs against Monodepth2's 12 (the first 6 are axis-angle and
 // translation; a and b start at exp(0) = 1 and 0). Monodepth2's 1-channel disparity heads
 // cannot become K-plane density heads: they are left as initialised, and reported.
+//
+// DevNet's released weights (its encoder, pose_encoder and pose files are Monodepth2's) carry
+// the attention decoder of devnet-spec.md section 3 in depth.pt, stage i = 4..0 as
+//   reduce<i>.weight, iconv<i>.conv.*, merge<i>.ca.fc.{0,2}.weight, merge<i>.conv_se.*,
+//   disp<i>.0.conv.*                 -> depth_decoder.{reduce,iconv,merge,disp}.<4 - i>.*
+// into a model with `decoder: released`. The released code's density channel 0 is the *far*
+// plane (spec: "index 0 is the far plane"), devo's the near one: with
+// ReleasedPlaneOrder::kFarToNear (the released code's default) every head's output channels
+// and the next stage's 0.1 x sigma input channels are reversed, an exact reordering of the
+// same network. Its plane placement and compositing order are not released (spec, open
+// questions 1): devo renders the imported densities with its own planes, near to far.
 #pragma once
 
 #include <filesystem>
@@ -29,8 +40,13 @@ struct ImportReport {
   std::vector<std::string> files;    ///< the files read
 };
 
+/// The plane order of a released decoder's density channels.
+enum class ReleasedPlaneOrder { kFarToNear, kNearToFar };
+
 /// Imports what `dir` holds (any of encoder.pt, depth.pt, pose_encoder.pt, pose.pt) into
-/// `model`. Throws IoError naming the file when one is unreadable or holds no tensor dict.
-ImportReport ImportMonodepth2Weights(const std::filesystem::path& dir, DevNet& model);
+/// `model`. Throws IoError naming the file when one is unreadable or holds no tensor dict, or
+/// when depth.pt holds DevNet's released decoder and `model` has the paper's (or the reverse).
+ImportReport ImportMonodepth2Weights(const std::filesystem::path& dir, DevNet& model,
+                                     ReleasedPlaneOrder order = ReleasedPlaneOrder::kFarToNear);
 
 }  // namespace devo::net

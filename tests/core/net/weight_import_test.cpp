@@ -5,7 +5,10 @@
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/common/error.h"
 #include "tests/support/error_matchers.h"
@@ -87,6 +90,91 @@ TEST(WeightImport, UnconvertedOrMissingFilesAreClearErrors) {
                      "convert .pth files");
   dir.Write("bad/encoder.pt", "PK\x03\x04 truncated");
   EXPECT_INPUT_ERROR(ImportMonodepth2Weights(dir / "bad", model), IoError, 0, "cannot read");
+}
+
+c10::Dict<c10::IValue, c10::IValue> ReadDict(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)),
+                                std::istreambuf_iterator<char>());
+  return torch::pickle_load(bytes).toGenericDict();
+}
+
+TEST(WeightImport, DevNetReleasedCheckpointGivesThePyTorchForward) {
+  if (!HavePythonTorch())
+    GTEST_SKIP() << "/usr/bin/python3 with torch and torchvision is absent (python3-torch, "
+                    "python3-torchvision)";
+  testing::TempDir dir;
+  // A real KITTI frame where ../shared/data has it; else a frame of smooth noise.
+  std::filesystem::path frame = std::filesystem::path(DEVO_SHARED_DATA) /
+                                "kitti_odometry_06_excerpt/colour_frames/image_2/000012.png";
+  if (!std::filesystem::exists(frame)) {
+    cv::Mat noise(96, 320, CV_8UC3);
+    cv::randu(noise, 0, 255);
+    cv::GaussianBlur(noise, noise, cv::Size(0, 0), 3);
+    frame = dir / "frame.png";
+    cv::imwrite(frame.string(), noise);
+  }
+  const std::string tools = std::string(DEVO_SOURCE_DIR) + "/tools/";
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + tools + "make_released_fixture.py " +
+                         (dir / "released").string() + " " + frame.string() + " >/dev/null")
+                            .c_str()),
+            0);
+  ASSERT_EQ(
+      std::system(("/usr/bin/python3 " + tools + "convert_pth.py " + (dir / "released").string() +
+                   " " + (dir / "converted").string() + " >/dev/null")
+                      .c_str()),
+      0);
+  const auto ref = ReadDict(dir / "released" / "reference.pt");
+  const torch::Tensor image = ref.at("image").toTensor();
+  DevNetConfig c;
+  c.planes = 8;
+  c.height = 64;
+  c.width = 128;
+  c.decoder = "released";
+  auto predict = [&](ReleasedPlaneOrder order) {
+    torch::manual_seed(1);
+    DevNet model(c);
+    const ImportReport report = ImportMonodepth2Weights(dir / "converted", model, order);
+    EXPECT_TRUE(report.skipped.empty()) << report.skipped.front();
+    EXPECT_TRUE(report.partial.empty());
+    model->eval();
+    torch::NoGradGuard no_grad;
+    const Planes planes = MakePlanes(1, c.plane_options(), false);
+    return model->PredictDepth(image, planes, 0.58 * 128, 1.92 * 64, 63.5, 31.5, true);
+  };
+  const DepthOutputs out = predict(ReleasedPlaneOrder::kFarToNear);
+  // The largest difference relative to the tensor's largest magnitude (measured: densities
+  // 2e-7 .. 3e-7 at the four scales, depth 6e-5).
+  auto relative = [](const torch::Tensor& a, const torch::Tensor& b) {
+    return ((a - b).abs().max() / b.abs().max()).item<double>();
+  };
+  for (int s = 0; s < 4; ++s) {
+    const torch::Tensor expected = ref.at("sigma" + std::to_string(s)).toTensor();
+    ASSERT_EQ(out.sigma[s].sizes(), expected.sizes()) << "scale " << s;
+    EXPECT_LT(relative(out.sigma[s], expected), 1e-4) << "scale " << s;
+  }
+  // The depth where the ray is absorbed (weights summing to over 0.01): where every density
+  // of a ray sits at ReLU's zero (+1e-8) the normalised depth divides ~1e-5 by ~1e-5 and float
+  // rounding alone moves it by 1e-3 (the fixture lifts the heads' biases to avoid that).
+  const torch::Tensor depth = ref.at("depth").toTensor();
+  ASSERT_TRUE(out.render[0].weights.defined());
+  const torch::Tensor absorbed = out.render[0].weights.sum(1, true) > 0.01;
+  EXPECT_GT(absorbed.to(torch::kFloat32).mean().item<float>(), 0.9f);
+  EXPECT_LT(relative(out.render[0].depth.masked_select(absorbed), depth.masked_select(absorbed)),
+            1e-4);
+  EXPECT_GT(depth.std().item<double>(), 1e-3);  // a depth map, not a constant
+  // Read as near-to-far, the same weights give the planes in the other order.
+  const DepthOutputs reversed = predict(ReleasedPlaneOrder::kNearToFar);
+  EXPECT_LT(relative(reversed.sigma[0].flip({1}), ref.at("sigma0").toTensor()), 1e-4);
+  EXPECT_GT(
+      relative(reversed.render[0].depth.masked_select(absorbed), depth.masked_select(absorbed)),
+      1e-2);
+  // Released weights into the paper's decoder: refused, naming the file.
+  DevNetConfig paper = c;
+  paper.decoder = "paper";
+  DevNet other(paper);
+  EXPECT_INPUT_ERROR(ImportMonodepth2Weights(dir / "converted", other), IoError, 0,
+                     "released decoder");
 }
 
 }  // namespace
