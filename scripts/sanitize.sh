@@ -13,6 +13,9 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detec
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/sanitizer/lsan.supp
 # Two tests run LibTorch's training loop for tens of steps (minutes under ASan, little of it
-# devo's own code): they run in the Release suite only, which keeps CI inside its time.
+# devo's own code): they run in the Release suite only, which keeps CI inside its time;
+# DEVO_SANITIZE_ALL=1 (scripts/nightly.sh) runs them here too.
 heavy='Objective.GradientsFiniteAndOneTripletOverfits|Trainer.ResumeContinuesExactly'
-ctest --test-dir build-asan --output-on-failure --parallel "$(nproc)" --timeout 900 -E "$heavy"
+exclude=(-E "$heavy")
+[ "${DEVO_SANITIZE_ALL:-0}" = 1 ] && exclude=()
+ctest --test-dir build-asan --output-on-failure --parallel "$(nproc)" --timeout 900 "${exclude[@]}"
