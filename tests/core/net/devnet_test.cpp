@@ -164,7 +164,7 @@ TEST(DevNet, PlaneEmbeddingConditionsTheDensities) {
     EXPECT_GT(change, 1e-3f) << "scale " << s << ": the planes barely change the densities";
   }
   const torch::Tensor e = model->depth_decoder->Embed(a.disparity);
-  ASSERT_EQ(e.sizes(), (std::vector<int64_t>{1, 8 * 7}));
+  ASSERT_EQ(e.sizes(), (std::vector<int64_t>{1, 56}));  // K * E = 8 * 7
   for (int64_t k = 0; k < 8; ++k) {
     const double q = a.disparity[0][k].item<double>();
     std::vector<double> expected{q};
