@@ -35,6 +35,10 @@ void RegisterSynth(CLI::App& app) {
   cmd->add_option("--moving", o->moving_objects, "Cars driving on the road")->capture_default_str();
   cmd->add_flag("--stops", o->stops, "Let the car stop now and then");
   cmd->add_flag("--no-brightness", *no_brightness, "Constant exposure (gain 1, bias 0)");
+  cmd->add_option("--look", o->look,
+                  "Appearance: default, overcast, low-sun (cast shadows), autumn (another "
+                  "palette), tall-camera (2.2 m, focal x0.75)")
+      ->capture_default_str();
   cmd->add_option("--faults", o->faults,
                   "Faults to inject, comma-separated: black@F (a black frame), freeze@A-B (the "
                   "camera stands still), exposure@A-B (exposure x2), blur@F (motion blur), "
@@ -50,6 +54,7 @@ void RegisterSynth(CLI::App& app) {
     options.stops = o->stops;
     options.brightness_changes = !*no_brightness;
     options.faults = o->faults;
+    options.look = o->look;
     if (*width > 0) options.width = *width;
     if (*height > 0) options.height = *height;
     const SyntheticSequence sequence(options);

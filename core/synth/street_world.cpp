@@ -27,15 +27,6 @@ float Band(double x, double half_width, double footprint) {
 
 double Fract(double x) { return x - std::floor(x); }
 
-const Eigen::Vector3d& SunDirection() {  // towards the sun, world frame (y down)
-  static const Eigen::Vector3d sun = Eigen::Vector3d(0.45, -0.75, 0.5).normalized();
-  return sun;
-}
-
-float Lambert(const Eigen::Vector3d& normal) {
-  return static_cast<float>(0.6 + 0.4 * std::max(0.0, normal.dot(SunDirection())));
-}
-
 // Windows on a facade: u along the facade, v height above ground (m). Returns coverage of
 // glass and of frame, and the glass colour.
 struct WindowSample {
@@ -111,8 +102,8 @@ bool IntersectCylinder(const Cylinder& c, const Eigen::Vector3d& o, const Eigen:
 
 }  // namespace
 
-StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars)
-    : path_(path), seed_(seed), ground_y_(path.options().camera_height_m) {
+StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars, const Look& look)
+    : path_(path), seed_(seed), look_(look), ground_y_(path.options().camera_height_m) {
   std::mt19937_64 rng(seed * 0xD1B54A32D192ED03ULL + 3);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * u(rng); };
@@ -326,13 +317,32 @@ StreetWorld::View StreetWorld::ViewAt(const Pose& world_from_cam, size_t frame) 
 Eigen::Vector3f StreetWorld::Sky(const Eigen::Vector3d& direction) const {
   const Eigen::Vector3d d = direction.normalized();
   const double up = std::max(-d.y(), 0.0);
-  const Vec3f horizon(0.86f, 0.89f, 0.93f), zenith(0.33f, 0.52f, 0.84f);
-  Vec3f c = Mix(horizon, zenith, static_cast<float>(std::sqrt(up)));
+  Vec3f c = Mix(look_.horizon, look_.zenith, static_cast<float>(std::sqrt(up)));
   // Clouds on a virtual plane far above: a function of direction only.
   const double k = 1.0 / (up + 0.08);
   const float cloud =
       SmoothStep(0.05, 0.35, FractalNoise(d.x() * k, d.z() * k, 2.0, 4, 0.01, seed_ + 99) + 0.1);
-  return Mix(c, Vec3f(0.95f, 0.95f, 0.96f), 0.7f * cloud);
+  return Mix(c, Vec3f(0.95f, 0.95f, 0.96f), look_.cloud * cloud);
+}
+
+bool StreetWorld::Occluded(const View& view, const Eigen::Vector3d& p, const Eigen::Vector3d& d) {
+  double t = 0.0;
+  int axis = 0;
+  Eigen::Vector3d local;
+  for (const Box& b : view.boxes)
+    if (IntersectBox(b, p, d, &t, &axis, &local) && t > 1e-6) return true;
+  for (const Cylinder& c : view.cylinders)
+    if (IntersectCylinder(c, p, d, &t) && t > 1e-6) return true;
+  return false;
+}
+
+float StreetWorld::Light(const View& view, const Eigen::Vector3d& p,
+                         const Eigen::Vector3d& normal) const {
+  const double facing = std::max(0.0, normal.dot(look_.sun));
+  if (facing > 0 && look_.shadows && Occluded(view, p + 1e-4 * normal, look_.sun)) {
+    return static_cast<float>(look_.ambient);
+  }
+  return static_cast<float>(look_.ambient + look_.direct * facing);
 }
 
 RayHit StreetWorld::Trace(const View& view, const Eigen::Vector3d& d,
@@ -409,7 +419,12 @@ RayHit StreetWorld::Trace(const View& view, const Eigen::Vector3d& d,
   } else {
     albedo = ShadeCylinder(view.cylinders[index], p, footprint);
   }
-  hit.colour = albedo * Lambert(normal);
+  if (look_.GradesAlbedo()) {
+    const float grey = albedo.mean();
+    albedo = (Vec3f::Constant(grey) + look_.saturation * (albedo - Vec3f::Constant(grey)))
+                 .cwiseProduct(look_.tint);
+  }
+  hit.colour = albedo * Light(view, p, normal);
   return hit;
 }
 

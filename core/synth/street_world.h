@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/synth/camera_path.h"
+#include "core/synth/look.h"
 
 namespace devo::synth {
 
@@ -65,7 +66,7 @@ struct RayHit {
 
 class StreetWorld {
  public:
-  StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars);
+  StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars, const Look& look = Look());
 
   /// Boxes and cylinders near `world_from_cam` at `frame` (static ones within 160 m ahead,
   /// and the moving cars at their positions of that frame), for fast repeated ray casting.
@@ -102,9 +103,14 @@ class StreetWorld {
                            double footprint) const;
   Eigen::Vector3f ShadeCylinder(const Cylinder& c, const Eigen::Vector3d& p,
                                 double footprint) const;
+  /// The light reaching a surface point of `normal` (the look's ambient and sun, with shadows).
+  float Light(const View& view, const Eigen::Vector3d& p, const Eigen::Vector3d& normal) const;
+  /// Whether the ray p + t d, t > 0, hits a box or cylinder of `view`.
+  static bool Occluded(const View& view, const Eigen::Vector3d& p, const Eigen::Vector3d& d);
 
   const CameraPath& path_;
   uint64_t seed_;
+  Look look_;
   double ground_y_;
   std::vector<Box> boxes_;
   std::vector<Cylinder> cylinders_;

@@ -19,6 +19,7 @@
 #include "core/io/trajectory_io.h"
 #include "core/synth/camera_path.h"
 #include "core/synth/frame_faults.h"
+#include "core/synth/look.h"
 #include "core/synth/street_world.h"
 
 namespace devo {
@@ -42,10 +43,17 @@ void Validate(const SynthOptions& o) {
   }
 }
 
-// KITTI raw 2011_09_26 rectified camera 2, scaled to the requested size.
-PinholeCamera MakeCamera(int width, int height) {
+// KITTI raw 2011_09_26 rectified camera 2, scaled to the requested size (and its focal length
+// by the look's factor).
+PinholeCamera MakeCamera(int width, int height, double focal_scale) {
   const PinholeCamera kitti{721.5377, 721.5377, 609.5593, 172.854, 1242, 375};
-  return width == kitti.width && height == kitti.height ? kitti : kitti.Resized(width, height);
+  PinholeCamera c =
+      width == kitti.width && height == kitti.height ? kitti : kitti.Resized(width, height);
+  if (focal_scale != 1.0) {
+    c.fx *= focal_scale;
+    c.fy *= focal_scale;
+  }
+  return c;
 }
 
 // Smooth exposure changes: gain within ~[0.85, 1.15], bias within ~[-0.04, 0.04]; 1 and 0
@@ -94,6 +102,7 @@ std::vector<size_t> PathFrames(int frames, const std::vector<synth::FrameFault>&
 
 struct SyntheticSequence::Impl {
   SynthOptions options;
+  synth::Look look;
   std::vector<synth::FrameFault> faults;
   std::vector<size_t> path_frame;  ///< the path's frame seen at each frame (freezes repeat)
   PinholeCamera camera;
@@ -103,12 +112,13 @@ struct SyntheticSequence::Impl {
 
   explicit Impl(const SynthOptions& o)
       : options(o),
+        look(synth::LookByName(o.look)),
         faults(synth::ParseFrameFaults(o.faults, o.frames)),
         path_frame(PathFrames(o.frames, faults)),
-        camera(MakeCamera(o.width, o.height)),
+        camera(MakeCamera(o.width, o.height, look.focal_scale)),
         // As long as without freezes, so that the world (built along it) is the same one.
-        path(synth::PathOptions{o.frames, o.seed, o.stops}),
-        world(path, o.seed, o.moving_objects),
+        path(synth::PathOptions{o.frames, o.seed, o.stops, look.camera_height_m}),
+        world(path, o.seed, o.moving_objects, look),
         exposure(MakeExposure(o, faults)) {}
 
   // The primitives near the camera of one frame, kept for the last frame asked for: Cast is
@@ -272,10 +282,10 @@ void WriteKittiSequence(const SyntheticSequence& sequence, const std::filesystem
                   "  \"width\": {},\n  \"height\": {},\n  \"supersample\": {},\n"
                   "  \"noise_sigma\": {},\n  \"brightness_changes\": {},\n  \"stops\": {},\n"
                   "  \"moving_objects\": {},\n  \"camera_height_m\": {},\n"
-                  "  \"faults\": \"{}\"\n}}\n",
+                  "  \"faults\": \"{}\",\n  \"look\": \"{}\"\n}}\n",
                   o.seed, o.frames, o.width, o.height, o.supersample, o.noise_sigma,
                   o.brightness_changes, o.stops, o.moving_objects,
-                  synth::PathOptions{}.camera_height_m, o.faults));
+                  synth::LookByName(o.look).camera_height_m, o.faults, o.look));
   WriteTrajectory(root / "poses" / (o.sequence + ".txt"), sequence.GroundTruth(),
                   TrajectoryFormat::kKitti);
 
@@ -321,6 +331,7 @@ SynthOptions ReadSynthOptions(const std::filesystem::path& synth_json) {
     o.stops = j.at("stops").get<bool>();
     o.moving_objects = j.at("moving_objects").get<int>();
     o.faults = j.value("faults", std::string());
+    o.look = j.value("look", std::string("default"));
   } catch (const nlohmann::json::exception& e) {
     throw IoError(synth_json, 0, std::string("missing or malformed key: ") + e.what());
   }
@@ -331,6 +342,11 @@ SynthOptions ReadSynthOptions(const std::filesystem::path& synth_json) {
     synth::ParseFrameFaults(o.faults, o.frames);
   } catch (const ConfigError& e) {
     throw IoError(synth_json, 0, "key 'faults': " + e.message());
+  }
+  try {
+    synth::LookByName(o.look);
+  } catch (const ConfigError& e) {
+    throw IoError(synth_json, 0, "key 'look': " + e.message());
   }
   return o;
 }

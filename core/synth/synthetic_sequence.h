@@ -31,6 +31,8 @@ struct SynthOptions {
   std::string sequence = "00";     ///< sequence id in the KITTI layout
   /// Injected faults, "black@40,freeze@60-64,..." (core/synth/frame_faults.h); "" for none.
   std::string faults;
+  /// The appearance (core/synth/look.h): light, palette, camera height and focal length.
+  std::string look = "default";
 };
 
 /// "kitti" (1242x375) or "small" (640x192, the usual network resolution). Throws ConfigError.

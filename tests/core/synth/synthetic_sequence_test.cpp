@@ -15,6 +15,8 @@
 #include "core/io/kitti_odometry.h"
 #include "core/io/trajectory_io.h"
 #include "core/synth/frame_faults.h"
+#include "core/synth/look.h"
+#include "core/synth/street_world.h"
 #include "tests/support/temp_dir.h"
 
 namespace devo {
@@ -368,6 +370,60 @@ TEST(SynthFaults, CorruptFramesAreCutOnDiskAndTheSpecIsKept) {
   } catch (const IoError& e) {
     EXPECT_NE(std::string(e.what()).find("synth.json"), std::string::npos) << e.what();
   }
+}
+
+TEST(SynthLooks, SameWorldOtherLightPaletteOrCamera) {
+  EXPECT_THROW(synth::LookByName("sunset"), ConfigError);
+  SynthOptions base = Small(3, 7);
+  base.moving_objects = 0;
+  const SynthFrame d = SyntheticSequence(base).Render(0);
+  for (const char* name : {"overcast", "low-sun", "autumn"}) {
+    SynthOptions o = base;
+    o.look = name;
+    const SynthFrame f = SyntheticSequence(o).Render(0);
+    // The same geometry, another appearance.
+    EXPECT_EQ(cv::norm(f.depth_m, d.depth_m, cv::NORM_INF), 0.0) << name;
+    cv::Mat diff;
+    cv::absdiff(f.image, d.image, diff);
+    EXPECT_GT(cv::mean(diff)[0] + cv::mean(diff)[1] + cv::mean(diff)[2], 15.0) << name;
+  }
+  // Low sun: direct light blocked by what stands toward the sun. Traced with and without the
+  // shadows: a share of the ground lies in shadows (only darker, never brighter), the sky not.
+  const synth::CameraPath path(synth::PathOptions{3, 7});
+  synth::Look sun = synth::LookByName("low-sun"), no_shadows = sun;
+  no_shadows.shadows = false;
+  const synth::StreetWorld lit(path, 7, 0, sun), flat(path, 7, 0, no_shadows);
+  const auto view_lit = lit.ViewAt(path.WorldFromCam(0), 0);
+  const auto view_flat = flat.ViewAt(path.WorldFromCam(0), 0);
+  int ground = 0, shadowed = 0, brighter = 0;
+  for (int r = 0; r < 40; ++r) {
+    for (int c = 0; c < 80; ++c) {
+      const Eigen::Vector3d dir((c - 40) / 40.0, 0.02 + r / 80.0, 1.0);
+      const auto a = lit.Trace(view_lit, dir, 1e-3), b = flat.Trace(view_flat, dir, 1e-3);
+      if (a.sky) continue;
+      ++ground;
+      shadowed += a.colour.sum() < b.colour.sum() - 1e-6f ? 1 : 0;
+      brighter += a.colour.sum() > b.colour.sum() + 1e-6f ? 1 : 0;
+    }
+  }
+  EXPECT_GT(shadowed, ground / 20) << shadowed << " of " << ground;
+  EXPECT_EQ(brighter, 0);
+  // The tall camera: frame 0 is level, so a road pixel below the horizon at row v has depth
+  // h fy / (v - cy): the height and the focal length both show in the exact depth.
+  SynthOptions tall = base;
+  tall.look = "tall-camera";
+  const SyntheticSequence st(tall), sd(base);
+  EXPECT_NEAR(st.camera().fx, 0.75 * sd.camera().fx, 1e-9);
+  const int v = base.height - 1, u = base.width / 2;
+  const double zd = sd.Cast(0, u, v).depth_m, zt = st.Cast(0, u, v).depth_m;
+  EXPECT_NEAR(zd, 1.65 * sd.camera().fy / (v - sd.camera().cy), 1e-6 * zd);
+  EXPECT_NEAR(zt, 2.2 * st.camera().fy / (v - st.camera().cy), 1e-6 * zt);
+  testing::TempDir dir;
+  WriteKittiSequence(st, dir.path());
+  const SynthOptions back = ReadSynthOptions(dir / "sequences/00/synth.json");
+  EXPECT_EQ(back.look, "tall-camera");
+  EXPECT_NE(Slurp(dir / "sequences/00/synth.json").find("\"camera_height_m\": 2.2"),
+            std::string::npos);
 }
 
 }  // namespace
