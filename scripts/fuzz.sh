@@ -7,6 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-30}
 export CCACHE_BASEDIR=$PWD
+# Objects with debug info (-g): without this ccache hashes the folder, and a clean clone in
+# another folder (CI) would compile everything again.
+export CCACHE_NOHASHDIR=1
 targets=(trajectory calib times split config)
 CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DDEVO_BUILD_FUZZERS=ON >/dev/null

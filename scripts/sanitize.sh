@@ -4,6 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CCACHE_BASEDIR=$PWD
+# Objects with debug info (-g): without this ccache hashes the folder, and a clean clone in
+# another folder (CI) would compile everything again.
+export CCACHE_NOHASHDIR=1
 generator=()
 command -v ninja >/dev/null && [ ! -f build-asan/CMakeCache.txt ] && generator=(-G Ninja)
 cmake -S . -B build-asan "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEVO_SANITIZE=ON \
