@@ -30,14 +30,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 import torchvision
 
-
-class Conv3x3(nn.Module):
-    def __init__(self, i, o):
-        super().__init__()
-        self.conv = nn.Conv2d(i, o, 3)
-
-    def forward(self, x):
-        return self.conv(F.pad(x, (1, 1, 1, 1), mode="reflect"))
+from bench_devnet_pytorch import Conv3x3, render  # the same layers and renderer as the bench
 
 
 class ChannelAttention(nn.Module):
@@ -97,13 +90,6 @@ def encoder_features(net, x):
     return f
 
 
-def render(sigma, z, ray):
-    gaps = torch.cat([z[:, 1:] - z[:, :-1], torch.full_like(z[:, :1], 1e3)], 1)[:, :, None, None]
-    od = sigma * gaps * ray
-    w = torch.exp(-(torch.cumsum(od, 1) - od)) * (1 - torch.exp(-od))
-    return (w * z[:, :, None, None]).sum(1, keepdim=True) / (w.sum(1, keepdim=True) + 1e-5)
-
-
 def main():
     if len(sys.argv) not in (3, 6):
         sys.exit(__doc__)
@@ -144,7 +130,7 @@ def main():
         v, u = torch.meshgrid(torch.arange(h, dtype=torch.float64), torch.arange(w, dtype=torch.float64), indexing="ij")
         ray = torch.sqrt(((u - cx) / fx) ** 2 + ((v - cy) / fy) ** 2 + 1).float()[None, None]
         near_first = {s: sigma[s].flip(1) for s in sigma}  # channel 0 far -> devo's near first
-        depth = render(near_first[0], z, ray)
+        depth, _ = render(near_first[0], z, ray)
     ref = {"image": x.contiguous(), "depth": depth.contiguous()}
     ref.update({f"sigma{s}": near_first[s].contiguous() for s in range(4)})
     torch.save(ref, out / "reference.pt")
