@@ -1,6 +1,7 @@
 // devo: DevNet visual odometry and mapping. This is the only place that parses argv, catches
 // exceptions and chooses exit codes: 0 success, 2 bad input (file, line and reason on one
-// line), 1 anything else.
+// line), 3 a peer process of a distributed training stopped or cannot be reached, 1 anything
+// else.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
@@ -46,6 +47,9 @@ int main(int argc, char** argv) {
   } catch (const devo::DataError& e) {
     std::fprintf(stderr, "devo: error: %s\n", e.what());
     return 2;
+  } catch (const devo::PeerError& e) {
+    std::fprintf(stderr, "devo: error: %s\n", e.what());
+    return 3;
   } catch (const devo::ContractError& e) {
     std::fprintf(stderr, "devo: internal error (please report): %s\n", e.what());
     return 1;

@@ -3,8 +3,13 @@
 // every loss term, backward, Adam) at 192x640, batch 4, ResNet-18, K = 24, on 2 threads.
 // tools/bench_train_pytorch.py runs the same model and losses in PyTorch eager for the ratio
 // (bench/run_train_bench.sh runs both).
+// Data-parallel: with --world-size W, W processes (started with --rank 0..W-1 and the same
+// --master-port) each run their shard of the global batch B as `devo train` does
+// (synchronised BatchNorm, L_d's normaliser and the gradients summed over the ranks over
+// 127.0.0.1); rank 0 prints the global samples per second and the gradient sum's time.
 //
 //   train_bench [--threads N] [--steps N] [--height H] [--width W] [--batch B]
+//               [--world-size W --rank R --master-port P]
 #include <torch/torch.h>
 
 #include <algorithm>
@@ -14,11 +19,15 @@
 #include <string>
 #include <vector>
 
+#include "core/net/batch_norm.h"
 #include "core/net/devnet.h"
 #include "core/train/objective.h"
+#include "core/train/process_group.h"
 
 int main(int argc, char** argv) {
   int threads = 2, steps = 5, height = 192, width = 640, batch = 4;
+  devo::train::DistributedOptions dist;
+  dist.timeout_s = 600;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     const int v = std::atoi(argv[i + 1]);
@@ -27,7 +36,14 @@ int main(int argc, char** argv) {
     if (a == "--height") height = v;
     if (a == "--width") width = v;
     if (a == "--batch") batch = v;
+    if (a == "--world-size") dist.world_size = v;
+    if (a == "--rank") dist.rank = v;
+    if (a == "--master-port") dist.master_port = v;
   }
+  std::unique_ptr<devo::train::ProcessGroup> group;
+  if (dist.enabled()) group = std::make_unique<devo::train::ProcessGroup>(dist);
+  const int world = dist.world_size;
+  const int shard_size = batch / world;
   torch::set_num_threads(threads);
   torch::manual_seed(1);
   devo::net::DevNetConfig c;
@@ -36,35 +52,68 @@ int main(int argc, char** argv) {
   c.planes = 24;
   c.softplus_density = true;
   devo::net::DevNet model(c);
+  devo::train::BatchShard shard;
+  if (group) {
+    devo::net::SetCrossProcessSum(*model, group->BatchNormSum());
+    shard.fraction = 1.0 / world;
+    shard.sum_over_ranks = [&](const torch::Tensor& t) {
+      torch::Tensor x = t.contiguous().clone();
+      group->SumInPlace(x);
+      return x;
+    };
+  }
   model->train();
   torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(1e-4));
   devo::train::Batch b;
-  b.colour = torch::rand({batch, 3, 3, height, width});
+  b.colour = torch::rand({shard_size, 3, 3, height, width});
   b.colour_aug = b.colour.clone();
   b.k = torch::tensor({0.58 * width, 0.0, 0.5 * width - 0.5, 0.0, 1.92 * height, 0.5 * height - 0.5,
                        0.0, 0.0, 1.0},
                       torch::kFloat32)
             .view({1, 3, 3})
-            .repeat({batch, 1, 1});
+            .repeat({shard_size, 1, 1});
   devo::TrainLossOptions o;
-  std::vector<double> ms;
+  std::vector<double> ms, sum_ms;
   for (int s = 0; s < steps + 1; ++s) {
     const auto t0 = std::chrono::steady_clock::now();
     auto gen = at::detail::createCPUGenerator(s);
-    const auto planes = devo::net::MakePlanes(batch, c.plane_options(), true, gen);
-    auto terms = devo::train::ComputeLoss(model, b, planes, o);
+    auto planes = devo::net::MakePlanes(batch, c.plane_options(), true, gen);
+    planes.depth = planes.depth.narrow(0, dist.rank * shard_size, shard_size).contiguous();
+    planes.disparity = planes.disparity.narrow(0, dist.rank * shard_size, shard_size).contiguous();
+    auto terms = devo::train::ComputeLoss(model, b, planes, o, group ? &shard : nullptr);
     adam.zero_grad();
-    terms.total.backward();
+    (group ? terms.total * shard.fraction : terms.total).backward();
+    double sum_t = 0;
+    if (group) {
+      const auto t1 = std::chrono::steady_clock::now();
+      std::vector<torch::Tensor> grads;
+      for (const auto& p : model->parameters()) {
+        if (p.grad().defined()) grads.push_back(p.grad());
+      }
+      group->SumInPlace(grads);
+      sum_t = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1)
+                  .count();
+    }
     adam.step();
     const double t =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (s > 0) ms.push_back(t);  // the first step warms up allocator and oneDNN caches
+    if (s > 0) {  // the first step warms up allocator and oneDNN caches
+      ms.push_back(t);
+      sum_ms.push_back(sum_t);
+    }
   }
   std::sort(ms.begin(), ms.end());
+  std::sort(sum_ms.begin(), sum_ms.end());
   const double median = ms[ms.size() / 2];
-  std::printf(
-      "{\"impl\": \"devo (LibTorch C++)\", \"height\": %d, \"width\": %d, \"batch\": %d, "
-      "\"threads\": %d, \"step_ms\": %.1f, \"samples_per_s\": %.3f}\n",
-      height, width, batch, threads, median, batch * 1000.0 / median);
+  int64_t parameters = 0;
+  for (const auto& p : model->parameters()) parameters += p.numel();
+  if (dist.rank == 0) {
+    std::printf(
+        "{\"impl\": \"devo (LibTorch C++)\", \"height\": %d, \"width\": %d, \"batch\": %d, "
+        "\"ranks\": %d, \"threads\": %d, \"step_ms\": %.1f, \"gradient_sum_ms\": %.1f, "
+        "\"gradient_mb\": %.1f, \"samples_per_s\": %.3f}\n",
+        height, width, batch, world, threads, median, sum_ms[sum_ms.size() / 2],
+        static_cast<double>(parameters) * 4 / 1e6, batch * 1000.0 / median);
+  }
   return 0;
 }

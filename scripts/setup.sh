@@ -7,7 +7,7 @@ PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
   libeigen3-dev libopencv-dev libceres-dev
   libpcl-dev mpi-default-dev liboctomap-dev
-  libtorch-dev python3-torch python3-torchvision
+  libtorch-dev libgloo-dev python3-torch python3-torchvision
   libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libgoogle-perftools-dev libsleef-dev libdnnl-dev

@@ -43,10 +43,10 @@ devo_test(synth_test
   LIBS devo_synth devo_io opencv_imgproc opencv_imgcodecs)
 devo_test(net_test
   SOURCES core/net/volume_renderer_test.cpp core/net/devnet_test.cpp core/net/weight_import_test.cpp
-          core/net/inference_ops_test.cpp core/net/packed_conv_test.cpp
+          core/net/inference_ops_test.cpp core/net/packed_conv_test.cpp core/net/batch_norm_test.cpp
   LIBS devo_net_torch devo_common nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
 devo_test(train_test
-  SOURCES core/train/losses_test.cpp core/train/objective_test.cpp
+  SOURCES core/train/losses_test.cpp core/train/objective_test.cpp core/train/process_group_test.cpp
   LIBS devo_train_torch devo_synth devo_common nlohmann_json::nlohmann_json opencv_imgproc)
 devo_test(refine_test
   SOURCES core/refine/ceres_refiner_test.cpp core/refine/photometric_cost_test.cpp
@@ -62,6 +62,10 @@ devo_test(crash_resume_test
   SOURCES app/crash_resume_test.cpp app/fault_injection_test.cpp
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(crash_resume_test devo)
+devo_test(distributed_train_test
+  SOURCES app/distributed_train_test.cpp
+  LIBS devo_net_torch nlohmann_json::nlohmann_json)
+add_dependencies(distributed_train_test devo)
 devo_test(mapping_test
   SOURCES mapping/map_builder_test.cpp mapping/octree_file_check_test.cpp
   LIBS devo_mapping devo_synth ${OCTOMAP_LIBRARIES})

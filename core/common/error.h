@@ -47,6 +47,13 @@ class DataError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Another process devo works with stopped or cannot be reached (a rank of a data-parallel
+/// training that died, hung past the timeout, or never joined). app/ exits with code 3.
+class PeerError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// A broken internal contract: a bug in devo, not in the user's input.
 class ContractError : public std::logic_error {
  public:

@@ -2,7 +2,7 @@
 # LibTorch stays private to this target (and core/train): public headers that name torch
 # types are included only by those two folders; depth_pose_model.h is torch-free.
 devo_library(net
-  SOURCES resnet_encoder.cpp depth_decoder.cpp volume_renderer.cpp pose_net.cpp devnet.cpp checkpoint.cpp
+  SOURCES resnet_encoder.cpp batch_norm.cpp depth_decoder.cpp volume_renderer.cpp pose_net.cpp devnet.cpp checkpoint.cpp
           depth_pose_model.cpp weight_import.cpp released_decoder.cpp inference_ops.cpp
           render_kernel.cpp packed_conv.cpp max_pool.cpp onednn_engine.cpp
   PUBLIC devo_geometry opencv_core

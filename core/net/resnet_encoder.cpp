@@ -1,5 +1,6 @@
 #include "core/net/resnet_encoder.h"
 
+#include "core/net/batch_norm.h"
 #include "core/net/inference_ops.h"
 
 #include <stdexcept>
@@ -16,7 +17,7 @@ nn::Sequential Downsample(int64_t in, int64_t out, int64_t stride) {
   if (stride == 1 && in == out) return nullptr;
   nn::Sequential s;
   s->push_back(Conv(in, out, 1, stride, 0));
-  s->push_back(nn::BatchNorm2d(out));
+  s->push_back(BatchNorm2d(out));
   return s;
 }
 
@@ -34,7 +35,7 @@ void InitWeights(nn::Module& m) {
   for (auto& sub : m.modules(/*include_self=*/false)) {
     if (auto* c = sub->as<nn::Conv2d>()) {
       nn::init::kaiming_normal_(c->weight, 0.0, torch::kFanOut, torch::kReLU);
-    } else if (auto* b = sub->as<nn::BatchNorm2d>()) {
+    } else if (auto* b = sub->as<BatchNorm2d>()) {
       nn::init::ones_(b->weight);
       nn::init::zeros_(b->bias);
     }
@@ -42,14 +43,14 @@ void InitWeights(nn::Module& m) {
 }
 
 // conv <- bn(conv) in eval mode (see the header).
-void FoldInto(nn::Conv2d conv,
-              nn::BatchNorm2d bn) {  // NOLINT(performance-unnecessary-value-param): shared handles
-  TORCH_CHECK(!bn->is_training(), "BatchNorm can be folded in eval mode only");
+void FoldInto(nn::Conv2d conv,  // NOLINT(performance-unnecessary-value-param): a shared handle
+              const BatchNorm2dImpl& bn) {
+  TORCH_CHECK(!bn.is_training(), "BatchNorm can be folded in eval mode only");
   torch::NoGradGuard no_grad;
-  const torch::Tensor scale = bn->weight / torch::sqrt(bn->running_var + bn->options.eps());
+  const torch::Tensor scale = bn.weight / torch::sqrt(bn.running_var + bn.eps);
   const torch::Tensor bias = conv->bias.defined() ? conv->bias : torch::zeros_like(scale);
   conv->weight.mul_(scale.view({-1, 1, 1, 1}));
-  conv->bias = bn->bias + (bias - bn->running_mean) * scale;  // not registered: not saved
+  conv->bias = bn.bias + (bias - bn.running_mean) * scale;  // not registered: not saved
 }
 
 // The downsample branch: conv then BatchNorm, or the conv alone once folded.
@@ -68,7 +69,7 @@ torch::Tensor PackedShortcut(nn::Sequential& downsample, PackedConv& packed,
 void FoldDownsample(nn::Sequential& downsample) {
   if (downsample) {
     FoldInto(nn::Conv2d(std::dynamic_pointer_cast<nn::Conv2dImpl>(downsample[0])),
-             nn::BatchNorm2d(std::dynamic_pointer_cast<nn::BatchNorm2dImpl>(downsample[1])));
+             *downsample[1]->as<BatchNorm2dImpl>());
   }
 }
 
@@ -77,8 +78,8 @@ void FoldDownsample(nn::Sequential& downsample) {
 BasicBlockImpl::BasicBlockImpl(int64_t in, int64_t planes, int64_t stride)
     : conv1_(register_module("conv1", Conv(in, planes, 3, stride, 1))),
       conv2_(register_module("conv2", Conv(planes, planes, 3, 1, 1))),
-      bn1_(register_module("bn1", nn::BatchNorm2d(planes))),
-      bn2_(register_module("bn2", nn::BatchNorm2d(planes))) {
+      bn1_(register_module("bn1", BatchNorm2d(planes))),
+      bn2_(register_module("bn2", BatchNorm2d(planes))) {
   if (auto d = Downsample(in, planes * kExpansion, stride))
     downsample_ = register_module("downsample", d);
 }
@@ -99,8 +100,8 @@ torch::Tensor BasicBlockImpl::forward(const torch::Tensor& x) {
 
 void BasicBlockImpl::FoldBatchNorm() {
   if (folded_) return;
-  FoldInto(conv1_, bn1_);
-  FoldInto(conv2_, bn2_);
+  FoldInto(conv1_, *bn1_);
+  FoldInto(conv2_, *bn2_);
   FoldDownsample(downsample_);
   folded_ = true;
 }
@@ -109,9 +110,9 @@ BottleneckImpl::BottleneckImpl(int64_t in, int64_t planes, int64_t stride)
     : conv1_(register_module("conv1", Conv(in, planes, 1, 1, 0))),
       conv2_(register_module("conv2", Conv(planes, planes, 3, stride, 1))),
       conv3_(register_module("conv3", Conv(planes, planes * kExpansion, 1, 1, 0))),
-      bn1_(register_module("bn1", nn::BatchNorm2d(planes))),
-      bn2_(register_module("bn2", nn::BatchNorm2d(planes))),
-      bn3_(register_module("bn3", nn::BatchNorm2d(planes * kExpansion))) {
+      bn1_(register_module("bn1", BatchNorm2d(planes))),
+      bn2_(register_module("bn2", BatchNorm2d(planes))),
+      bn3_(register_module("bn3", BatchNorm2d(planes * kExpansion))) {
   if (auto d = Downsample(in, planes * kExpansion, stride))
     downsample_ = register_module("downsample", d);
 }
@@ -134,16 +135,16 @@ torch::Tensor BottleneckImpl::forward(const torch::Tensor& x) {
 
 void BottleneckImpl::FoldBatchNorm() {
   if (folded_) return;
-  FoldInto(conv1_, bn1_);
-  FoldInto(conv2_, bn2_);
-  FoldInto(conv3_, bn3_);
+  FoldInto(conv1_, *bn1_);
+  FoldInto(conv2_, *bn2_);
+  FoldInto(conv3_, *bn3_);
   FoldDownsample(downsample_);
   folded_ = true;
 }
 
 ResNetTrunkImpl::ResNetTrunkImpl(int layers, int input_channels) {
   conv1 = register_module("conv1", Conv(input_channels, 64, 7, 2, 3));
-  bn1 = register_module("bn1", nn::BatchNorm2d(64));
+  bn1 = register_module("bn1", BatchNorm2d(64));
   int64_t in = 64;
   if (layers == 18) {
     layer1 = register_module("layer1", MakeLayer<BasicBlock>(&in, 64, 2, 1));
@@ -163,7 +164,7 @@ ResNetTrunkImpl::ResNetTrunkImpl(int layers, int input_channels) {
 
 void ResNetTrunkImpl::FoldBatchNorm() {
   if (folded_) return;
-  FoldInto(conv1, bn1);
+  FoldInto(conv1, *bn1);
   for (const auto& layer : {layer1, layer2, layer3, layer4}) {
     for (const auto& block : layer->children()) {
       if (auto* b = block->as<BasicBlock>()) b->FoldBatchNorm();

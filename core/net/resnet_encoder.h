@@ -14,6 +14,7 @@
 
 #include <vector>
 
+#include "core/net/batch_norm.h"
 #include "core/net/packed_conv.h"
 
 namespace devo::net {
@@ -28,7 +29,7 @@ class BasicBlockImpl : public torch::nn::Module {
  private:
   bool folded_ = false;
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr};
-  torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr};
+  BatchNorm2d bn1_{nullptr}, bn2_{nullptr};
   torch::nn::Sequential downsample_{nullptr};
   PackedConv packed1_, packed2_, packed_down_;  // folded, channels-last inference
 };
@@ -44,7 +45,7 @@ class BottleneckImpl : public torch::nn::Module {
  private:
   bool folded_ = false;
   torch::nn::Conv2d conv1_{nullptr}, conv2_{nullptr}, conv3_{nullptr};
-  torch::nn::BatchNorm2d bn1_{nullptr}, bn2_{nullptr}, bn3_{nullptr};
+  BatchNorm2d bn1_{nullptr}, bn2_{nullptr}, bn3_{nullptr};
   torch::nn::Sequential downsample_{nullptr};
   PackedConv packed1_, packed2_, packed3_, packed_down_;  // folded, channels-last inference
 };
@@ -60,7 +61,7 @@ class ResNetTrunkImpl : public torch::nn::Module {
   bool folded() const { return folded_; }
 
   torch::nn::Conv2d conv1{nullptr};
-  torch::nn::BatchNorm2d bn1{nullptr};
+  BatchNorm2d bn1{nullptr};
   torch::nn::Sequential layer1{nullptr}, layer2{nullptr}, layer3{nullptr}, layer4{nullptr};
 
  private:

@@ -4,6 +4,7 @@
 #include <numeric>
 #include <random>
 
+#include <fmt/format.h>
 #include <opencv2/imgproc.hpp>
 
 #include "core/common/error.h"
@@ -139,8 +140,13 @@ Batch MakeBatch(const TripletDataset& dataset, const std::vector<size_t>& indice
 }
 
 BatchLoader::BatchLoader(const TripletDataset& dataset, const TrainConfig& config,
-                         int64_t first_step)
-    : dataset_(dataset), config_(config), next_launch_(first_step) {
+                         int64_t first_step, int shard, int shards)
+    : dataset_(dataset), config_(config), next_launch_(first_step), shard_(shard), shards_(shards) {
+  if (shards < 1 || shard < 0 || shard >= shards || config.optim.batch_size % shards != 0) {
+    throw ConfigError("optim.batch_size", 0,
+                      fmt::format("a global batch of {} cannot be split into {} equal shards",
+                                  config.optim.batch_size, shards));
+  }
   steps_per_epoch_ = static_cast<int64_t>(dataset.size()) / config.optim.batch_size;
   if (steps_per_epoch_ == 0) {
     throw ConfigError("optim.batch_size", 0,
@@ -164,9 +170,15 @@ std::vector<size_t> BatchLoader::IndicesOf(int64_t step) const {
           order.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(pos + 1) * bs)};
 }
 
+std::vector<size_t> BatchLoader::ShardOf(int64_t step) const {
+  const std::vector<size_t> all = IndicesOf(step);
+  const auto per = static_cast<std::ptrdiff_t>(all.size()) / shards_;
+  return {all.begin() + shard_ * per, all.begin() + (shard_ + 1) * per};
+}
+
 void BatchLoader::Launch() {
   const int64_t step = next_launch_++;
-  const std::vector<size_t> indices = IndicesOf(step);
+  const std::vector<size_t> indices = ShardOf(step);
   const int64_t epoch = step / steps_per_epoch_;
   pending_.push_back(std::async(std::launch::async, [this, indices, epoch] {
     return MakeBatch(dataset_, indices, config_.model.height, config_.model.width, config_.augment,

@@ -42,8 +42,11 @@ Batch MakeBatch(const TripletDataset& dataset, const std::vector<size_t>& indice
 
 class BatchLoader {
  public:
-  /// `first_step` is where a resumed training continues.
-  BatchLoader(const TripletDataset& dataset, const TrainConfig& config, int64_t first_step);
+  /// `first_step` is where a resumed training continues. With `shards` > 1 (data-parallel
+  /// training) it loads shard `shard` of every global batch of optim.batch_size samples: the
+  /// consecutive optim.batch_size / shards samples from position shard * that.
+  BatchLoader(const TripletDataset& dataset, const TrainConfig& config, int64_t first_step,
+              int shard = 0, int shards = 1);
   ~BatchLoader();
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
@@ -52,8 +55,10 @@ class BatchLoader {
   int64_t steps_per_epoch() const { return steps_per_epoch_; }
   /// The batch of the next step (waits for it; rethrows a loading error).
   Batch Next();
-  /// Sample indices of `step` (for tests).
+  /// Sample indices of `step`'s global batch (for tests).
   std::vector<size_t> IndicesOf(int64_t step) const;
+  /// The indices of this loader's shard of `step`.
+  std::vector<size_t> ShardOf(int64_t step) const;
 
  private:
   void Launch();
@@ -61,6 +66,7 @@ class BatchLoader {
   TrainConfig config_;
   int64_t steps_per_epoch_ = 0;
   int64_t next_launch_ = 0;
+  int shard_ = 0, shards_ = 1;
   std::deque<std::future<Batch>> pending_;
 };
 

@@ -155,12 +155,14 @@ Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& p
 }
 
 LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes& planes,
-                      const TrainLossOptions& o) {
-  return ComputeLoss(batch, Predict(model, batch, planes, o), planes, o, model->config().render);
+                      const TrainLossOptions& o, const BatchShard* shard) {
+  return ComputeLoss(batch, Predict(model, batch, planes, o), planes, o, model->config().render,
+                     shard);
 }
 
 LossTerms ComputeLoss(const Batch& batch, const Predictions& pred, const net::Planes& planes,
-                      const TrainLossOptions& o, const net::RenderOptions& render) {
+                      const TrainLossOptions& o, const net::RenderOptions& render,
+                      const BatchShard* shard) {
   const torch::Tensor target = batch.colour.select(1, 0);
   const std::array<torch::Tensor, 2> sources{batch.colour.select(1, 1), batch.colour.select(1, 2)};
   const int64_t h = target.size(2), w = target.size(3);
@@ -230,7 +232,11 @@ LossTerms ComputeLoss(const Batch& batch, const Predictions& pred, const net::Pl
           m = m * OcclusionMask(ps.depth, zs, o.gamma) * ps.valid;
         }
         const torch::Tensor err = (z_st - depth_s).abs() / (z_st + depth_s + 1e-7);
-        ld_sum = ld_sum + (err * m).sum() / (m.sum() + 1.0);
+        // (sum over ranks of fraction * this = the global batch's masked mean)
+        const torch::Tensor denominator =
+            shard != nullptr ? (shard->sum_over_ranks(m.sum().detach()) + 1.0) * shard->fraction
+                             : m.sum() + 1.0;
+        ld_sum = ld_sum + (err * m).sum() / denominator;
       }
       const torch::Tensor ld = ld_sum / 2;
       terms.depth_consistency += ld.item<double>() / o.scales;

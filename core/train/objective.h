@@ -16,6 +16,7 @@
 #include <torch/torch.h>
 
 #include <array>
+#include <functional>
 
 #include "core/config/train_config.h"
 #include "core/net/devnet.h"
@@ -75,13 +76,25 @@ net::Planes TrainingPlanes(const net::DevNetConfig& config, int64_t batch,
 Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& planes,
                     const TrainLossOptions& options);
 
+/// One shard of a global batch in data-parallel training. Every term of the objective is a
+/// mean over equally weighted samples except L_d, whose normaliser (the number of valid
+/// pixels, plus one) belongs to the whole global batch: with a shard, L_d's denominator is the
+/// sum over ranks of the valid pixels, scaled so that `fraction` times each rank's terms,
+/// summed over the ranks, is exactly the objective of the global batch.
+struct BatchShard {
+  double fraction = 1.0;  ///< this shard's share of the global batch
+  /// The sum of a (no-gradient) tensor over the ranks.
+  std::function<torch::Tensor(const torch::Tensor&)> sum_over_ranks;
+};
+
 /// The objective from given predictions, whichever model (or ground truth) made them.
 /// `render` are the options L_d renders the source volumes with.
 LossTerms ComputeLoss(const Batch& batch, const Predictions& predictions, const net::Planes& planes,
-                      const TrainLossOptions& options, const net::RenderOptions& render);
+                      const TrainLossOptions& options, const net::RenderOptions& render,
+                      const BatchShard* shard = nullptr);
 
 /// Predict, then the objective. `planes` are the (training: stratified random) planes.
 LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes& planes,
-                      const TrainLossOptions& options);
+                      const TrainLossOptions& options, const BatchShard* shard = nullptr);
 
 }  // namespace devo::train

@@ -4,7 +4,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <fstream>
+#include <optional>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -19,6 +21,7 @@
 #include "core/net/checkpoint.h"
 #include "core/train/batch_loader.h"
 #include "core/train/objective.h"
+#include "core/train/process_group.h"
 
 namespace devo::train {
 namespace fs = std::filesystem;
@@ -119,81 +122,169 @@ bool GradientsFinite(net::DevNet& model) {
   return true;
 }
 
-}  // namespace
+// The model, optimiser and position every rank starts from: rank 0 reads the output folder
+// (checks, resume), every rank builds the model from the config (or init_model) and then takes
+// rank 0's weights, buffers and optimiser state, so a group needs only rank 0's folder.
+struct Start {
+  std::shared_ptr<TripletDataset> dataset;
+  net::DevNet model{nullptr};
+  ModelSpec spec;
+  std::optional<Checkpoint> latest;
+  std::string optimizer_bytes;  // of the checkpoint resumed from
+};
 
-TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool resume,
-                         const TrainHooks& hooks) {
-  torch::set_num_threads(config.optim.threads);
-  const auto dataset = OpenTriplets(config.data);
-  fs::create_directories(out);
-  if (!resume && fs::exists(out / "checkpoints" / "latest")) {
-    throw ConfigError(out, 0,
-                      "holds a training already: pass --resume to continue it, or "
-                      "choose another --out");
+Start Prepare(const TrainConfig& config, const fs::path& out, bool resume, bool writer) {
+  Start st;
+  st.dataset = OpenTriplets(config.data);
+  if (writer) {
+    fs::create_directories(out);
+    if (!resume && fs::exists(out / "checkpoints" / "latest")) {
+      throw ConfigError(out, 0,
+                        "holds a training already: pass --resume to continue it, or "
+                        "choose another --out");
+    }
   }
   torch::manual_seed(config.optim.seed);
-  net::DevNet model{nullptr};
-  ModelSpec spec = config.model;
+  st.spec = config.model;
   if (!config.init_model.empty()) {
-    model = net::LoadModel(config.init_model, &spec);
+    st.model = net::LoadModel(config.init_model, &st.spec);
   } else {
-    net::DevNetConfig nc = net::ConfigFromSpec(spec);
+    net::DevNetConfig nc = net::ConfigFromSpec(st.spec);
     try {
       nc.Validate();
     } catch (const std::invalid_argument& e) {
       throw ConfigError("model", 0, e.what());
     }
-    model = net::DevNet(nc);
+    st.model = net::DevNet(nc);
     if (config.init_forward_m != 0.0) {
-      model->pose_decoder->SetInitialTranslation(0.0, 0.0, -config.init_forward_m);
+      st.model->pose_decoder->SetInitialTranslation(0.0, 0.0, -config.init_forward_m);
     }
   }
+  if (resume && writer) {
+    st.latest = FindLatest(out);
+    if (!st.latest) throw ConfigError(out, 0, "--resume: no checkpoint found in this folder");
+    ModelSpec saved;
+    st.model = net::LoadModel(st.latest->dir, &saved);
+    st.optimizer_bytes = ReadTextFile(st.latest->dir / "optimizer.pt");
+  }
+  return st;
+}
+
+// Whether every rank could start: a rank that could not rethrows its own error, the others
+// stop with a PeerError saying so (instead of waiting for it until the timeout).
+void AgreeToStart(ProcessGroup& group, const std::exception_ptr& failure) {
+  torch::Tensor failed = torch::full({1}, failure ? 1.0 : 0.0, torch::kFloat64);
+  group.SumInPlace(failed);
+  if (failure) std::rethrow_exception(failure);
+  if (failed.item<double>() > 0) {
+    throw PeerError(fmt::format("rank {} of {}: {} other rank(s) could not start training (their "
+                                "own messages say why)",
+                                group.rank(), group.size(), failed.item<double>()));
+  }
+}
+
+// Rank 0's position, weights, buffers and (when resuming) optimiser state onto every rank.
+void ShareStart(ProcessGroup& group, Start* st, int64_t* step, int64_t* bad_steps) {
+  torch::Tensor position = torch::tensor(
+      {*step, *bad_steps, static_cast<int64_t>(st->latest.has_value())}, torch::kInt64);
+  group.Broadcast(position);
+  *step = position[0].item<int64_t>();
+  *bad_steps = position[1].item<int64_t>();
+  torch::NoGradGuard no_grad;
+  for (auto& p : st->model->parameters()) group.Broadcast(p);
+  for (auto& b : st->model->buffers()) group.Broadcast(b);
+  if (position[2].item<int64_t>() != 0) group.BroadcastBytes(&st->optimizer_bytes);
+}
+
+void SumGradients(ProcessGroup& group, net::DevNet& model) {
+  std::vector<torch::Tensor> grads;
+  for (const auto& p : model->parameters()) {
+    if (p.grad().defined()) grads.push_back(p.grad());
+  }
+  group.SumInPlace(grads);
+}
+
+TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
+                   const TrainHooks& hooks, ProcessGroup* group) {
+  const int rank = group != nullptr ? group->rank() : 0;
+  const int world = group != nullptr ? group->size() : 1;
+  const bool writer = rank == 0;
+  Start st;
+  std::exception_ptr failure;
+  try {
+    st = Prepare(config, out, resume, writer);
+  } catch (const std::exception&) {
+    if (group == nullptr) throw;
+    failure = std::current_exception();
+  }
+  if (group != nullptr) AgreeToStart(*group, failure);
+  net::DevNet& model = st.model;
+  ModelSpec spec = st.spec;
+  const auto& dataset = st.dataset;
   spec.storage = "float32";  // checkpoints keep full precision
   spec.note = fmt::format("devo train, data {}, seed {}", dataset->Describe(), config.optim.seed);
+  if (world > 1) spec.note += fmt::format(", {} data-parallel ranks", world);
   if (!config.init_model.empty()) {
     spec.note += fmt::format(", continued from {} (its step {})", config.init_model, spec.step);
   }
   TrainSummary summary;
-  int64_t step = 0;
+  int64_t step = st.latest ? st.latest->step : 0;
+  int64_t bad_steps = st.latest ? st.latest->bad_steps : 0;
+  if (group != nullptr) ShareStart(*group, &st, &step, &bad_steps);
   const fs::path log_path = out / "train_log.jsonl";
   std::vector<std::string> log_lines;
-  std::optional<Checkpoint> latest;
-  if (resume) {
-    latest = FindLatest(out);
-    if (!latest) throw ConfigError(out, 0, "--resume: no checkpoint found in this folder");
-    ModelSpec saved;
-    model = net::LoadModel(latest->dir, &saved);
-  }
   torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(config.optim.lr));
-  if (latest) {
+  if (st.latest || !st.optimizer_bytes.empty()) {  // resuming (rank 0 read it, or got it)
+    const fs::path where = st.latest ? st.latest->dir / "optimizer.pt" : fs::path("optimizer.pt");
     try {
-      torch::load(optimizer, (latest->dir / "optimizer.pt").string());
+      std::istringstream bytes(st.optimizer_bytes);
+      torch::load(optimizer, bytes);
     } catch (const c10::Error& e) {
-      throw IoError(latest->dir / "optimizer.pt", 0, "cannot read the optimiser state");
+      throw IoError(where, 0, "cannot read the optimiser state");
     }
-    step = latest->step;
-    summary.bad_steps = latest->bad_steps;
+    summary.bad_steps = bad_steps;
     summary.resumed_from = step;
-    log_lines = LogLinesBefore(log_path, step);
-    log::Info(fmt::format("resuming {} from step {}", out.string(), step));
+    if (writer) {
+      log_lines = LogLinesBefore(log_path, step);
+      log::Info(fmt::format("resuming {} from step {}", out.string(), step));
+    }
+  }
+  if (group != nullptr) {
+    net::SetCrossProcessSum(*model, group->BatchNormSum());  // synchronised BatchNorm
   }
   model->train();
   // The architecture actually trained: with init_model (or --resume) the model's own, whose
   // resolution the batches must have, whatever the config's model section says.
   TrainConfig run = config;
   run.model = spec;
-  ConfigWriter writer;
-  WriteTrainConfig(run, &writer);
-  WriteFileAtomically(out / "config.yaml", writer.Yaml());
+  if (writer) {
+    ConfigWriter writer_yaml;
+    WriteTrainConfig(run, &writer_yaml);
+    WriteFileAtomically(out / "config.yaml", writer_yaml.Yaml());
+  }
 
-  BatchLoader loader(*dataset, run, step);
+  BatchLoader loader(*dataset, run, step, rank, world);
   const int64_t total_steps = config.optim.max_steps > 0
                                   ? config.optim.max_steps
                                   : config.optim.epochs * loader.steps_per_epoch();
-  log::Info(fmt::format("training on {}: {} steps of {} ({} per epoch)", dataset->Describe(),
-                        total_steps, config.optim.batch_size, loader.steps_per_epoch()));
+  const int64_t shard_size = config.optim.batch_size / world;
+  if (writer) {
+    log::Info(fmt::format("training on {}: {} steps of {} ({} per epoch){}", dataset->Describe(),
+                          total_steps, config.optim.batch_size, loader.steps_per_epoch(),
+                          world > 1 ? fmt::format(", {} ranks of {}", world, shard_size) : ""));
+  }
   std::optional<Progress> progress;
-  if (hooks.show_progress) progress.emplace("steps", static_cast<size_t>(total_steps - step));
+  if (hooks.show_progress && writer) {
+    progress.emplace("steps", static_cast<size_t>(total_steps - step));
+  }
+  const double fraction = 1.0 / static_cast<double>(world);
+  BatchShard shard;
+  shard.fraction = fraction;
+  shard.sum_over_ranks = [group](const torch::Tensor& t) {
+    torch::Tensor c = t.contiguous().clone();
+    group->SumInPlace(c);
+    return c;
+  };
 
   const auto start = std::chrono::steady_clock::now();
   int consecutive_bad = 0;
@@ -202,19 +293,47 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
   for (; step < total_steps; ++step) {
     const int64_t epoch = step / loader.steps_per_epoch();
     const double lr = LearningRate(config.optim, epoch);
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    for (auto& group_options : optimizer.param_groups()) {
+      static_cast<torch::optim::AdamOptions&>(group_options.options()).lr(lr);
     }
     const Batch batch = loader.Next();
     torch::manual_seed(StepSeed(config.optim.seed, step));  // dropout, if the decoder has it
     auto gen = at::detail::createCPUGenerator(StepSeed(config.optim.seed ^ 0xA5A5ULL, step));
-    const net::Planes planes = TrainingPlanes(model->config(), batch.colour.size(0), gen);
-    LossTerms terms = ComputeLoss(model, batch, planes, config.loss);
-    const double total = terms.total.item<double>();
+    // The planes of the global batch (a function of seed and step), this rank's rows of them.
+    net::Planes planes = TrainingPlanes(model->config(), config.optim.batch_size, gen);
+    if (world > 1) {
+      planes.depth = planes.depth.narrow(0, rank * shard_size, shard_size).contiguous();
+      planes.disparity = planes.disparity.narrow(0, rank * shard_size, shard_size).contiguous();
+    }
+    LossTerms terms =
+        ComputeLoss(model, batch, planes, config.loss, group != nullptr ? &shard : nullptr);
+    double total = terms.total.item<double>();
+    if (group != nullptr) {
+      // The global batch's terms: the fraction-weighted sum of every rank's.
+      torch::Tensor v = torch::tensor({total, terms.photometric, terms.smoothness,
+                                       terms.depth_consistency, terms.brightness,
+                                       terms.automask_kept, terms.occlusion_kept},
+                                      torch::kFloat64) *
+                        fraction;
+      group->SumInPlace(v);
+      total = v[0].item<double>();
+      terms.photometric = v[1].item<double>();
+      terms.smoothness = v[2].item<double>();
+      terms.depth_consistency = v[3].item<double>();
+      terms.brightness = v[4].item<double>();
+      terms.automask_kept = v[5].item<double>();
+      terms.occlusion_kept = v[6].item<double>();
+    }
     bool good = std::isfinite(total);
     optimizer.zero_grad();
     if (good) {
-      terms.total.backward();
+      if (group != nullptr) {
+        // Each rank's share of the global objective; the gradients are summed over the ranks.
+        (terms.total * fraction).backward();
+        SumGradients(*group, model);
+      } else {
+        terms.total.backward();
+      }
       good = GradientsFinite(model);
     }
     if (good) {
@@ -224,10 +343,12 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
       ++summary.bad_steps;
       ++consecutive_bad;
       optimizer.zero_grad();
-      log::Warn(fmt::format("step {}: non-finite loss or gradient, step skipped ({} in a row)",
-                            step, consecutive_bad));
+      if (writer) {
+        log::Warn(fmt::format("step {}: non-finite loss or gradient, step skipped ({} in a row)",
+                              step, consecutive_bad));
+      }
       if (consecutive_bad >= config.optim.max_bad_steps) {
-        WriteLog(log_path, log_lines);
+        if (writer) WriteLog(log_path, log_lines);
         throw DataError(fmt::format(
             "training stopped at step {}: {} consecutive steps gave a non-finite loss or "
             "gradient (learning rate {} too high, or bad input images?); the last checkpoint "
@@ -249,7 +370,7 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
               {"occlusion_kept", terms.occlusion_kept},
               {"skipped", !good},
               {"seconds", elapsed}};
-    log_lines.push_back(line.dump());
+    if (writer) log_lines.push_back(line.dump());
     if (good) {
       recent.push_back(total);
       if (recent.size() > 50) recent.erase(recent.begin());
@@ -257,16 +378,25 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
     if (hooks.on_step) hooks.on_step(step, total);
     if (progress) progress->Advance();
     const int64_t done = step + 1;
-    if (done % config.optim.checkpoint_every == 0 || done == total_steps) {
-      SaveCheckpoint(out, model, optimizer, spec, done, summary.bad_steps);
+    // The log first: a checkpoint's steps are always in the log (a kill between the two
+    // leaves lines past the checkpoint, which --resume drops and writes again).
+    if (writer && (done % config.optim.checkpoint_every == 0 || done == total_steps)) {
       WriteLog(log_path, log_lines);
-    } else if (done % config.optim.log_every == 0) {
+      SaveCheckpoint(out, model, optimizer, spec, done, summary.bad_steps);
+    } else if (writer && done % config.optim.log_every == 0) {
       WriteLog(log_path, log_lines);
     }
-    if (done < total_steps && hooks.stop_requested && hooks.stop_requested()) {
-      if (done % config.optim.checkpoint_every != 0) {
-        SaveCheckpoint(out, model, optimizer, spec, done, summary.bad_steps);
+    bool stop = done < total_steps && hooks.stop_requested && hooks.stop_requested();
+    if (group != nullptr && done < total_steps) {
+      // A signal to any rank stops the whole group after the same step.
+      torch::Tensor any = torch::full({1}, stop ? 1.0 : 0.0, torch::kFloat64);
+      group->SumInPlace(any);
+      stop = any.item<double>() > 0;
+    }
+    if (stop) {
+      if (writer && done % config.optim.checkpoint_every != 0) {
         WriteLog(log_path, log_lines);
+        SaveCheckpoint(out, model, optimizer, spec, done, summary.bad_steps);
       }
       summary.stopped = true;
       ++step;
@@ -282,23 +412,55 @@ TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool re
           ? static_cast<double>((step - first) * config.optim.batch_size) / summary.seconds
           : 0.0;
   for (double v : recent) summary.final_loss += v / static_cast<double>(recent.size());
+  if (!writer) return summary;
   summary.model_dir = out / "model";
   ModelSpec final_spec = spec;
   final_spec.step = step;
   final_spec.storage = config.final_storage;
   model->eval();
   net::SaveModel(summary.model_dir, model, final_spec);
-  WriteFileAtomically(out / "summary.json", json{{"steps", summary.steps},
-                                                 {"bad_steps", summary.bad_steps},
-                                                 {"resumed_from", summary.resumed_from},
-                                                 {"seconds", summary.seconds},
-                                                 {"samples_per_s", summary.samples_per_s},
-                                                 {"final_loss", summary.final_loss},
-                                                 {"dataset", dataset->Describe()},
-                                                 {"model", summary.model_dir.string()}}
-                                                    .dump(2) +
-                                                "\n");
+  json s{{"steps", summary.steps},
+         {"bad_steps", summary.bad_steps},
+         {"resumed_from", summary.resumed_from},
+         {"seconds", summary.seconds},
+         {"samples_per_s", summary.samples_per_s},
+         {"final_loss", summary.final_loss},
+         {"dataset", dataset->Describe()},
+         {"model", summary.model_dir.string()}};
+  if (world > 1) s["ranks"] = world;
+  WriteFileAtomically(out / "summary.json", s.dump(2) + "\n");
   return summary;
+}
+
+}  // namespace
+
+TrainSummary RunTraining(const TrainConfig& config, const fs::path& out, bool resume,
+                         const TrainHooks& hooks, const DistributedOptions& distributed) {
+  torch::set_num_threads(config.optim.threads);
+  if (!distributed.enabled()) {
+    if (distributed.rank != 0) {
+      throw ConfigError("--rank", 0,
+                        fmt::format("rank {} without a group (--world-size {})", distributed.rank,
+                                    distributed.world_size));
+    }
+    return Train(config, out, resume, hooks, nullptr);
+  }
+  if (config.optim.batch_size % distributed.world_size != 0) {
+    throw ConfigError("optim.batch_size", 0,
+                      fmt::format("a global batch of {} cannot be split into {} equal shards",
+                                  config.optim.batch_size, distributed.world_size));
+  }
+  ProcessGroup group(distributed);
+  try {
+    return Train(config, out, resume, hooks, &group);
+  } catch (const PeerError&) {
+    throw;
+  } catch (const std::exception&) {
+    // A collective that failed inside autograd's backward arrives as whatever the engine
+    // rethrows: the group knows what happened.
+    if (group.broken()) throw PeerError(group.failure());
+    throw;
+  }
 }
 
 }  // namespace devo::train

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "core/config/train_config.h"
+#include "core/train/distributed_options.h"
 
 namespace devo::train {
 
@@ -43,7 +44,17 @@ struct TrainHooks {
 /// Trains as `config` says into `out`. With `resume`, continues from the newest checkpoint in
 /// `out` (exactly: same batches, planes, optimiser state). Throws ConfigError/IoError on bad
 /// input, DataError when non-finite steps persist.
+///
+/// Data-parallel (`distributed.world_size` > 1): every rank runs this with its own rank and
+/// the same config; optim.batch_size is the global batch, each rank computes its equal shard
+/// of it (BatchNorm statistics synchronised over the ranks, L_d's normaliser summed over
+/// them), the gradients are summed over the ranks after backward, and every rank takes the
+/// same optimiser step: the result is one process's on the global batch, up to the order of
+/// float sums. Rank 0 alone reads and writes `out` (checks, resume, logs, checkpoints, the
+/// final model) and gives its start to the others; a signal to any rank stops the group after
+/// the same step. A rank that dies or hangs longer than the timeout makes the others throw
+/// PeerError.
 TrainSummary RunTraining(const TrainConfig& config, const std::filesystem::path& out, bool resume,
-                         const TrainHooks& hooks = {});
+                         const TrainHooks& hooks = {}, const DistributedOptions& distributed = {});
 
 }  // namespace devo::train

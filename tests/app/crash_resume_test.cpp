@@ -226,7 +226,8 @@ TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
                                 (dir / "train.yaml").string(),
                                 "--out",
                                 (dir / "killed").string()};
-  ASSERT_TRUE(KillWhen(args, dir / "killed" / "checkpoints" / "latest", 0.2));
+  // Killed the moment the checkpoint pointer appears: its steps must be in the log already.
+  ASSERT_TRUE(KillWhen(args, dir / "killed" / "checkpoints" / "latest", 0.0));
   ExpectNoHalfFiles(dir / "killed");
   // The pointer names a complete checkpoint.
   std::string name = Slurp(dir / "killed" / "checkpoints" / "latest");
