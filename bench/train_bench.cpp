@@ -8,7 +8,7 @@
 // (synchronised BatchNorm, L_d's normaliser and the gradients summed over the ranks over
 // 127.0.0.1); rank 0 prints the global samples per second and the gradient sum's time.
 //
-//   train_bench [--threads N] [--steps N] [--height H] [--width W] [--batch B]
+//   train_bench [--threads N] [--steps N] [--height H] [--width W] [--batch B] [--planes K]
 //               [--world-size W --rank R --master-port P]
 #include <torch/torch.h>
 
@@ -25,7 +25,7 @@
 #include "core/train/process_group.h"
 
 int main(int argc, char** argv) {
-  int threads = 2, steps = 5, height = 192, width = 640, batch = 4;
+  int threads = 2, steps = 5, height = 192, width = 640, batch = 4, planes = 24;
   devo::train::DistributedOptions dist;
   dist.timeout_s = 600;
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
     if (a == "--height") height = v;
     if (a == "--width") width = v;
     if (a == "--batch") batch = v;
+    if (a == "--planes") planes = v;
     if (a == "--world-size") dist.world_size = v;
     if (a == "--rank") dist.rank = v;
     if (a == "--master-port") dist.master_port = v;
@@ -49,7 +50,7 @@ int main(int argc, char** argv) {
   devo::net::DevNetConfig c;
   c.height = height;
   c.width = width;
-  c.planes = 24;
+  c.planes = planes;
   c.softplus_density = true;
   devo::net::DevNet model(c);
   devo::train::BatchShard shard;
@@ -77,10 +78,11 @@ int main(int argc, char** argv) {
   for (int s = 0; s < steps + 1; ++s) {
     const auto t0 = std::chrono::steady_clock::now();
     auto gen = at::detail::createCPUGenerator(s);
-    auto planes = devo::net::MakePlanes(batch, c.plane_options(), true, gen);
-    planes.depth = planes.depth.narrow(0, dist.rank * shard_size, shard_size).contiguous();
-    planes.disparity = planes.disparity.narrow(0, dist.rank * shard_size, shard_size).contiguous();
-    auto terms = devo::train::ComputeLoss(model, b, planes, o, group ? &shard : nullptr);
+    auto sampled = devo::net::MakePlanes(batch, c.plane_options(), true, gen);
+    sampled.depth = sampled.depth.narrow(0, dist.rank * shard_size, shard_size).contiguous();
+    sampled.disparity =
+        sampled.disparity.narrow(0, dist.rank * shard_size, shard_size).contiguous();
+    auto terms = devo::train::ComputeLoss(model, b, sampled, o, group ? &shard : nullptr);
     adam.zero_grad();
     (group ? terms.total * shard.fraction : terms.total).backward();
     double sum_t = 0;
@@ -110,9 +112,9 @@ int main(int argc, char** argv) {
   if (dist.rank == 0) {
     std::printf(
         "{\"impl\": \"devo (LibTorch C++)\", \"height\": %d, \"width\": %d, \"batch\": %d, "
-        "\"ranks\": %d, \"threads\": %d, \"step_ms\": %.1f, \"gradient_sum_ms\": %.1f, "
+        "\"planes\": %d, \"ranks\": %d, \"threads\": %d, \"step_ms\": %.1f, \"gradient_sum_ms\": %.1f, "
         "\"gradient_mb\": %.1f, \"samples_per_s\": %.3f}\n",
-        height, width, batch, world, threads, median, sum_ms[sum_ms.size() / 2],
+        height, width, batch, planes, world, threads, median, sum_ms[sum_ms.size() / 2],
         static_cast<double>(parameters) * 4 / 1e6, batch * 1000.0 / median);
   }
   return 0;
