@@ -41,7 +41,8 @@ void RegisterTrain(CLI::App& app) {
   cmd->add_option("--config", a->config, "YAML training config (see configs/)");
   cmd->add_option("--steps", a->steps, "Stop after this many steps (overrides optim.max_steps)");
   cmd->add_flag("--resume", a->resume, "Continue from the newest checkpoint in --out");
-  cmd->add_option("--threads", a->threads, "LibTorch threads of this process (overrides optim.threads)")
+  cmd->add_option("--threads", a->threads,
+                  "LibTorch threads of this process (overrides optim.threads)")
       ->check(CLI::PositiveNumber);
   auto* dp = "Data-parallel training (every rank runs devo train with the same options)";
   cmd->add_option("--world-size", a->dist.world_size,
@@ -50,7 +51,8 @@ void RegisterTrain(CLI::App& app) {
       ->envname("WORLD_SIZE")
       ->group(dp)
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--rank", a->dist.rank, "This process's rank, 0..world-size-1; rank 0 writes --out")
+  cmd->add_option("--rank", a->dist.rank,
+                  "This process's rank, 0..world-size-1; rank 0 writes --out")
       ->envname("RANK")
       ->group(dp)
       ->check(CLI::NonNegativeNumber);
@@ -91,11 +93,12 @@ void RegisterTrain(CLI::App& app) {
     const train::TrainSummary s = train::RunTraining(config, a->out, a->resume, hooks, a->dist);
     if (s.stopped) {
       // In a group, a rank that was not signalled itself stops with the one that was.
-      throw Stopped(StopSignal() != 0 ? StopSignal() : SIGTERM,
-                    fmt::format("{}: stopped after step {}; checkpoint and log written to {} "
-                                "(--resume continues)",
-                                StopSignal() != 0 ? SignalName(StopSignal()) : "another rank's signal", s.steps,
-        a->out.string()));
+      throw Stopped(
+          StopSignal() != 0 ? StopSignal() : SIGTERM,
+          fmt::format("{}: stopped after step {}; checkpoint and log written to {} "
+                      "(--resume continues)",
+                      StopSignal() != 0 ? SignalName(StopSignal()) : "another rank's signal",
+                      s.steps, a->out.string()));
     }
     if (a->dist.rank != 0) {
       std::printf("rank %d of %d: trained %lld steps with the group; rank 0 wrote %s\n",

@@ -79,9 +79,12 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     auto gen = at::detail::createCPUGenerator(s);
     auto sampled = devo::net::MakePlanes(batch, c.plane_options(), true, gen);
-    sampled.depth = sampled.depth.narrow(0, dist.rank * shard_size, shard_size).contiguous();
+    sampled.depth =
+        sampled.depth.narrow(0, static_cast<int64_t>(dist.rank) * shard_size, shard_size)
+            .contiguous();
     sampled.disparity =
-        sampled.disparity.narrow(0, dist.rank * shard_size, shard_size).contiguous();
+        sampled.disparity.narrow(0, static_cast<int64_t>(dist.rank) * shard_size, shard_size)
+            .contiguous();
     auto terms = devo::train::ComputeLoss(model, b, sampled, o, group ? &shard : nullptr);
     adam.zero_grad();
     (group ? terms.total * shard.fraction : terms.total).backward();
@@ -93,8 +96,8 @@ int main(int argc, char** argv) {
         if (p.grad().defined()) grads.push_back(p.grad());
       }
       group->SumInPlace(grads);
-      sum_t = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1)
-                  .count();
+      sum_t =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
     }
     adam.step();
     const double t =
@@ -112,7 +115,8 @@ int main(int argc, char** argv) {
   if (dist.rank == 0) {
     std::printf(
         "{\"impl\": \"devo (LibTorch C++)\", \"height\": %d, \"width\": %d, \"batch\": %d, "
-        "\"planes\": %d, \"ranks\": %d, \"threads\": %d, \"step_ms\": %.1f, \"gradient_sum_ms\": %.1f, "
+        "\"planes\": %d, \"ranks\": %d, \"threads\": %d, \"step_ms\": %.1f, \"gradient_sum_ms\": "
+        "%.1f, "
         "\"gradient_mb\": %.1f, \"samples_per_s\": %.3f}\n",
         height, width, batch, planes, world, threads, median, sum_ms[sum_ms.size() / 2],
         static_cast<double>(parameters) * 4 / 1e6, batch * 1000.0 / median);

@@ -13,8 +13,8 @@ struct SumOverProcessesFunction : torch::autograd::Function<SumOverProcessesFunc
   }
   static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
                                                  torch::autograd::variable_list grads) {
-    auto sum = c10::static_intrusive_pointer_cast<CrossProcessSum>(
-        ctx->saved_data["sum"].toCapsule());
+    auto sum =
+        c10::static_intrusive_pointer_cast<CrossProcessSum>(ctx->saved_data["sum"].toCapsule());
     torch::Tensor g = grads[0].contiguous().clone();
     sum->SumInPlace(g);
     return {g, torch::Tensor()};
@@ -28,8 +28,8 @@ torch::Tensor SumOverProcesses(const torch::Tensor& x,
   return SumOverProcessesFunction::apply(x, sum);
 }
 
-BatchNorm2dImpl::BatchNorm2dImpl(int64_t features, double eps_, double momentum_)
-    : num_features(features), eps(eps_), momentum(momentum_) {
+BatchNorm2dImpl::BatchNorm2dImpl(int64_t features, double epsilon, double average_momentum)
+    : num_features(features), eps(epsilon), momentum(average_momentum) {
   reset();  // NOLINT(clang-analyzer-optin.cplusplus.VirtualCall): as torch's modules do
 }
 
@@ -61,14 +61,15 @@ torch::Tensor BatchNorm2dImpl::SynchronisedForward(const torch::Tensor& x) {
   const std::vector<int64_t> channels{1, c, 1, 1};
   // Two passes (mean, then the centred second moment), as accurate as one process's BatchNorm.
   const torch::Tensor local_count =
-      torch::full({1}, static_cast<double>(x.numel() / c), x.options().requires_grad(false));
+      torch::full({1}, static_cast<double>(x.numel()) / static_cast<double>(c),
+                  x.options().requires_grad(false));
   const torch::Tensor first = SumOverProcesses(torch::cat({x.sum({0, 2, 3}), local_count}), sum_);
   const torch::Tensor n = first.narrow(0, c, 1).detach();
   const torch::Tensor mean = first.narrow(0, 0, c) / n;
   const torch::Tensor centred = x - mean.view(channels);
   const torch::Tensor var = SumOverProcesses((centred * centred).sum({0, 2, 3}), sum_) / n;
   const torch::Tensor inv_std = torch::rsqrt(var + eps);
-  const torch::Tensor y = centred * (inv_std * weight).view(channels) + bias.view(channels);
+  torch::Tensor y = centred * (inv_std * weight).view(channels) + bias.view(channels);
   torch::NoGradGuard no_grad;
   num_batches_tracked += 1;
   const double count = n.item<double>();

@@ -31,7 +31,7 @@ torch::Tensor SumOverProcesses(const torch::Tensor& x,
 /// statistics. (LibTorch does not export what a subclass of its BatchNorm2dImpl links to.)
 class BatchNorm2dImpl : public torch::nn::Cloneable<BatchNorm2dImpl> {
  public:
-  explicit BatchNorm2dImpl(int64_t num_features, double eps = 1e-5, double momentum = 0.1);
+  explicit BatchNorm2dImpl(int64_t features, double epsilon = 1e-5, double average_momentum = 0.1);
   void reset() override;
   void pretty_print(std::ostream& stream) const override;
   torch::Tensor forward(const torch::Tensor& x);

@@ -177,9 +177,10 @@ void AgreeToStart(ProcessGroup& group, const std::exception_ptr& failure) {
   group.SumInPlace(failed);
   if (failure) std::rethrow_exception(failure);
   if (failed.item<double>() > 0) {
-    throw PeerError(fmt::format("rank {} of {}: {} other rank(s) could not start training (their "
-                                "own messages say why)",
-                                group.rank(), group.size(), failed.item<double>()));
+    throw PeerError(
+        fmt::format("rank {} of {}: {} other rank(s) could not start training (their "
+                    "own messages say why)",
+                    group.rank(), group.size(), failed.item<double>()));
   }
 }
 
@@ -310,11 +311,11 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
     double total = terms.total.item<double>();
     if (group != nullptr) {
       // The global batch's terms: the fraction-weighted sum of every rank's.
-      torch::Tensor v = torch::tensor({total, terms.photometric, terms.smoothness,
-                                       terms.depth_consistency, terms.brightness,
-                                       terms.automask_kept, terms.occlusion_kept},
-                                      torch::kFloat64) *
-                        fraction;
+      torch::Tensor v =
+          torch::tensor({total, terms.photometric, terms.smoothness, terms.depth_consistency,
+                         terms.brightness, terms.automask_kept, terms.occlusion_kept},
+                        torch::kFloat64) *
+          fraction;
       group->SumInPlace(v);
       total = v[0].item<double>();
       terms.photometric = v[1].item<double>();

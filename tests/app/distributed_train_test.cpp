@@ -30,7 +30,8 @@ std::vector<double> Losses(const fs::path& log) {
   std::vector<double> out;
   std::istringstream in(Slurp(log));
   std::string line;
-  while (std::getline(in, line)) out.push_back(nlohmann::json::parse(line).at("loss").get<double>());
+  while (std::getline(in, line))
+    out.push_back(nlohmann::json::parse(line).at("loss").get<double>());
   return out;
 }
 
@@ -49,17 +50,25 @@ class DistributedTrain : public ::testing::Test {
         << steps << "\n  checkpoint_every: " << checkpoint_every << "\n  prefetch: 1\n";
   }
   std::vector<std::string> Train(const std::string& out) const {
-    return {"train",    "--data", (dir_ / "data").string(), "--split",  "odometry",
-            "--config", (dir_ / "train.yaml").string(),     "--out",    (dir_ / out).string(),
-            "--threads", "1"};
+    return {"train",
+            "--data",
+            (dir_ / "data").string(),
+            "--split",
+            "odometry",
+            "--config",
+            (dir_ / "train.yaml").string(),
+            "--out",
+            (dir_ / out).string(),
+            "--threads",
+            "1"};
   }
   static std::vector<std::string> Rank(std::vector<std::string> args, int rank, int port,
                                        double timeout_s) {
-    for (const std::string& a : {std::string("--world-size"), std::string("2"),
-                                 std::string("--rank"), std::to_string(rank),
-                                 std::string("--master-addr"), std::string("127.0.0.1"),
-                                 std::string("--master-port"), std::to_string(port),
-                                 std::string("--dist-timeout"), std::to_string(timeout_s)}) {
+    for (const std::string& a :
+         {std::string("--world-size"), std::string("2"), std::string("--rank"),
+          std::to_string(rank), std::string("--master-addr"), std::string("127.0.0.1"),
+          std::string("--master-port"), std::to_string(port), std::string("--dist-timeout"),
+          std::to_string(timeout_s)}) {
       args.push_back(a);
     }
     return args;
@@ -145,14 +154,16 @@ TEST_F(DistributedTrain, TwoRanksOfTwoEqualOneProcessOfFourAndResumeIsExact) {
   ASSERT_EQ(k0, 0) << Log("resumed_rank0.log");
   ASSERT_EQ(k1, 0) << Log("resumed_rank1.log");
   EXPECT_EQ(Losses(dir_ / "killed" / "train_log.jsonl"), pair);
-  const bool same = Slurp(dir_ / "killed" / "model" / "model.pt") ==
-                    Slurp(dir_ / "pair" / "model" / "model.pt");
+  const bool same =
+      Slurp(dir_ / "killed" / "model" / "model.pt") == Slurp(dir_ / "pair" / "model" / "model.pt");
   EXPECT_TRUE(same) << "final model.pt differs after a two-rank resume";
 }
 
 TEST_F(DistributedTrain, ARankThatDiesOrHangsStopsTheOtherWithinTheTimeout) {
   WriteConfig(60, 1);
-  const double timeout_s = 6;
+  // Long enough that a busy machine (ctest -j2, sanitizers) never makes a healthy rank wait
+  // this long for the other (rank 0 writes a checkpoint every step here).
+  const double timeout_s = 15;
   {  // killed: the survivor sees the closed connection at its next collective
     const int port = testing::FreeLoopbackPort();
     DevoProcess r0(Rank(Train("died"), 0, port, timeout_s), dir_ / "died_rank0.log");
@@ -161,8 +172,9 @@ TEST_F(DistributedTrain, ARankThatDiesOrHangsStopsTheOtherWithinTheTimeout) {
     r1.Signal(SIGKILL);
     const auto start = std::chrono::steady_clock::now();
     ASSERT_TRUE(r0.Wait(timeout_s + 30)) << "rank 0 still running after rank 1 died";
+    // (at once: a closed connection, not the timeout)
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
-              timeout_s + 30);
+              timeout_s);
     EXPECT_EQ(r0.code(), 3) << Log("died_rank0.log");
     EXPECT_NE(Log("died_rank0.log").find("rank 0 of 2: the training group broke"),
               std::string::npos)
@@ -179,7 +191,7 @@ TEST_F(DistributedTrain, ARankThatDiesOrHangsStopsTheOtherWithinTheTimeout) {
     const double waited =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     EXPECT_EQ(r0.code(), 3) << Log("hung_rank0.log");
-    EXPECT_GE(waited, timeout_s - 1) << "gave up before the timeout";
+    EXPECT_GE(waited, timeout_s - 1) << "gave up before the timeout: " << Log("hung_rank0.log");
     r1.Signal(SIGKILL);
   }
 }

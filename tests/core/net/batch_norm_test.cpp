@@ -92,6 +92,7 @@ TEST(SyncBatchNorm, TwoHalvesGiveTheWholeBatchsForwardBackwardAndRunningStatisti
   ASSERT_EQ(SetCrossProcessSum(*halves[0], c10::make_intrusive<Slot>(&meeting, 0)), 1);
   ASSERT_EQ(SetCrossProcessSum(*halves[1], c10::make_intrusive<Slot>(&meeting, 1)), 1);
   std::vector<std::thread> threads;
+  threads.reserve(2);
   for (int r = 0; r < 2; ++r) {
     threads.emplace_back([&, r] {
       const auto i = static_cast<size_t>(r);

@@ -156,13 +156,13 @@ TEST(DataParallelStep, TwoShardsGiveTheWholeBatchsLossAndGradientsInDoublePrecis
   torch::manual_seed(12);
   Batch batch;
   // Smooth random images (the photometric loss needs texture that warping can match).
-  batch.colour = torch::nn::functional::interpolate(
-                     torch::rand({b * 3, 3, 16, 24}, torch::kFloat64),
-                     torch::nn::functional::InterpolateFuncOptions()
-                         .size(std::vector<int64_t>{c.height, c.width})
-                         .mode(torch::kBilinear)
-                         .align_corners(false))
-                     .view({b, 3, 3, c.height, c.width});
+  batch.colour =
+      torch::nn::functional::interpolate(torch::rand({b * 3, 3, 16, 24}, torch::kFloat64),
+                                         torch::nn::functional::InterpolateFuncOptions()
+                                             .size(std::vector<int64_t>{c.height, c.width})
+                                             .mode(torch::kBilinear)
+                                             .align_corners(false))
+          .view({b, 3, 3, c.height, c.width});
   batch.colour_aug = batch.colour.clone();
   batch.k = torch::tensor({0.58 * c.width, 0.0, 0.5 * c.width - 0.5, 0.0, 1.92 * c.height,
                            0.5 * c.height - 0.5, 0.0, 0.0, 1.0},
@@ -186,7 +186,7 @@ TEST(DataParallelStep, TwoShardsGiveTheWholeBatchsLossAndGradientsInDoublePrecis
     ProcessGroup group(Options(rank, port, 60));
     net::DevNet& m = models[static_cast<size_t>(rank)];
     EXPECT_EQ(net::SetCrossProcessSum(*m, group.BatchNormSum()), 2 * 20);  // two ResNet-18s
-    const auto slice = [&](const torch::Tensor& t) { return t.narrow(0, rank * 2, 2); };
+    const auto slice = [&](const torch::Tensor& t) { return t.narrow(0, int64_t{rank} * 2, 2); };
     Batch shard_batch{slice(batch.colour), slice(batch.colour_aug), slice(batch.k), {}};
     const net::Planes shard_planes{slice(planes.depth), slice(planes.disparity)};
     BatchShard shard;
