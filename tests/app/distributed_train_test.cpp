@@ -196,6 +196,54 @@ TEST_F(DistributedTrain, ARankThatDiesOrHangsStopsTheOtherWithinTheTimeout) {
   }
 }
 
+TEST_F(DistributedTrain, ASignalToOneRankStopsTheGroupAfterTheSameStepAndResumeFinishesIt) {
+  WriteConfig(6, 2);
+  const int port = testing::FreeLoopbackPort();
+  {
+    DevoProcess r0(Rank(Train("termed"), 0, port, 60), dir_ / "termed_rank0.log");
+    DevoProcess r1(Rank(Train("termed"), 1, port, 60), dir_ / "termed_rank1.log");
+    ASSERT_TRUE(testing::WaitForFile(dir_ / "termed" / "checkpoints" / "latest", 240));
+    r1.Signal(SIGTERM);  // rank 1 only
+    ASSERT_TRUE(r1.Wait(60));
+    ASSERT_TRUE(r0.Wait(60));
+    EXPECT_EQ(r1.code(), 143) << Log("termed_rank1.log");
+    EXPECT_EQ(r0.code(), 143) << Log("termed_rank0.log");
+    EXPECT_NE(Log("termed_rank0.log").find("another rank's signal"), std::string::npos)
+        << Log("termed_rank0.log");
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "termed" / "model" / "model.pt"));
+  const size_t before = Losses(dir_ / "termed" / "train_log.jsonl").size();
+  EXPECT_GE(before, 2u);
+  EXPECT_LT(before, 6u);
+  std::vector<std::string> resume = Train("termed");
+  resume.push_back("--resume");
+  const auto [c0, c1] = RunPair(resume, "termed_resumed");
+  EXPECT_EQ(c0, 0) << Log("termed_resumed_rank0.log");
+  EXPECT_EQ(c1, 0) << Log("termed_resumed_rank1.log");
+  EXPECT_EQ(Losses(dir_ / "termed" / "train_log.jsonl").size(), 6u);
+  EXPECT_TRUE(fs::exists(dir_ / "termed" / "model" / "model.pt"));
+}
+
+TEST_F(DistributedTrain, ARankThatCannotStartStopsTheGroupAtOnce) {
+  WriteConfig(4, 2);
+  const int port = testing::FreeLoopbackPort();
+  std::vector<std::string> broken = Train("broken");
+  broken[2] = (dir_ / "no_such_data").string();  // --data
+  const auto start = std::chrono::steady_clock::now();
+  DevoProcess r0(Rank(Train("broken"), 0, port, 120), dir_ / "broken_rank0.log");
+  DevoProcess r1(Rank(broken, 1, port, 120), dir_ / "broken_rank1.log");
+  ASSERT_TRUE(r1.Wait(60));
+  ASSERT_TRUE(r0.Wait(60));
+  // Well before the 120 s timeout: the ranks agree that one could not start.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 60);
+  EXPECT_EQ(r1.code(), 2) << Log("broken_rank1.log");
+  EXPECT_NE(Log("broken_rank1.log").find("no_such_data"), std::string::npos)
+      << Log("broken_rank1.log");
+  EXPECT_EQ(r0.code(), 3) << Log("broken_rank0.log");
+  EXPECT_NE(Log("broken_rank0.log").find("1 other rank(s) could not start"), std::string::npos)
+      << Log("broken_rank0.log");
+}
+
 TEST_F(DistributedTrain, AGlobalBatchThatDoesNotSplitIsRefusedByEveryRank) {
   std::ofstream(dir_ / "train.yaml") << "model:\n  height: 64\n  width: 96\n  planes: 8\n"
                                         "optim:\n  batch_size: 3\n  max_steps: 1\n";
