@@ -57,11 +57,7 @@ int main(int argc, char** argv) {
   if (group) {
     devo::net::SetCrossProcessSum(*model, group->BatchNormSum());
     shard.fraction = 1.0 / world;
-    shard.sum_over_ranks = [&](const torch::Tensor& t) {
-      torch::Tensor x = t.contiguous().clone();
-      group->SumInPlace(x);
-      return x;
-    };
+    shard.sum_over_ranks = [&](const torch::Tensor& t) { return group->Sum(t); };
   }
   model->train();
   torch::optim::Adam adam(model->parameters(), torch::optim::AdamOptions(1e-4));
@@ -91,11 +87,7 @@ int main(int argc, char** argv) {
     double sum_t = 0;
     if (group) {
       const auto t1 = std::chrono::steady_clock::now();
-      std::vector<torch::Tensor> grads;
-      for (const auto& p : model->parameters()) {
-        if (p.grad().defined()) grads.push_back(p.grad());
-      }
-      group->SumInPlace(grads);
+      group->SumGradients(*model);
       sum_t =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
     }

@@ -114,6 +114,20 @@ void ProcessGroup::SumInPlace(torch::Tensor& tensor) {
   });
 }
 
+torch::Tensor ProcessGroup::Sum(const torch::Tensor& tensor) {
+  torch::Tensor copy = tensor.detach().contiguous().clone();
+  SumInPlace(copy);
+  return copy;
+}
+
+void ProcessGroup::SumGradients(torch::nn::Module& module) {
+  std::vector<torch::Tensor> grads;
+  for (const auto& p : module.parameters()) {
+    if (p.grad().defined()) grads.push_back(p.grad());
+  }
+  SumInPlace(grads);
+}
+
 void ProcessGroup::SumInPlace(const std::vector<torch::Tensor>& tensors) {
   torch::NoGradGuard no_grad;
   size_t begin = 0;

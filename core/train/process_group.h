@@ -34,9 +34,14 @@ class ProcessGroup {
 
   /// Element-wise sums over the group, in place (contiguous float or double tensors).
   void SumInPlace(torch::Tensor& tensor);
+  /// The sum over the group of `tensor` (a copy; `tensor` is left as it is).
+  torch::Tensor Sum(const torch::Tensor& tensor);
   /// Sums every tensor of `tensors` (of any shapes) over the group, packed into buckets of
   /// about 32 MB so that large models take few collectives and bounded extra memory.
   void SumInPlace(const std::vector<torch::Tensor>& tensors);
+  /// Sums the gradients of `module`'s parameters over the group (those that have one: the
+  /// same on every rank, as every rank runs the same graph).
+  void SumGradients(torch::nn::Module& module);
   /// Replaces `tensor` on every rank by rank 0's.
   void Broadcast(torch::Tensor& tensor);
   /// Replaces `bytes` on every rank by rank 0's.

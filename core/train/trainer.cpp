@@ -197,14 +197,6 @@ void ShareStart(ProcessGroup& group, Start* st, int64_t* step, int64_t* bad_step
   if (position[2].item<int64_t>() != 0) group.BroadcastBytes(&st->optimizer_bytes);
 }
 
-void SumGradients(ProcessGroup& group, net::DevNet& model) {
-  std::vector<torch::Tensor> grads;
-  for (const auto& p : model->parameters()) {
-    if (p.grad().defined()) grads.push_back(p.grad());
-  }
-  group.SumInPlace(grads);
-}
-
 TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
                    const TrainHooks& hooks, ProcessGroup* group) {
   const int rank = group != nullptr ? group->rank() : 0;
@@ -281,11 +273,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   const double fraction = 1.0 / static_cast<double>(world);
   BatchShard shard;
   shard.fraction = fraction;
-  shard.sum_over_ranks = [group](const torch::Tensor& t) {
-    torch::Tensor c = t.contiguous().clone();
-    group->SumInPlace(c);
-    return c;
-  };
+  shard.sum_over_ranks = [group](const torch::Tensor& t) { return group->Sum(t); };
 
   const auto start = std::chrono::steady_clock::now();
   int consecutive_bad = 0;
@@ -331,7 +319,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
       if (group != nullptr) {
         // Each rank's share of the global objective; the gradients are summed over the ranks.
         (terms.total * fraction).backward();
-        SumGradients(*group, model);
+        group->SumGradients(*model);
       } else {
         terms.total.backward();
       }
@@ -390,9 +378,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
     bool stop = done < total_steps && hooks.stop_requested && hooks.stop_requested();
     if (group != nullptr && done < total_steps) {
       // A signal to any rank stops the whole group after the same step.
-      torch::Tensor any = torch::full({1}, stop ? 1.0 : 0.0, torch::kFloat64);
-      group->SumInPlace(any);
-      stop = any.item<double>() > 0;
+      stop = group->Sum(torch::full({1}, stop ? 1.0 : 0.0, torch::kFloat64)).item<double>() > 0;
     }
     if (stop) {
       if (writer && done % config.optim.checkpoint_every != 0) {

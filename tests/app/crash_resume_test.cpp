@@ -1,12 +1,8 @@
 // Crash safety: `devo run` and `devo train` killed with SIGKILL mid-way leave every output
 // either absent or complete, and --resume then finishes with exactly the result of an
 // uninterrupted run.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,9 +12,9 @@
 #include <sstream>
 #include <thread>
 
+#include "tests/support/devo_process.h"
 #include "tests/support/temp_dir.h"
-
-extern char** environ;
+#include "tests/support/train_log.h"
 
 namespace devo {
 namespace {
@@ -30,36 +26,19 @@ int Devo(const std::string& args) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testing::Slurp;
 
 // Starts devo with `args`, waits until `marker` exists (and `extra_s` more), then sends it
 // `sig`. Returns false when the process ended before the marker appeared; `status` gets the
 // wait status.
 bool SignalWhen(const std::vector<std::string>& args, const fs::path& marker, double extra_s,
                 int sig, int* status_out) {
-  std::vector<std::string> argv_s{DEVO_BINARY};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  argv.reserve(argv_s.size() + 1);
-  for (auto& s : argv_s) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, DEVO_BINARY, &actions, nullptr, argv.data(), environ) != 0) return false;
-  posix_spawn_file_actions_destroy(&actions);
+  testing::DevoProcess devo(args, "/dev/null");
+  if (!devo.started()) return false;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(240);
   bool seen = false;
   while (std::chrono::steady_clock::now() < deadline) {
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return false;  // finished first
+    if (devo.Finished()) return false;  // finished first
     if (fs::exists(marker)) {
       seen = true;
       break;
@@ -67,10 +46,9 @@ bool SignalWhen(const std::vector<std::string>& args, const fs::path& marker, do
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   if (seen) std::this_thread::sleep_for(std::chrono::duration<double>(extra_s));
-  kill(pid, sig);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  *status_out = status;
+  devo.Signal(sig);
+  devo.Wait(1e9);
+  *status_out = devo.status();
   return seen;
 }
 
@@ -236,14 +214,7 @@ TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
     EXPECT_TRUE(fs::exists(dir / "killed" / "checkpoints" / name / f)) << f;
   }
   ASSERT_EQ(Devo(common + " --out " + (dir / "killed").string() + " --resume"), 0);
-  auto losses = [&](const fs::path& log) {
-    std::vector<double> out;
-    std::istringstream in(Slurp(log));
-    std::string line;
-    while (std::getline(in, line))
-      out.push_back(nlohmann::json::parse(line).at("loss").get<double>());
-    return out;
-  };
+  const auto losses = testing::TrainLosses;
   EXPECT_EQ(losses(dir / "killed" / "train_log.jsonl"), losses(dir / "whole" / "train_log.jsonl"));
   EXPECT_EQ(losses(dir / "whole" / "train_log.jsonl").size(), 6u);
   EXPECT_EQ(Slurp(dir / "killed" / "checkpoints" / "step_00000006" / "state.json"),

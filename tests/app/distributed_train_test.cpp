@@ -2,38 +2,24 @@
 // 127.0.0.1 only. Two ranks of batch 2 against one process of batch 4 on the same seed, a
 // two-rank resume against an uninterrupted two-rank run, and a rank that dies or hangs.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <fstream>
-#include <sstream>
 
 #include "core/net/checkpoint.h"
 #include "tests/support/devo_cli.h"
 #include "tests/support/devo_process.h"
 #include "tests/support/free_port.h"
 #include "tests/support/temp_dir.h"
+#include "tests/support/train_log.h"
 
 namespace devo {
 namespace {
 namespace fs = std::filesystem;
 using testing::DevoProcess;
 
-std::string Slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::vector<double> Losses(const fs::path& log) {
-  std::vector<double> out;
-  std::istringstream in(Slurp(log));
-  std::string line;
-  while (std::getline(in, line))
-    out.push_back(nlohmann::json::parse(line).at("loss").get<double>());
-  return out;
-}
+using testing::Slurp;
+const auto Losses = testing::TrainLosses;
 
 class DistributedTrain : public ::testing::Test {
  protected:

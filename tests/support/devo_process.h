@@ -62,6 +62,8 @@ class DevoProcess {
   /// The exit code (-1 while running or when killed by a signal).
   int code() const { return done_ && WIFEXITED(status_) ? WEXITSTATUS(status_) : -1; }
   bool killed_by_signal() const { return done_ && WIFSIGNALED(status_); }
+  /// The wait status (valid once Finished()).
+  int status() const { return status_; }
 
  private:
   pid_t pid_ = -1;

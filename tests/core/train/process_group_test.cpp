@@ -191,21 +191,11 @@ TEST(DataParallelStep, TwoShardsGiveTheWholeBatchsLossAndGradientsInDoublePrecis
     const net::Planes shard_planes{slice(planes.depth), slice(planes.disparity)};
     BatchShard shard;
     shard.fraction = 0.5;
-    shard.sum_over_ranks = [&](const torch::Tensor& t) {
-      torch::Tensor x = t.contiguous().clone();
-      group.SumInPlace(x);
-      return x;
-    };
+    shard.sum_over_ranks = [&](const torch::Tensor& t) { return group.Sum(t); };
     const LossTerms terms = ComputeLoss(m, shard_batch, shard_planes, options, &shard);
-    torch::Tensor total = (terms.total * 0.5).detach().clone();
-    group.SumInPlace(total);
-    totals[static_cast<size_t>(rank)] = total.item<double>();
+    totals[static_cast<size_t>(rank)] = group.Sum(terms.total * 0.5).item<double>();
     (terms.total * 0.5).backward();
-    std::vector<torch::Tensor> grads;
-    for (const auto& p : m->parameters()) {
-      if (p.grad().defined()) grads.push_back(p.grad());
-    }
-    group.SumInPlace(grads);
+    group.SumGradients(*m);
   };
   auto other = std::async(std::launch::async, rank_work, 1);
   rank_work(0);
