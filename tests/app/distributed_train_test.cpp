@@ -17,9 +17,8 @@ namespace devo {
 namespace {
 namespace fs = std::filesystem;
 using testing::DevoProcess;
-
 using testing::Slurp;
-const auto Losses = testing::TrainLosses;
+using testing::TrainLosses;
 
 class DistributedTrain : public ::testing::Test {
  protected:
@@ -88,8 +87,8 @@ TEST_F(DistributedTrain, TwoRanksOfTwoEqualOneProcessOfFourAndResumeIsExact) {
   EXPECT_NE(Log("pair_rank1.log").find("rank 1 of 2: trained 4 steps"), std::string::npos)
       << Log("pair_rank1.log");
   // Rank 1 wrote nothing of its own: one log, one model, from rank 0.
-  const std::vector<double> single = Losses(dir_ / "single" / "train_log.jsonl");
-  const std::vector<double> pair = Losses(dir_ / "pair" / "train_log.jsonl");
+  const std::vector<double> single = TrainLosses(dir_ / "single" / "train_log.jsonl");
+  const std::vector<double> pair = TrainLosses(dir_ / "pair" / "train_log.jsonl");
   ASSERT_EQ(single.size(), 4u);
   ASSERT_EQ(pair.size(), 4u);
   // Equal up to float summation order (BatchNorm statistics, L_d's normaliser and the gradients
@@ -139,7 +138,7 @@ TEST_F(DistributedTrain, TwoRanksOfTwoEqualOneProcessOfFourAndResumeIsExact) {
   const auto [k0, k1] = RunPair(resume, "resumed");
   ASSERT_EQ(k0, 0) << Log("resumed_rank0.log");
   ASSERT_EQ(k1, 0) << Log("resumed_rank1.log");
-  EXPECT_EQ(Losses(dir_ / "killed" / "train_log.jsonl"), pair);
+  EXPECT_EQ(TrainLosses(dir_ / "killed" / "train_log.jsonl"), pair);
   const bool same =
       Slurp(dir_ / "killed" / "model" / "model.pt") == Slurp(dir_ / "pair" / "model" / "model.pt");
   EXPECT_TRUE(same) << "final model.pt differs after a two-rank resume";
@@ -198,7 +197,7 @@ TEST_F(DistributedTrain, ASignalToOneRankStopsTheGroupAfterTheSameStepAndResumeF
         << Log("termed_rank0.log");
   }
   EXPECT_FALSE(fs::exists(dir_ / "termed" / "model" / "model.pt"));
-  const size_t before = Losses(dir_ / "termed" / "train_log.jsonl").size();
+  const size_t before = TrainLosses(dir_ / "termed" / "train_log.jsonl").size();
   EXPECT_GE(before, 2u);
   EXPECT_LT(before, 6u);
   std::vector<std::string> resume = Train("termed");
@@ -206,7 +205,7 @@ TEST_F(DistributedTrain, ASignalToOneRankStopsTheGroupAfterTheSameStepAndResumeF
   const auto [c0, c1] = RunPair(resume, "termed_resumed");
   EXPECT_EQ(c0, 0) << Log("termed_resumed_rank0.log");
   EXPECT_EQ(c1, 0) << Log("termed_resumed_rank1.log");
-  EXPECT_EQ(Losses(dir_ / "termed" / "train_log.jsonl").size(), 6u);
+  EXPECT_EQ(TrainLosses(dir_ / "termed" / "train_log.jsonl").size(), 6u);
   EXPECT_TRUE(fs::exists(dir_ / "termed" / "model" / "model.pt"));
 }
 
