@@ -1,4 +1,4 @@
-add_executable(devo main.cpp stop_signal.cpp camera_height.cpp depth_items.cpp cmd_calibrate.cpp cmd_eval.cpp cmd_demo.cpp cmd_synth.cpp cmd_depth.cpp cmd_train.cpp cmd_eval_depth.cpp cmd_run.cpp cmd_map.cpp run_pipeline.cpp)
+add_executable(devo main.cpp stop_signal.cpp camera_height.cpp depth_items.cpp cmd_calibrate.cpp cmd_eval.cpp cmd_demo.cpp cmd_synth.cpp cmd_depth.cpp cmd_train.cpp cmd_adapt.cpp adapt.cpp cmd_eval_depth.cpp cmd_run.cpp cmd_map.cpp run_pipeline.cpp)
 target_include_directories(devo PRIVATE ${DEVO_ROOT_INCLUDE})
 target_compile_definitions(devo PRIVATE DEVO_VERSION="${PROJECT_VERSION}"
   DEVO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -19,5 +19,6 @@ void RegisterRun(CLI::App& app);
 void RegisterMap(CLI::App& app);
 void RegisterEvalDepth(CLI::App& app);
 void RegisterCalibrate(CLI::App& app);
+void RegisterAdapt(CLI::App& app);
 
 }  // namespace devo::app

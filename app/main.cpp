@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   devo::app::RegisterTrain(app);
   devo::app::RegisterEvalDepth(app);
   devo::app::RegisterCalibrate(app);
+  devo::app::RegisterAdapt(app);
   app.parse_complete_callback(
       [&] { devo::log::SetLevel(verbose ? devo::log::Level::kDebug : devo::log::Level::kInfo); });
 

@@ -1,11 +1,15 @@
 # devo train: every key with its default and meaning. Unknown keys are errors.
 data:
-  kind: odometry         # odometry (KITTI odometry layout, also devo synth) or kitti_raw (split file)
+  kind: odometry         # odometry (KITTI odometry layout, also devo synth), kitti_raw (split
+                         # file) or kitti_raw_drive (root is one drive folder: all its frames)
   root: ""               # dataset root (devo train --data sets it)
   split: ""              # kitti_raw: Monodepth2/Eigen split file (devo train --split sets it)
   sequences: []          # odometry sequences to use; empty: all under ROOT/sequences
   camera: 2              # odometry camera (2: left colour)
   frame_step: 1          # source frames at -step and +step
+  replay_fraction: 0.0   # share of each batch from replay_root (fine-tuning against forgetting)
+  replay_root: ""        # odometry root of the replay samples (devo adapt renders one)
+  replay_sequences: []   # its sequences; empty: all
 model:
   depth_layers: 18       # ResNet-18 or -50 depth encoder
   pose_layers: 18        # ResNet-18 or -50 pose encoder
@@ -48,6 +52,12 @@ optim:
   checkpoint_every: 500  # steps between checkpoints (through a rename; --resume continues exactly)
   log_every: 10          # steps between flushes of train_log.jsonl
   max_bad_steps: 20      # consecutive non-finite steps before the run stops
+  max_minutes: 0         # stop after this much training time, model written (0: no limit)
+validation:              # early stopping; the final model is the best one evaluated
+  every: 0               # steps between evaluations of the objective on fixed triplets (0: off)
+  samples: 16            # evenly spaced target triplets, no augmentation, fixed planes
+  patience: 4            # evaluations in a row without improvement that stop training
+  min_improvement: 0.005 # relative improvement on the best that counts
 augment:
   flip: true             # horizontal flip, p = 0.5
   colour_jitter: true    # brightness/contrast/saturation 0.8-1.2, hue +-0.1, p = 0.5, one per sample

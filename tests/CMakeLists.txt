@@ -35,7 +35,7 @@ devo_test(eval_test
           core/eval/reference_estimates_test.cpp core/eval/plots_test.cpp
   LIBS devo_eval nlohmann_json::nlohmann_json opencv_imgcodecs)
 devo_test(app_test
-  SOURCES app/cli_test.cpp
+  SOURCES app/cli_test.cpp app/adapt_test.cpp
   LIBS devo_common nlohmann_json::nlohmann_json opencv_imgcodecs)
 add_dependencies(app_test devo)
 devo_test(synth_test
@@ -47,6 +47,7 @@ devo_test(net_test
   LIBS devo_net_torch devo_common nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
 devo_test(train_test
   SOURCES core/train/losses_test.cpp core/train/objective_test.cpp core/train/process_group_test.cpp
+          core/train/validation_test.cpp
   LIBS devo_train_torch devo_synth devo_common nlohmann_json::nlohmann_json opencv_imgproc)
 devo_test(refine_test
   SOURCES core/refine/ceres_refiner_test.cpp core/refine/photometric_cost_test.cpp

@@ -8,18 +8,25 @@
 
 namespace devo {
 
-TrainConfig ReadTrainConfig(ConfigReader& r) {
-  TrainConfig c;
+TrainConfig ReadTrainConfig(ConfigReader& r, const TrainConfig& base) {
+  TrainConfig c = base;
   r.Read("data.kind", &c.data.kind);
   r.Read("data.root", &c.data.root);
   r.Read("data.split", &c.data.split);
   r.Read("data.sequences", &c.data.sequences);
   r.Read("data.camera", &c.data.camera);
   r.Read("data.frame_step", &c.data.frame_step);
-  if (c.data.kind != "odometry" && c.data.kind != "kitti_raw") {
-    r.Fail("data.kind", fmt::format("expected odometry or kitti_raw, got '{}'", c.data.kind));
+  r.Read("data.replay_fraction", &c.data.replay_fraction);
+  r.Read("data.replay_root", &c.data.replay_root);
+  r.Read("data.replay_sequences", &c.data.replay_sequences);
+  if (c.data.kind != "odometry" && c.data.kind != "kitti_raw" && c.data.kind != "kitti_raw_drive") {
+    r.Fail("data.kind",
+           fmt::format("expected odometry, kitti_raw or kitti_raw_drive, got '{}'", c.data.kind));
   }
   if (c.data.frame_step < 1) r.Fail("data.frame_step", "must be at least 1");
+  if (!(c.data.replay_fraction >= 0 && c.data.replay_fraction < 1)) {
+    r.Fail("data.replay_fraction", "must be in [0, 1)");
+  }
 
   ModelSpec& m = c.model;
   r.Read("model.depth_layers", &m.depth_layers);
@@ -87,6 +94,22 @@ TrainConfig ReadTrainConfig(ConfigReader& r) {
   if (o.checkpoint_every < 1) r.Fail("optim.checkpoint_every", "must be at least 1");
   if (o.log_every < 1) r.Fail("optim.log_every", "must be at least 1");
   if (o.max_bad_steps < 1) r.Fail("optim.max_bad_steps", "must be at least 1");
+  r.Read("optim.max_minutes", &o.max_minutes);
+  if (!(o.max_minutes >= 0 && std::isfinite(o.max_minutes))) {
+    r.Fail("optim.max_minutes", "must be finite and not negative");
+  }
+
+  TrainValidationOptions& v = c.validation;
+  r.Read("validation.every", &v.every);
+  r.Read("validation.samples", &v.samples);
+  r.Read("validation.patience", &v.patience);
+  r.Read("validation.min_improvement", &v.min_improvement);
+  if (v.every < 0) r.Fail("validation.every", "must not be negative");
+  if (v.samples < 1) r.Fail("validation.samples", "must be at least 1");
+  if (v.patience < 1) r.Fail("validation.patience", "must be at least 1");
+  if (!(v.min_improvement >= 0 && v.min_improvement < 1)) {
+    r.Fail("validation.min_improvement", "must be in [0, 1)");
+  }
 
   r.Read("augment.flip", &c.augment.flip);
   r.Read("augment.colour_jitter", &c.augment.colour_jitter);
@@ -106,6 +129,9 @@ void WriteTrainConfig(const TrainConfig& c, ConfigWriter* w) {
   w->Add("data.sequences", c.data.sequences);
   w->Add("data.camera", c.data.camera);
   w->Add("data.frame_step", c.data.frame_step);
+  w->Add("data.replay_fraction", c.data.replay_fraction);
+  w->Add("data.replay_root", c.data.replay_root);
+  w->Add("data.replay_sequences", c.data.replay_sequences);
   const ModelSpec& m = c.model;
   w->Add("model.depth_layers", m.depth_layers);
   w->Add("model.pose_layers", m.pose_layers);
@@ -148,6 +174,11 @@ void WriteTrainConfig(const TrainConfig& c, ConfigWriter* w) {
   w->Add("optim.checkpoint_every", o.checkpoint_every);
   w->Add("optim.log_every", o.log_every);
   w->Add("optim.max_bad_steps", o.max_bad_steps);
+  w->Add("optim.max_minutes", o.max_minutes);
+  w->Add("validation.every", c.validation.every);
+  w->Add("validation.samples", c.validation.samples);
+  w->Add("validation.patience", c.validation.patience);
+  w->Add("validation.min_improvement", c.validation.min_improvement);
   w->Add("augment.flip", c.augment.flip);
   w->Add("augment.colour_jitter", c.augment.colour_jitter);
   w->Add("init_model", c.init_model);

@@ -14,14 +14,21 @@ class ConfigReader;
 class ConfigWriter;
 
 struct TrainDataOptions {
-  /// "odometry" (KITTI odometry layout, also what `devo synth` writes) or "kitti_raw" (a
-  /// Monodepth2/Eigen split file under `split`).
+  /// "odometry" (KITTI odometry layout, also what `devo synth` writes), "kitti_raw" (a
+  /// Monodepth2/Eigen split file under `split`) or "kitti_raw_drive" (`root` is one KITTI raw
+  /// drive folder, <date>/<drive>_sync: every frame with both neighbours).
   std::string kind = "odometry";
-  std::string root;                    ///< dataset root
+  std::string root;                    ///< dataset root (kitti_raw_drive: the drive folder)
   std::string split;                   ///< split file (kitti_raw)
   std::vector<std::string> sequences;  ///< odometry sequences ("00" ...); empty: all found
   int camera = 2;                      ///< odometry camera (2 colour left)
   int frame_step = 1;                  ///< source frames at -step and +step
+  /// Replay against forgetting (fine-tuning, `devo adapt`): this share of every batch's
+  /// samples comes from the odometry root `replay_root` (its `replay_sequences`, empty: all);
+  /// 0: no replay.
+  double replay_fraction = 0.0;
+  std::string replay_root;
+  std::vector<std::string> replay_sequences;
 };
 
 struct TrainLossOptions {
@@ -51,6 +58,19 @@ struct TrainOptimOptions {
   int64_t checkpoint_every = 500;
   int64_t log_every = 10;  ///< steps between flushes of the JSON-lines log
   int max_bad_steps = 20;  ///< consecutive non-finite steps before the run stops
+  double max_minutes = 0;  ///< stop after this much training time (0: no limit)
+};
+
+/// Early stopping on a fixed validation set: the objective of `samples` evenly spaced training
+/// triplets (the target data, not the replay; no augmentation, fixed planes, the model in
+/// inference mode), computed before the first step and every `every` steps. The final model
+/// is the best one evaluated; training stops when `patience` evaluations in a row improved on
+/// the best by less than `min_improvement` (relative).
+struct TrainValidationOptions {
+  int64_t every = 0;  ///< 0: no validation
+  int samples = 16;
+  int patience = 4;
+  double min_improvement = 0.005;
 };
 
 struct TrainAugmentOptions {
@@ -64,6 +84,7 @@ struct TrainConfig {
   TrainLossOptions loss;
   TrainOptimOptions optim;
   TrainAugmentOptions augment;
+  TrainValidationOptions validation;
   std::string init_model;  ///< optional model folder to start from
   /// From scratch: the pose network starts at this forward motion (metres along the first
   /// camera's +z, i.e. second_from_first t_z = -init_forward_m); 0 leaves the head's bias at
@@ -75,9 +96,9 @@ struct TrainConfig {
   std::string final_storage = "float32";
 };
 
-/// Reads every key of a training config (see configs/), then Finish() (unknown keys are
-/// errors). Range checks name the key and line.
-TrainConfig ReadTrainConfig(ConfigReader& reader);
+/// Reads every key of a training config (see configs/) over `base` (keys absent keep its
+/// values), then Finish() (unknown keys are errors). Range checks name the key and line.
+TrainConfig ReadTrainConfig(ConfigReader& reader, const TrainConfig& base = TrainConfig{});
 void WriteTrainConfig(const TrainConfig& config, ConfigWriter* writer);
 
 }  // namespace devo

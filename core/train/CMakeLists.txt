@@ -1,6 +1,7 @@
 # Self-supervised training: LibTorch is private here too (see core/net).
 devo_library(train
-  SOURCES losses.cpp triplet_dataset.cpp batch_loader.cpp objective.cpp process_group.cpp trainer.cpp
+  SOURCES losses.cpp triplet_dataset.cpp batch_loader.cpp objective.cpp process_group.cpp validation.cpp
+    trainer.cpp
   PUBLIC devo_net devo_config
   PRIVATE devo_io devo_common ${TORCH_LIBRARIES} opencv_imgproc fmt::fmt nlohmann_json::nlohmann_json)
 target_include_directories(devo_train SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})

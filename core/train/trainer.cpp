@@ -22,6 +22,7 @@
 #include "core/train/batch_loader.h"
 #include "core/train/objective.h"
 #include "core/train/process_group.h"
+#include "core/train/validation.h"
 
 namespace devo::train {
 namespace fs = std::filesystem;
@@ -36,11 +37,26 @@ uint64_t StepSeed(uint64_t seed, int64_t step) {
   return (z ^ (z >> 31)) & 0x7FFFFFFFFFFFFFFFULL;
 }
 
+// Early stopping's position (TrainValidationOptions), kept in every checkpoint.
+struct ValidationState {
+  double before = std::nan("");  // the objective before the first step
+  double best = std::nan("");
+  int64_t best_step = -1;
+  int since_best = 0;  // evaluations since the best that did not improve on it enough
+  json ToJson() const {
+    return json{
+        {"before", before}, {"best", best}, {"best_step", best_step}, {"since_best", since_best}};
+  }
+};
+
 struct Checkpoint {
   fs::path dir;
   int64_t step = 0;
   int64_t bad_steps = 0;
+  ValidationState validation;
 };
+
+double NumberOrNan(const json& j) { return j.is_number() ? j.get<double>() : std::nan(""); }
 
 std::optional<Checkpoint> FindLatest(const fs::path& out) {
   const fs::path pointer = out / "checkpoints" / "latest";
@@ -55,6 +71,13 @@ std::optional<Checkpoint> FindLatest(const fs::path& out) {
     j = json::parse(ReadTextFile(state));
     c.step = j.at("step").get<int64_t>();
     c.bad_steps = j.at("bad_steps").get<int64_t>();
+    if (j.contains("validation")) {
+      const json& v = j.at("validation");
+      c.validation.before = NumberOrNan(v.at("before"));
+      c.validation.best = NumberOrNan(v.at("best"));
+      c.validation.best_step = v.at("best_step").get<int64_t>();
+      c.validation.since_best = v.at("since_best").get<int>();
+    }
   } catch (const json::exception& e) {
     throw IoError(state, 0, fmt::format("malformed checkpoint state: {}", e.what()));
   }
@@ -62,7 +85,8 @@ std::optional<Checkpoint> FindLatest(const fs::path& out) {
 }
 
 void SaveCheckpoint(const fs::path& out, net::DevNet& model, torch::optim::Adam& optimizer,
-                    const ModelSpec& spec, int64_t step, int64_t bad_steps) {
+                    const ModelSpec& spec, int64_t step, int64_t bad_steps,
+                    const ValidationState& validation) {
   const std::string name = fmt::format("step_{:08d}", step);
   const fs::path dir = out / "checkpoints" / name;
   const fs::path tmp = out / "checkpoints" / (name + ".partial");
@@ -76,8 +100,10 @@ void SaveCheckpoint(const fs::path& out, net::DevNet& model, torch::optim::Adam&
     torch::save(optimizer, bytes);
     WriteFileAtomically(tmp / "optimizer.pt", bytes.str());
   }
-  WriteFileAtomically(tmp / "state.json",
-                      json{{"step", step}, {"bad_steps", bad_steps}}.dump(2) + "\n");
+  WriteFileAtomically(
+      tmp / "state.json",
+      json{{"step", step}, {"bad_steps", bad_steps}, {"validation", validation.ToJson()}}.dump(2) +
+          "\n");
   fs::remove_all(dir);
   fs::rename(tmp, dir);
   std::string previous;
@@ -126,16 +152,30 @@ bool GradientsFinite(net::DevNet& model) {
 // (checks, resume), every rank builds the model from the config (or init_model) and then takes
 // rank 0's weights, buffers and optimiser state, so a group needs only rank 0's folder.
 struct Start {
-  std::shared_ptr<TripletDataset> dataset;
+  std::shared_ptr<TripletDataset> target, replay;
+  std::shared_ptr<TripletDataset> dataset;  // target, or target mixed with replay
   net::DevNet model{nullptr};
   ModelSpec spec;
   std::optional<Checkpoint> latest;
   std::string optimizer_bytes;  // of the checkpoint resumed from
+  ValidationState validation;
 };
 
 Start Prepare(const TrainConfig& config, const fs::path& out, bool resume, bool writer) {
   Start st;
-  st.dataset = OpenTriplets(config.data);
+  st.target = OpenTriplets(config.data);
+  st.dataset = st.target;
+  if (config.data.replay_fraction > 0) {
+    if (config.data.replay_root.empty()) {
+      throw ConfigError("data.replay_root", 0, "data.replay_fraction > 0 needs a replay root");
+    }
+    TrainDataOptions replay;
+    replay.root = config.data.replay_root;
+    replay.sequences = config.data.replay_sequences;
+    replay.frame_step = config.data.frame_step;
+    st.replay = OpenOdometryTriplets(replay);
+    st.dataset = MixTriplets(*st.target, *st.replay, config.data.replay_fraction);
+  }
   if (writer) {
     fs::create_directories(out);
     if (!resume && fs::exists(out / "checkpoints" / "latest")) {
@@ -166,6 +206,7 @@ Start Prepare(const TrainConfig& config, const fs::path& out, bool resume, bool 
     ModelSpec saved;
     st.model = net::LoadModel(st.latest->dir, &saved);
     st.optimizer_bytes = ReadTextFile(st.latest->dir / "optimizer.pt");
+    st.validation = st.latest->validation;
   }
   return st;
 }
@@ -195,6 +236,27 @@ void ShareStart(ProcessGroup& group, Start* st, int64_t* step, int64_t* bad_step
   for (auto& p : st->model->parameters()) group.Broadcast(p);
   for (auto& b : st->model->buffers()) group.Broadcast(b);
   if (position[2].item<int64_t>() != 0) group.BroadcastBytes(&st->optimizer_bytes);
+  ValidationState& v = st->validation;
+  torch::Tensor validation = torch::tensor(
+      {v.before, v.best, static_cast<double>(v.best_step), static_cast<double>(v.since_best)},
+      torch::kFloat64);
+  group.Broadcast(validation);
+  v.before = validation[0].item<double>();
+  v.best = validation[1].item<double>();
+  v.best_step = static_cast<int64_t>(validation[2].item<double>());
+  v.since_best = static_cast<int>(validation[3].item<double>());
+}
+
+// `model` as the best model so far (out/best, through a rename).
+void SaveBest(const fs::path& out, net::DevNet& model, const ModelSpec& spec, int64_t step) {
+  const fs::path dir = out / "best";
+  const fs::path tmp = out / "best.partial";
+  fs::remove_all(tmp);
+  ModelSpec s = spec;
+  s.step = step;
+  net::SaveModel(tmp, model, s);
+  fs::remove_all(dir);
+  fs::rename(tmp, dir);
 }
 
 TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
@@ -257,6 +319,32 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   }
 
   BatchLoader loader(*dataset, run, step, rank, world);
+  // Early stopping: every rank evaluates the whole (small) set, so all decide alike.
+  const TrainValidationOptions& vo = config.validation;
+  std::optional<ValidationSet> validation_set;
+  if (vo.every > 0) {
+    validation_set.emplace(*st.target, vo, spec.height, spec.width, config.optim.batch_size,
+                           model->config(), config.optim.seed ^ 0x5EEDULL);
+  }
+  ValidationState& val = st.validation;
+  // Evaluates the model after `at_step` steps; true when patience has run out.
+  const auto evaluate = [&](int64_t at_step, double* loss) {
+    const double v = validation_set->Loss(model, config.loss);
+    *loss = v;
+    if (at_step == 0) val.before = v;
+    const bool first = val.best_step < 0;
+    if (first || v < val.best * (1 - vo.min_improvement)) {
+      val.since_best = 0;
+    } else {
+      ++val.since_best;
+    }
+    if (first || v < val.best) {
+      val.best = v;
+      val.best_step = at_step;
+      if (writer) SaveBest(out, model, spec, at_step);
+    }
+    return val.since_best >= vo.patience;
+  };
   const int64_t total_steps = config.optim.max_steps > 0
                                   ? config.optim.max_steps
                                   : config.optim.epochs * loader.steps_per_epoch();
@@ -279,6 +367,14 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   int consecutive_bad = 0;
   std::vector<double> recent;
   const int64_t first = step;
+  if (validation_set && step == 0 && val.best_step < 0) {
+    double v = 0;
+    evaluate(0, &v);
+    if (writer) {
+      log::Info(fmt::format("validation objective before training: {:.5f} ({} triplets)", v,
+                            validation_set->samples()));
+    }
+  }
   for (; step < total_steps; ++step) {
     const int64_t epoch = step / loader.steps_per_epoch();
     const double lr = LearningRate(config.optim, epoch);
@@ -347,6 +443,14 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
     }
     const double elapsed =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const int64_t done = step + 1;
+    const bool out_of_time =
+        config.optim.max_minutes > 0 && elapsed >= config.optim.max_minutes * 60;
+    bool plateau = false;
+    double validation_loss = std::nan("");
+    if (validation_set && (done % vo.every == 0 || done == total_steps || out_of_time)) {
+      plateau = evaluate(done, &validation_loss);
+    }
     json line{{"step", step},
               {"epoch", epoch},
               {"lr", lr},
@@ -359,6 +463,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
               {"occlusion_kept", terms.occlusion_kept},
               {"skipped", !good},
               {"seconds", elapsed}};
+    if (!std::isnan(validation_loss)) line["validation"] = validation_loss;
     if (writer) log_lines.push_back(line.dump());
     if (good) {
       recent.push_back(total);
@@ -366,26 +471,38 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
     }
     if (hooks.on_step) hooks.on_step(step, total);
     if (progress) progress->Advance();
-    const int64_t done = step + 1;
     // The log first: a checkpoint's steps are always in the log (a kill between the two
     // leaves lines past the checkpoint, which --resume drops and writes again).
     if (writer && (done % config.optim.checkpoint_every == 0 || done == total_steps)) {
       WriteLog(log_path, log_lines);
-      SaveCheckpoint(out, model, optimizer, spec, done, summary.bad_steps);
+      SaveCheckpoint(out, model, optimizer, spec, done, summary.bad_steps, val);
     } else if (writer && done % config.optim.log_every == 0) {
       WriteLog(log_path, log_lines);
     }
     bool stop = done < total_steps && hooks.stop_requested && hooks.stop_requested();
+    bool finish = done < total_steps && (plateau || out_of_time);
     if (group != nullptr && done < total_steps) {
-      // A signal to any rank stops the whole group after the same step.
-      stop = group->Sum(torch::full({1}, stop ? 1.0 : 0.0, torch::kFloat64)).item<double>() > 0;
+      // A signal to any rank stops the whole group after the same step; so does one rank's
+      // clock (plateau is decided alike on every rank).
+      const torch::Tensor flags =
+          group->Sum(torch::tensor({stop ? 1.0 : 0.0, out_of_time ? 1.0 : 0.0}, torch::kFloat64));
+      stop = flags[0].item<double>() > 0;
+      finish = !stop && (plateau || flags[1].item<double>() > 0);
     }
-    if (stop) {
+    if (stop || finish) {
       if (writer && done % config.optim.checkpoint_every != 0) {
         WriteLog(log_path, log_lines);
-        SaveCheckpoint(out, model, optimizer, spec, done, summary.bad_steps);
+        SaveCheckpoint(out, model, optimizer, spec, done, summary.bad_steps, val);
       }
-      summary.stopped = true;
+      summary.stopped = stop;
+      summary.stop_reason = stop ? "signal" : plateau ? "plateau" : "time";
+      if (writer && finish) {
+        log::Info(plateau ? fmt::format("validation: no improvement of {:.1f} % in {} evaluations, "
+                                        "stopping after step {} (best: step {})",
+                                        100 * vo.min_improvement, vo.patience, done, val.best_step)
+                          : fmt::format("optim.max_minutes ({}) reached after step {}",
+                                        config.optim.max_minutes, done));
+      }
       ++step;
       break;
     }
@@ -400,12 +517,23 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
           : 0.0;
   for (double v : recent) summary.final_loss += v / static_cast<double>(recent.size());
   if (!writer) return summary;
+  summary.validation_before = val.before;
+  summary.validation_best = val.best;
+  summary.best_step = val.best_step;
   summary.model_dir = out / "model";
   ModelSpec final_spec = spec;
   final_spec.step = step;
   final_spec.storage = config.final_storage;
-  model->eval();
-  net::SaveModel(summary.model_dir, model, final_spec);
+  if (validation_set && val.best_step >= 0 && fs::exists(out / "best" / "meta.json")) {
+    // The best model evaluated, not the last one.
+    net::DevNet best = net::LoadModel(out / "best");
+    final_spec.step = val.best_step;
+    best->eval();
+    net::SaveModel(summary.model_dir, best, final_spec);
+  } else {
+    model->eval();
+    net::SaveModel(summary.model_dir, model, final_spec);
+  }
   json s{{"steps", summary.steps},
          {"bad_steps", summary.bad_steps},
          {"resumed_from", summary.resumed_from},
@@ -413,7 +541,14 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
          {"samples_per_s", summary.samples_per_s},
          {"final_loss", summary.final_loss},
          {"dataset", dataset->Describe()},
+         {"stop_reason", summary.stop_reason},
          {"model", summary.model_dir.string()}};
+  if (validation_set) {
+    s["validation"] = {{"before", val.before},
+                       {"best", val.best},
+                       {"best_step", val.best_step},
+                       {"samples", validation_set->samples()}};
+  }
   if (world > 1) s["ranks"] = world;
   WriteFileAtomically(out / "summary.json", s.dump(2) + "\n");
   return summary;

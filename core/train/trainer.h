@@ -7,7 +7,8 @@
 //   train_log.jsonl              one JSON object a step (rewritten whole, through a rename)
 //   checkpoints/step_NNNNNNNN/   model folder (meta.json, model.pt) + optimizer.pt + state.json
 //   checkpoints/latest           name of the newest complete checkpoint (written last)
-//   model/                       the final model folder
+//   model/                       the final model folder (with validation: the best one)
+//   best/                        with validation: the best model so far
 //   summary.json                 steps, bad steps, seconds, samples per second, final terms
 #pragma once
 
@@ -29,6 +30,13 @@ struct TrainSummary {
   double samples_per_s = 0;  ///< of this invocation
   double final_loss = 0;     ///< mean total loss over the last logged steps
   bool stopped = false;      ///< stop_requested ended it early (checkpoint written, no model)
+  /// "steps" (all done), "plateau" (validation patience ran out), "time" (optim.max_minutes),
+  /// "signal" (stopped).
+  std::string stop_reason = "steps";
+  /// With validation: the objective before the first step (NaN when the run resumed past it
+  /// from an older checkpoint), the best one, and the step of the best (the final model's).
+  double validation_before = 0, validation_best = 0;
+  int64_t best_step = -1;
   std::filesystem::path model_dir;
 };
 

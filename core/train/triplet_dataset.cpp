@@ -1,7 +1,9 @@
 #include "core/train/triplet_dataset.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -17,24 +19,25 @@ class OdometryTriplets final : public TripletDataset {
  public:
   explicit OdometryTriplets(const TrainDataOptions& options) : step_(options.frame_step) {
     const fs::path root = options.root;
+    KittiOdometryOptions open;
+    open.camera = options.camera;
     if (!fs::is_directory(root / "sequences")) {
-      throw IoError(root, 0, "not a KITTI odometry root (no sequences/ folder)");
+      if (!options.sequences.empty() || !fs::exists(root / "calib.txt")) {
+        throw IoError(root, 0, "not a KITTI odometry root (no sequences/ folder)");
+      }
+      sequences_.push_back(KittiOdometrySequence::Open(root, "", open));  // one sequence folder
+      AddSamples();
     }
     std::vector<std::string> ids = options.sequences;
-    if (ids.empty()) {
+    if (sequences_.empty() && ids.empty()) {
       for (const auto& entry : fs::directory_iterator(root / "sequences")) {
         if (entry.is_directory()) ids.push_back(entry.path().filename().string());
       }
       std::sort(ids.begin(), ids.end());
     }
-    KittiOdometryOptions open;
-    open.camera = options.camera;
     for (const auto& id : ids) {
       sequences_.push_back(KittiOdometrySequence::Open(root, id, open));
-      const auto& seq = sequences_.back();
-      for (size_t f = step_; f + step_ < seq.size(); ++f) {
-        samples_.emplace_back(sequences_.size() - 1, f);
-      }
+      AddSamples();
     }
     if (samples_.empty()) {
       throw ConfigError(root, 0, "no training triplets: every sequence is shorter than 3 frames");
@@ -57,6 +60,12 @@ class OdometryTriplets final : public TripletDataset {
   }
 
  private:
+  void AddSamples() {
+    const auto& seq = sequences_.back();
+    for (size_t f = step_; f + step_ < seq.size(); ++f) {
+      samples_.emplace_back(sequences_.size() - 1, f);
+    }
+  }
   size_t step_;
   std::vector<KittiOdometrySequence> sequences_;
   std::vector<std::pair<size_t, size_t>> samples_;
@@ -117,6 +126,76 @@ class RawTriplets final : public TripletDataset {
   size_t skipped_ = 0;
 };
 
+class DriveTriplets final : public TripletDataset {
+ public:
+  explicit DriveTriplets(const TrainDataOptions& options)
+      : step_(options.frame_step), drive_(KittiRawDrive::Open(options.root, options.camera)) {
+    const auto& frames = drive_.frames();
+    for (int f : frames) {
+      if (std::binary_search(frames.begin(), frames.end(), f - step_) &&
+          std::binary_search(frames.begin(), frames.end(), f + step_)) {
+        frames_.push_back(f);
+      }
+    }
+    if (frames_.empty()) {
+      throw ConfigError(options.root, 0,
+                        fmt::format("no training triplets: no frame of camera {} has both "
+                                    "neighbours at +-{}",
+                                    options.camera, step_));
+    }
+  }
+  size_t size() const override { return frames_.size(); }
+  Triplet Load(size_t index) const override {
+    const int f = frames_.at(index);
+    Triplet t;
+    t.bgr[0] = drive_.LoadImage(f);
+    t.bgr[1] = drive_.LoadImage(f - step_);
+    t.bgr[2] = drive_.LoadImage(f + step_);
+    t.camera = drive_.camera();
+    if (t.bgr[0].cols != t.camera.width || t.bgr[0].rows != t.camera.height) {
+      t.camera = t.camera.Resized(t.bgr[0].cols, t.bgr[0].rows);
+    }
+    t.id = fmt::format("{} frame {}", drive_.drive_dir().string(), f);
+    return t;
+  }
+  std::string Describe() const override {
+    return fmt::format("kitti_raw_drive: {} camera {}, {} triplets",
+                       drive_.drive_dir().filename().string(), drive_.camera_index(),
+                       frames_.size());
+  }
+
+ private:
+  int step_;
+  KittiRawDrive drive_;
+  std::vector<int> frames_;
+};
+
+class Mixed final : public TripletDataset {
+ public:
+  Mixed(const TripletDataset& target, const TripletDataset& replay, double fraction)
+      : target_(target), replay_(replay) {
+    const double n = static_cast<double>(target.size());
+    replayed_ =
+        std::max<size_t>(1, static_cast<size_t>(std::lround(n * fraction / (1 - fraction))));
+  }
+  size_t size() const override { return target_.size() + replayed_; }
+  Triplet Load(size_t index) const override {
+    if (index < target_.size()) return target_.Load(index);
+    const size_t r = index - target_.size();
+    if (r >= replayed_) throw std::out_of_range("Mixed::Load");
+    return replay_.Load(r * replay_.size() / replayed_);
+  }
+  std::string Describe() const override {
+    return fmt::format("{} + replay of {} from {}", target_.Describe(), replayed_,
+                       replay_.Describe());
+  }
+
+ private:
+  const TripletDataset& target_;
+  const TripletDataset& replay_;
+  size_t replayed_ = 0;
+};
+
 }  // namespace
 
 std::unique_ptr<TripletDataset> OpenOdometryTriplets(const TrainDataOptions& options) {
@@ -127,9 +206,22 @@ std::unique_ptr<TripletDataset> OpenKittiRawTriplets(const TrainDataOptions& opt
   return std::make_unique<RawTriplets>(options);
 }
 
+std::unique_ptr<TripletDataset> OpenKittiRawDriveTriplets(const TrainDataOptions& options) {
+  return std::make_unique<DriveTriplets>(options);
+}
+
 std::unique_ptr<TripletDataset> OpenTriplets(const TrainDataOptions& options) {
   if (options.kind == "kitti_raw") return OpenKittiRawTriplets(options);
+  if (options.kind == "kitti_raw_drive") return OpenKittiRawDriveTriplets(options);
   return OpenOdometryTriplets(options);
+}
+
+std::unique_ptr<TripletDataset> MixTriplets(const TripletDataset& target,
+                                            const TripletDataset& replay, double replay_fraction) {
+  if (!(replay_fraction > 0 && replay_fraction < 1)) {
+    throw std::invalid_argument("MixTriplets: replay_fraction must be in (0, 1)");
+  }
+  return std::make_unique<Mixed>(target, replay, replay_fraction);
 }
 
 }  // namespace devo::train

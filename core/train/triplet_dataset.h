@@ -34,14 +34,25 @@ class TripletDataset {
 };
 
 /// Every frame with both neighbours present in the given sequences of a KITTI odometry root
-/// (all sequences under ROOT/sequences when the list is empty). Throws IoError when a
+/// (all sequences under ROOT/sequences when the list is empty), or of one sequence folder
+/// (calib.txt, image_N/) given as the root with no sequences listed. Throws IoError when a
 /// sequence is missing or malformed, ConfigError when no triplet is left.
 std::unique_ptr<TripletDataset> OpenOdometryTriplets(const TrainDataOptions& options);
 
 /// The split file's frames whose neighbours exist in their drive (ROOT/<date>/<drive>_sync).
 std::unique_ptr<TripletDataset> OpenKittiRawTriplets(const TrainDataOptions& options);
 
-/// Either of the above, as `options.kind` says.
+/// Every frame of one KITTI raw drive folder (`options.root`, camera `options.camera`) whose
+/// neighbours exist.
+std::unique_ptr<TripletDataset> OpenKittiRawDriveTriplets(const TrainDataOptions& options);
+
+/// One of the above, as `options.kind` says (the replay keys are not read here).
 std::unique_ptr<TripletDataset> OpenTriplets(const TrainDataOptions& options);
+
+/// `target` followed by round(n f / (1 - f)) samples (at least one) spread evenly over
+/// `replay`, so that a share `replay_fraction` = f of a shuffled epoch is replay. Both must
+/// outlive the result.
+std::unique_ptr<TripletDataset> MixTriplets(const TripletDataset& target,
+                                            const TripletDataset& replay, double replay_fraction);
 
 }  // namespace devo::train

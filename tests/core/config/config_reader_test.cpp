@@ -63,11 +63,34 @@ TEST(ConfigReader, AbsentKeysKeepDefaultsAndListsRead) {
   r.Finish();
 }
 
+TEST(TrainConfigReader, KeysOverABaseKeepTheBaseWhereAbsentAndRangesNameTheKey) {
+  TrainConfig base;
+  base.optim.lr = 5e-5;
+  base.validation.every = 25;
+  base.data.replay_fraction = 0.25;
+  ConfigReader r = ConfigReader::FromText("optim:\n  batch_size: 3\n", "adapt.yaml");
+  const TrainConfig c = ReadTrainConfig(r, base);
+  EXPECT_EQ(c.optim.batch_size, 3);
+  EXPECT_EQ(c.optim.lr, 5e-5);
+  EXPECT_EQ(c.validation.every, 25);
+  EXPECT_EQ(c.data.replay_fraction, 0.25);
+  ConfigReader bad = ConfigReader::FromText("data:\n  replay_fraction: 1.0\n", "adapt.yaml");
+  EXPECT_INPUT_ERROR(ReadTrainConfig(bad), ConfigError, 2, "data.replay_fraction");
+  ConfigReader kind = ConfigReader::FromText("data:\n  kind: drive\n", "adapt.yaml");
+  EXPECT_INPUT_ERROR(ReadTrainConfig(kind), ConfigError, 2, "kitti_raw_drive");
+  ConfigReader patience = ConfigReader::FromText("validation:\n  patience: 0\n", "adapt.yaml");
+  EXPECT_INPUT_ERROR(ReadTrainConfig(patience), ConfigError, 2, "validation.patience");
+}
+
 TEST(ConfigWriter, RoundTripsTrainAndRunConfigs) {
   TrainConfig t;
   t.optim.lr = 3e-4;
   t.data.sequences = {"11", "12"};
   t.loss.occlusion_mask = false;
+  t.data.replay_fraction = 0.25;
+  t.data.replay_sequences = {"11"};
+  t.validation.every = 25;
+  t.optim.max_minutes = 12.5;
   ConfigWriter w;
   WriteTrainConfig(t, &w);
   ConfigReader r = ConfigReader::FromText(w.Yaml(), "dump.yaml");
@@ -75,6 +98,10 @@ TEST(ConfigWriter, RoundTripsTrainAndRunConfigs) {
   EXPECT_EQ(back.optim.lr, 3e-4);
   EXPECT_EQ(back.data.sequences, t.data.sequences);
   EXPECT_FALSE(back.loss.occlusion_mask);
+  EXPECT_EQ(back.data.replay_fraction, 0.25);
+  EXPECT_EQ(back.data.replay_sequences, t.data.replay_sequences);
+  EXPECT_EQ(back.validation.every, 25);
+  EXPECT_EQ(back.optim.max_minutes, 12.5);
 
   RunConfig c;
   c.window = 7;
@@ -149,7 +176,8 @@ TEST(ShippedConfigs, EveryConfigUnderConfigsLoads) {
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     if (e.path().extension() != ".yaml") continue;
     ConfigReader r = ConfigReader::FromFile(e.path());
-    if (e.path().filename().string().rfind("train", 0) == 0) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("train", 0) == 0 || name.rfind("adapt", 0) == 0) {
       EXPECT_NO_THROW(ReadTrainConfig(r)) << e.path();
     } else {
       EXPECT_NO_THROW(ReadRunConfig(r)) << e.path();

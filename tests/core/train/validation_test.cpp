@@ -1,0 +1,210 @@
+// Fine-tuning machinery of `devo train` / `devo adapt`: replay mixing, one-drive datasets, the
+// fixed validation objective and early stopping (patience, time limit, exact resume).
+#include "core/train/validation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "core/common/error.h"
+#include "core/common/text_parse.h"
+#include "core/net/checkpoint.h"
+#include "core/synth/synthetic_sequence.h"
+#include "core/train/trainer.h"
+#include "core/train/triplet_dataset.h"
+#include "tests/support/shared_data.h"
+#include "tests/support/temp_dir.h"
+
+namespace devo::train {
+namespace {
+namespace fs = std::filesystem;
+
+// Samples that say where they come from (no images).
+class Labelled final : public TripletDataset {
+ public:
+  Labelled(std::string name, size_t n) : name_(std::move(name)), n_(n) {}
+  size_t size() const override { return n_; }
+  Triplet Load(size_t index) const override {
+    Triplet t;
+    t.id = name_ + std::to_string(index);
+    return t;
+  }
+  std::string Describe() const override { return name_; }
+
+ private:
+  std::string name_;
+  size_t n_;
+};
+
+TEST(MixTriplets, ReplayIsTheAskedShareSpreadOverTheReplaySet) {
+  const Labelled target("t", 30), replay("r", 100);
+  const auto mixed = MixTriplets(target, replay, 0.25);
+  ASSERT_EQ(mixed->size(), 40u);  // 30 + 30 * 0.25 / 0.75
+  for (size_t i = 0; i < 30; ++i) EXPECT_EQ(mixed->Load(i).id, "t" + std::to_string(i));
+  std::set<std::string> replayed;
+  for (size_t i = 30; i < 40; ++i) replayed.insert(mixed->Load(i).id);
+  EXPECT_EQ(replayed.size(), 10u);  // distinct samples
+  EXPECT_EQ(mixed->Load(30).id, "r0");
+  EXPECT_EQ(mixed->Load(39).id, "r90");  // evenly spread: every tenth
+  EXPECT_THROW(mixed->Load(40), std::out_of_range);
+  // A tiny target still gets one replay sample; fractions outside (0, 1) are refused.
+  EXPECT_EQ(MixTriplets(Labelled("t", 2), replay, 0.1)->size(), 3u);
+  EXPECT_THROW(MixTriplets(target, replay, 1.0), std::invalid_argument);
+  EXPECT_THROW(MixTriplets(target, replay, 0.0), std::invalid_argument);
+}
+
+TEST(DriveTriplets, EveryFrameOfOneRawDriveWithBothNeighbours) {
+  DEVO_REQUIRE_SHARED("kitti_raw_tiny");
+  TrainDataOptions o;
+  o.kind = "kitti_raw_drive";
+  o.root = testing::SharedData("kitti_raw_tiny/2011_09_26/2011_09_26_drive_0023_sync").string();
+  const auto d = OpenTriplets(o);
+  ASSERT_EQ(d->size(), 5u);  // frames 0-6: targets 1..5
+  const Triplet t = d->Load(0);
+  EXPECT_NE(t.id.find("frame 1"), std::string::npos) << t.id;
+  EXPECT_EQ(t.bgr[0].cols, t.camera.width);
+  EXPECT_EQ(t.bgr[0].rows, t.camera.height);
+  EXPECT_FALSE(t.bgr[1].empty());
+  o.frame_step = 3;  // only frame 3 has neighbours 0 and 6
+  EXPECT_EQ(OpenTriplets(o)->size(), 1u);
+  o.frame_step = 4;
+  EXPECT_THROW(OpenTriplets(o), ConfigError);
+}
+
+class EarlyStopping : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    SynthOptions o;
+    o.frames = 8;
+    o.seed = 2;
+    o.width = 96;
+    o.height = 64;
+    o.supersample = 1;
+    WriteKittiSequence(SyntheticSequence(o), dir_ / "data");
+    config_.data.root = (dir_ / "data" / "sequences" / "00").string();  // one sequence folder
+    config_.model.height = 64;
+    config_.model.width = 96;
+    config_.model.planes = 8;
+    config_.model.min_depth_m = 1.0;
+    config_.model.softplus_density = true;
+    config_.optim.batch_size = 2;
+    config_.optim.max_steps = 6;
+    config_.optim.checkpoint_every = 100;
+    config_.optim.prefetch = 1;
+    config_.validation.every = 2;
+    config_.validation.samples = 3;
+    quiet_.show_progress = false;
+  }
+  static std::vector<double> Validations(const fs::path& log) {
+    std::vector<double> out;
+    for (const auto& line : ReadTextLines(log)) {
+      if (line.text.empty()) continue;
+      const auto j = nlohmann::json::parse(line.text);
+      if (j.contains("validation")) out.push_back(j.at("validation").get<double>());
+    }
+    return out;
+  }
+  testing::TempDir dir_;
+  TrainConfig config_;
+  TrainHooks quiet_;
+};
+
+TEST_F(EarlyStopping, ValidationLossIsRepeatableAndLeavesTheModeAlone) {
+  const auto dataset = OpenTriplets(config_.data);
+  ASSERT_EQ(dataset->size(), 6u);
+  net::DevNetConfig nc = net::ConfigFromSpec(config_.model);
+  torch::manual_seed(3);
+  net::DevNet model(nc);
+  const ValidationSet set(*dataset, config_.validation, 64, 96, 2, nc, 7);
+  EXPECT_EQ(set.samples(), 3u);
+  model->train();
+  const double a = set.Loss(model, config_.loss);
+  EXPECT_TRUE(model->is_training());
+  const double b = set.Loss(model, config_.loss);
+  EXPECT_EQ(a, b);
+  EXPECT_GT(a, 0.0);
+  // Other weights, another value.
+  torch::manual_seed(4);
+  net::DevNet other(nc);
+  EXPECT_NE(set.Loss(other, config_.loss), a);
+}
+
+TEST_F(EarlyStopping, TheFinalModelIsTheBestEvaluatedAndTheLogHasEveryEvaluation) {
+  config_.optim.lr = 1e-3;
+  const TrainSummary s = RunTraining(config_, dir_ / "out", false, quiet_);
+  EXPECT_EQ(s.steps, 6);
+  EXPECT_EQ(s.stop_reason, "steps");
+  const std::vector<double> v = Validations(dir_ / "out" / "train_log.jsonl");
+  ASSERT_EQ(v.size(), 3u);  // after steps 2, 4, 6 (step 0's is the summary's "before")
+  double best = s.validation_before;
+  int64_t best_step = 0;
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (v[i] < best) best = v[i], best_step = 2 * static_cast<int64_t>(i + 1);
+  }
+  EXPECT_EQ(s.validation_best, best);
+  EXPECT_EQ(s.best_step, best_step);
+  EXPECT_LT(s.validation_best, s.validation_before) << "six steps of Adam should fit better";
+  // model/ holds the weights of the best step: they score the best value again.
+  ModelSpec spec;
+  net::DevNet final_model = net::LoadModel(dir_ / "out" / "model", &spec);
+  EXPECT_EQ(spec.step, best_step);
+  const auto dataset = OpenTriplets(config_.data);
+  const ValidationSet set(*dataset, config_.validation, 64, 96, 2,
+                          net::ConfigFromSpec(config_.model), config_.optim.seed ^ 0x5EEDULL);
+  EXPECT_NEAR(set.Loss(final_model, config_.loss), best, 1e-6 * best);
+  const auto summary = nlohmann::json::parse(ReadTextFile(dir_ / "out" / "summary.json"));
+  EXPECT_EQ(summary.at("validation").at("best_step").get<int64_t>(), best_step);
+}
+
+TEST_F(EarlyStopping, PatienceEndsATrainingThatNoLongerImproves) {
+  config_.optim.lr = 1e-12;  // the weights barely move: no evaluation improves by 50 %
+  config_.optim.max_steps = 40;
+  config_.validation.every = 1;
+  config_.validation.patience = 3;
+  config_.validation.min_improvement = 0.5;
+  const TrainSummary s = RunTraining(config_, dir_ / "out", false, quiet_);
+  EXPECT_EQ(s.stop_reason, "plateau");
+  EXPECT_EQ(s.steps, 3);
+  EXPECT_FALSE(s.stopped);
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "model" / "model.pt"));
+  EXPECT_EQ(Validations(dir_ / "out" / "train_log.jsonl").size(), 3u);
+}
+
+TEST_F(EarlyStopping, TheTimeLimitEndsTrainingWithAModel) {
+  config_.optim.max_steps = 1000;
+  config_.optim.max_minutes = 1e-9;
+  const TrainSummary s = RunTraining(config_, dir_ / "out", false, quiet_);
+  EXPECT_EQ(s.stop_reason, "time");
+  EXPECT_EQ(s.steps, 1);
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "model" / "model.pt"));
+  // Evaluated where it stopped.
+  EXPECT_EQ(Validations(dir_ / "out" / "train_log.jsonl").size(), 1u);
+}
+
+TEST_F(EarlyStopping, AStoppedRunResumesToTheSameBestModel) {
+  config_.data.replay_fraction = 0.25;  // with replay too
+  config_.data.replay_root = (dir_ / "data").string();
+  const TrainSummary whole = RunTraining(config_, dir_ / "whole", false, quiet_);
+  TrainHooks stop_at_3 = quiet_;
+  int64_t steps = 0;
+  stop_at_3.on_step = [&](int64_t, double) { ++steps; };
+  stop_at_3.stop_requested = [&] { return steps == 3; };
+  const TrainSummary stopped = RunTraining(config_, dir_ / "split", false, stop_at_3);
+  ASSERT_TRUE(stopped.stopped);
+  EXPECT_EQ(stopped.stop_reason, "signal");
+  const TrainSummary resumed = RunTraining(config_, dir_ / "split", true, quiet_);
+  EXPECT_EQ(resumed.validation_before, whole.validation_before);
+  EXPECT_EQ(resumed.validation_best, whole.validation_best);
+  EXPECT_EQ(resumed.best_step, whole.best_step);
+  EXPECT_EQ(Validations(dir_ / "split" / "train_log.jsonl"),
+            Validations(dir_ / "whole" / "train_log.jsonl"));
+  // (EXPECT_TRUE, not EXPECT_EQ: gtest would diff two binaries.)
+  const bool same = ReadTextFile(dir_ / "split" / "model" / "model.pt") ==
+                    ReadTextFile(dir_ / "whole" / "model" / "model.pt");
+  EXPECT_TRUE(same) << "the resumed run's best model differs";
+}
+
+}  // namespace
+}  // namespace devo::train
