@@ -110,18 +110,9 @@ Anchor AnchorScale(const train::TripletDataset& target, const DepthPoseModel& or
 }  // namespace
 
 TrainConfig AdaptDefaults() {
-  TrainConfig c;
-  c.optim.batch_size = 4;
-  c.optim.lr = 1e-4;
-  c.optim.lr_step_epochs = 1000;  // constant rate
-  c.optim.max_steps = 600;
-  c.optim.checkpoint_every = 50;
-  c.data.replay_fraction = 0.25;
-  c.validation.every = 25;
-  c.validation.samples = 16;
-  c.validation.patience = 4;
-  c.validation.min_improvement = 0.005;
-  return c;
+  ConfigReader reader =
+      ConfigReader::FromFile(fs::path(DEVO_SOURCE_DIR) / "configs" / "adapt.yaml");
+  return ReadTrainConfig(reader);
 }
 
 AdaptResult Adapt(const AdaptRequest& r) {

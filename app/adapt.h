@@ -37,7 +37,7 @@ struct AdaptResult {
   bool stopped = false;  ///< a signal stopped it (checkpoint kept in `work`, --resume goes on)
 };
 
-/// The adaptation defaults (configs/adapt.yaml lists them with their reasons).
+/// The adaptation defaults: configs/adapt.yaml of the source tree (with their reasons).
 TrainConfig AdaptDefaults();
 
 /// Runs the adaptation. Throws ConfigError/IoError on bad input (naming the file).

@@ -1,0 +1,17 @@
+# devo adapt: the adaptation defaults, read first; a --config file's keys go over them (every
+# key of configs/train_synthetic.yaml may be given). Measured in docs/results.md ("devo adapt").
+data:
+  replay_fraction: 0.25  # a quarter of every batch replays synthetic frames of the model's
+                         # training world (devo adapt renders 60 at the model's resolution)
+                         # against forgetting (CoVIO-style replay)
+optim:
+  batch_size: 4
+  lr: 0.0001             # CoVIO / CL-SLAM's online adaptation rate; Adam
+  lr_step_epochs: 1000   # a constant rate (the epochs of a short sequence are a few steps)
+  max_steps: 600         # an upper bound; early stopping usually ends sooner (--steps, --minutes)
+  checkpoint_every: 50   # --resume continues from here
+validation:
+  every: 25              # the objective on fixed triplets of the sequence every 25 steps
+  samples: 16
+  patience: 4            # 100 steps without a 0.5 % improvement end the adaptation
+  min_improvement: 0.005
