@@ -47,7 +47,7 @@ TrainDataOptions TargetData(const AdaptRequest& r) {
 }
 
 fs::path RenderReplay(const fs::path& work, const ModelSpec& spec) {
-  const fs::path root = work / "replay";
+  fs::path root = work / "replay";
   if (fs::exists(root / "poses" / "11.txt")) return root;  // rendered before (--resume)
   SynthOptions o;
   o.frames = kReplayFrames;
