@@ -71,6 +71,20 @@ class OdometryTriplets final : public TripletDataset {
   std::vector<std::pair<size_t, size_t>> samples_;
 };
 
+// Frame f of a raw drive with its neighbours at -step and +step, the camera sized to the images.
+Triplet LoadRawTriplet(const KittiRawDrive& drive, int f, int step) {
+  Triplet t;
+  t.bgr[0] = drive.LoadImage(f);
+  t.bgr[1] = drive.LoadImage(f - step);
+  t.bgr[2] = drive.LoadImage(f + step);
+  t.camera = drive.camera();
+  if (t.bgr[0].cols != t.camera.width || t.bgr[0].rows != t.camera.height) {
+    t.camera = t.camera.Resized(t.bgr[0].cols, t.bgr[0].rows);
+  }
+  t.id = fmt::format("{} frame {}", drive.drive_dir().string(), f);
+  return t;
+}
+
 class RawTriplets final : public TripletDataset {
  public:
   explicit RawTriplets(const TrainDataOptions& options) : step_(options.frame_step) {
@@ -102,17 +116,7 @@ class RawTriplets final : public TripletDataset {
   size_t size() const override { return samples_.size(); }
   Triplet Load(size_t index) const override {
     const auto [d, f] = samples_.at(index);
-    const KittiRawDrive& drive = drives_[d];
-    Triplet t;
-    t.bgr[0] = drive.LoadImage(f);
-    t.bgr[1] = drive.LoadImage(f - step_);
-    t.bgr[2] = drive.LoadImage(f + step_);
-    t.camera = drive.camera();
-    if (t.bgr[0].cols != t.camera.width || t.bgr[0].rows != t.camera.height) {
-      t.camera = t.camera.Resized(t.bgr[0].cols, t.bgr[0].rows);
-    }
-    t.id = fmt::format("{} frame {}", drive.drive_dir().string(), f);
-    return t;
+    return LoadRawTriplet(drives_[d], f, step_);
   }
   std::string Describe() const override {
     return fmt::format("kitti_raw: {} drive(s), {} triplets ({} split lines without neighbours)",
@@ -146,17 +150,7 @@ class DriveTriplets final : public TripletDataset {
   }
   size_t size() const override { return frames_.size(); }
   Triplet Load(size_t index) const override {
-    const int f = frames_.at(index);
-    Triplet t;
-    t.bgr[0] = drive_.LoadImage(f);
-    t.bgr[1] = drive_.LoadImage(f - step_);
-    t.bgr[2] = drive_.LoadImage(f + step_);
-    t.camera = drive_.camera();
-    if (t.bgr[0].cols != t.camera.width || t.bgr[0].rows != t.camera.height) {
-      t.camera = t.camera.Resized(t.bgr[0].cols, t.bgr[0].rows);
-    }
-    t.id = fmt::format("{} frame {}", drive_.drive_dir().string(), f);
-    return t;
+    return LoadRawTriplet(drive_, frames_.at(index), step_);
   }
   std::string Describe() const override {
     return fmt::format("kitti_raw_drive: {} camera {}, {} triplets",
