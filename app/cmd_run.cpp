@@ -113,6 +113,12 @@ void RegisterRun(CLI::App& app) {
                   "--resume) or skip (its pose interpolated, listed in summary.json)")
       ->check(CLI::IsMember({"stop", "skip"}))
       ->capture_default_str();
+  cmd->add_option("--adapt", a->adapt,
+                  "off, or online: a worker fine-tunes the networks on the sequence's recent "
+                  "frames with the training objective while the run goes, and the tracker swaps "
+                  "the new weights in every adapt.every_frames frames (deterministic, resumable; "
+                  "its figures follow another protocol than the paper's)")
+      ->check(CLI::IsMember({"off", "online"}));
   cmd->add_flag("--resume", a->resume,
                 "Continue a stopped run from its last saved state (SIGINT/SIGTERM save it after "
                 "the current frame, with the trajectory so far, and exit 130/143)");

@@ -1,6 +1,7 @@
 #include "app/run_pipeline.h"
 
 #include <chrono>
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -30,6 +31,7 @@
 #include "core/net/depth_pose_model.h"
 #include "core/odometry/odometry.h"
 #include "core/refine/window_refiner.h"
+#include "core/train/online_adapter.h"
 #include "mapping/map_builder.h"
 
 namespace devo::app {
@@ -121,6 +123,7 @@ RunResult RunPipeline(const RunArgs& args) {
     if (!args.config.empty()) reader = ConfigReader::FromFile(args.config);
     config = ReadRunConfig(reader);
   }
+  if (!args.adapt.empty()) config.adapt.mode = args.adapt;
   DepthPoseModel model = DepthPoseModel::Load(args.model, {InferenceThreads(config)});
   std::string scale_source = model.spec().metres_per_unit > 0
                                  ? model.spec().scale_source
@@ -150,6 +153,10 @@ RunResult RunPipeline(const RunArgs& args) {
     throw ConfigError("--on-bad-frame", 0, "must be stop or skip");
   }
 
+  const bool adapt_online = config.adapt.mode == "online";
+  if (adapt_online && config.oracle_depth) {
+    throw ConfigError("adapt.mode", 0, "online adaptation needs the network's depth, not oracle_depth");
+  }
   const fs::path out = args.out;
   const fs::path state_path = out / "state.json";
   if (!args.resume && fs::exists(state_path)) {
@@ -162,17 +169,30 @@ RunResult RunPipeline(const RunArgs& args) {
   WriteRunConfig(config, &writer);
   WriteFileAtomically(out / "config.yaml", writer.Yaml());
 
+  // With online adaptation the weights change as the run goes: a resumed run takes its window
+  // keyframes' depth from the state (as the network gave it then), not from today's weights.
+  const fs::path adapt_dir = out / "adapt";
+  const fs::path adapt_depth_dir = adapt_dir / "keyframes";
+  bool restoring = false;
   auto load = [&](size_t i) {
     FrameInput in;
     in.index = i;
     in.bgr = seq.LoadImage(i);
     if (config.oracle_depth)
       in.oracle_depth_m = ReadDepthPng(depth_dir / fmt::format("{:06d}.png", i));
+    if (restoring && adapt_online) {
+      in.depth_m = ReadFloatTiff(adapt_depth_dir / (KeyframeName(i) + "_depth.tiff"));
+      in.uncertainty_m = ReadFloatTiff(adapt_depth_dir / (KeyframeName(i) + "_sigma.tiff"));
+    }
     return in;
   };
 
   Odometry odometry(config, &model, seq.camera(), MakeCeresRefiner(config.refine_options),
                     MakeCeresTracker(config.tracking));
+  std::unique_ptr<train::OnlineAdapter> adapter;
+  if (adapt_online) {
+    adapter = std::make_unique<train::OnlineAdapter>(args.model, config.adapt, seq.camera(), &model);
+  }
   std::unique_ptr<MapBuilder> map;
   const fs::path keyframe_dir = out / "keyframes";
   if (config.map.enabled) map = std::make_unique<MapBuilder>(ToMapSettings(config.map));
@@ -192,7 +212,19 @@ RunResult RunPipeline(const RunArgs& args) {
   if (args.resume && fs::exists(state_path)) saved_state = json::parse(ReadTextFile(state_path));
   if (!saved_state.is_null()) {
     const json& j = saved_state;
+    if (adapt_online != j.contains("adapt")) {
+      throw ConfigError(out, 0,
+                        adapt_online ? "was run without online adaptation: resume it without "
+                                       "--adapt online"
+                                     : "was run with online adaptation: resume it with --adapt online");
+    }
+    restoring = true;
     odometry.RestoreState(j.at("odometry").dump(), load);
+    restoring = false;
+    if (adapter) {
+      adapter->RestoreState(j.at("adapt").dump(), adapt_dir,
+                            [&](size_t i) { return seq.LoadImage(i); });
+    }
     first = odometry.frames();
     if (map) {
       // Re-fuse the keyframes that were final before the stop (their files are complete).
@@ -242,7 +274,29 @@ RunResult RunPipeline(const RunArgs& args) {
     }
     j["final_keyframes"] = f;
     j["total_frames"] = total;
+    std::vector<std::string> keep;  // the window's depth files
+    if (adapter) {
+      j["adapt"] = json::parse(adapter->SaveState(adapt_dir));
+      // The window's depth, exactly (a keyframe's never changes once made): what a resume
+      // cannot predict again with weights that have moved on.
+      for (const auto& k : odometry.WindowDepths()) {
+        const std::string name = KeyframeName(k.frame);
+        keep.push_back(name + "_depth.tiff");
+        keep.push_back(name + "_sigma.tiff");
+        if (fs::exists(adapt_depth_dir / keep.back())) continue;
+        fs::create_directories(adapt_depth_dir);
+        WriteFloatTiff(adapt_depth_dir / (name + "_depth.tiff"), k.depth_m);
+        WriteFloatTiff(adapt_depth_dir / keep.back(), k.uncertainty_m);
+      }
+    }
     WriteFileAtomically(state_path, j.dump() + "\n");
+    if (adapter && fs::is_directory(adapt_depth_dir)) {
+      for (const auto& e : fs::directory_iterator(adapt_depth_dir)) {
+        if (std::find(keep.begin(), keep.end(), e.path().filename().string()) == keep.end()) {
+          fs::remove(e.path());
+        }
+      }
+    }
   };
 
   const auto start = std::chrono::steady_clock::now();
@@ -292,10 +346,19 @@ RunResult RunPipeline(const RunArgs& args) {
         }
         log::Warn(fmt::format("frame {} skipped ({}); its pose is interpolated", i, e.what()));
         odometry.SkipFrame(i);
+        if (adapter) adapter->AfterFrame(i + 1);
         progress.Advance();
         continue;
       }
       odometry.Track(in);
+      if (adapter) {
+        // A blank frame or a camera standing still teaches nothing: only moving frames join.
+        const auto last_is = [i](const std::vector<size_t>& v) { return !v.empty() && v.back() == i; };
+        if (!last_is(odometry.blank_frames()) && !last_is(odometry.static_frames())) {
+          adapter->AddFrame(i, in.bgr);
+        }
+        adapter->AfterFrame(i + 1);
+      }
       drain();
       progress.Advance();
       if (const int sig = StopSignal(); sig != 0) {
@@ -312,6 +375,7 @@ RunResult RunPipeline(const RunArgs& args) {
     }
   }
   odometry.Finish();
+  if (adapter) adapter->Wait();
   drain();
   const double peak_tracking_mb = ProcMemoryMb("VmHWM");
   const double seconds =
@@ -475,6 +539,28 @@ RunResult RunPipeline(const RunArgs& args) {
                       "trajectory keeps the model's scale ({})",
                       config.camera_height.height_m, scale_source));
     }
+  }
+  if (adapter) {
+    const train::OnlineAdaptStats st = adapter->stats();
+    const OnlineAdaptOptions& a = config.adapt;
+    summary["adapt"] = {
+        {"mode", a.mode},
+        {"every_frames", a.every_frames},
+        {"steps_per_update", a.steps},
+        {"batch_size", a.batch_size},
+        {"parts", a.parts},
+        {"updates", st.updates},
+        {"swaps", st.swaps},
+        {"steps", st.steps},
+        {"worker_seconds", st.worker_seconds},
+        {"wait_seconds", st.wait_seconds},
+        {"loss_first_update", st.losses.empty() ? 0.0 : st.losses.front()},
+        {"loss_last_update", st.losses.empty() ? 0.0 : st.losses.back()},
+        {"scale_change", st.scale_change},
+        {"protocol",
+         "online adaptation: the networks learned this sequence's frames while running (no "
+         "ground truth); report these figures apart from the paper's protocol (trained on other "
+         "sequences, tested unseen)"}};
   }
   if (result.evaluated) {
     summary["eval"] = {

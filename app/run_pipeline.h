@@ -21,6 +21,8 @@ struct RunArgs {
   /// A frame that cannot be read: "stop" (state written, exit 2; --resume continues once it is
   /// fixed) or "skip" (its pose interpolated, listed in summary.json).
   std::string on_bad_frame = "stop";
+  /// --adapt: "off" or "online" (core/train/online_adapter.h); empty: the config's adapt.mode.
+  std::string adapt;
   bool overrides_set = false;
   RunConfig overrides;  ///< used instead of --config when overrides_set (demo)
 };

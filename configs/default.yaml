@@ -89,3 +89,18 @@ map:
   min_spacing_m: 2.0     # fuse a final keyframe only this far from the last fused one (or ...
   min_turn_deg: 10       # ... turned this much); 0: every keyframe (at ~1 m a frame nearly
                          # every frame is a keyframe and neighbouring depth maps overlap)
+adapt:                   # devo run --adapt online: the networks learn the sequence as it runs
+  mode: off              # off or online (devo run --adapt sets it)
+  every_frames: 10       # an update starts every 10 frames on the frames so far; its weights
+                         # are swapped in when the next starts (fixed frames: deterministic)
+  steps: 1               # optimiser steps an update (the training objective, no ground truth)
+  batch_size: 2          # triplets a step: the newest and random ones of the buffer
+  scales: 4              # scales of the objective (1..4; fewer is cheaper)
+  objective: photometric # photometric (L_p, smoothness, L_r: no source depth rendered, half
+                         # the cost) or full (the training objective with L_d and M_o)
+  buffer_frames: 100     # recent frames kept for the triplets (a replay buffer)
+  lr: 0.0001             # Adam, constant (CoVIO / CL-SLAM's online rate)
+  parts: decoders        # decoders (depth and pose decoders, encoders fixed) or all
+  threads: 1             # the worker's LibTorch threads
+  nice: 10               # the worker thread's nice value (0..19): the tracker goes first
+  seed: 7                # the updates' sampling, augmentation and planes

@@ -47,7 +47,7 @@ devo_test(net_test
   LIBS devo_net_torch devo_common nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
 devo_test(train_test
   SOURCES core/train/losses_test.cpp core/train/objective_test.cpp core/train/process_group_test.cpp
-          core/train/validation_test.cpp
+          core/train/validation_test.cpp core/train/online_adapter_test.cpp
   LIBS devo_train_torch devo_synth devo_common nlohmann_json::nlohmann_json opencv_imgproc)
 devo_test(refine_test
   SOURCES core/refine/ceres_refiner_test.cpp core/refine/photometric_cost_test.cpp

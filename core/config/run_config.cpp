@@ -81,6 +81,31 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("map.outlier_removal", &m.outlier_removal);
   r.Read("map.min_spacing_m", &m.min_spacing_m);
   r.Read("map.min_turn_deg", &m.min_turn_deg);
+  OnlineAdaptOptions& a = c.adapt;
+  r.Read("adapt.mode", &a.mode);
+  if (a.mode != "off" && a.mode != "online") r.Fail("adapt.mode", "must be off or online");
+  r.Read("adapt.every_frames", &a.every_frames);
+  if (a.every_frames < 3) r.Fail("adapt.every_frames", "must be at least 3");
+  r.Read("adapt.steps", &a.steps);
+  if (a.steps < 1) r.Fail("adapt.steps", "must be at least 1");
+  r.Read("adapt.batch_size", &a.batch_size);
+  if (a.batch_size < 1) r.Fail("adapt.batch_size", "must be at least 1");
+  r.Read("adapt.scales", &a.scales);
+  if (a.scales < 1 || a.scales > 4) r.Fail("adapt.scales", "must be 1 to 4");
+  r.Read("adapt.objective", &a.objective);
+  if (a.objective != "photometric" && a.objective != "full")
+    r.Fail("adapt.objective", "must be photometric or full");
+  r.Read("adapt.buffer_frames", &a.buffer_frames);
+  if (a.buffer_frames < 3) r.Fail("adapt.buffer_frames", "must be at least 3 (one triplet)");
+  r.Read("adapt.lr", &a.lr);
+  if (!(a.lr > 0 && a.lr < 1)) r.Fail("adapt.lr", "must be in (0, 1)");
+  r.Read("adapt.parts", &a.parts);
+  if (a.parts != "decoders" && a.parts != "all") r.Fail("adapt.parts", "must be decoders or all");
+  r.Read("adapt.threads", &a.threads);
+  if (a.threads < 1) r.Fail("adapt.threads", "must be at least 1");
+  r.Read("adapt.nice", &a.nice);
+  if (a.nice < 0 || a.nice > 19) r.Fail("adapt.nice", "must be 0 to 19");
+  r.Read("adapt.seed", &a.seed);
   if (m.min_spacing_m < 0) r.Fail("map.min_spacing_m", "must be 0 (every keyframe) or positive");
   if (!(m.min_turn_deg > 0)) r.Fail("map.min_turn_deg", "must be positive");
   if (c.threads < 0) r.Fail("threads", "must be 0 (automatic) or a thread count");
@@ -183,6 +208,19 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("map.outlier_removal", m.outlier_removal);
   w->Add("map.min_spacing_m", m.min_spacing_m);
   w->Add("map.min_turn_deg", m.min_turn_deg);
+  const OnlineAdaptOptions& a = c.adapt;
+  w->Add("adapt.mode", a.mode);
+  w->Add("adapt.every_frames", a.every_frames);
+  w->Add("adapt.steps", a.steps);
+  w->Add("adapt.batch_size", a.batch_size);
+  w->Add("adapt.scales", a.scales);
+  w->Add("adapt.objective", a.objective);
+  w->Add("adapt.buffer_frames", a.buffer_frames);
+  w->Add("adapt.lr", a.lr);
+  w->Add("adapt.parts", a.parts);
+  w->Add("adapt.threads", a.threads);
+  w->Add("adapt.nice", a.nice);
+  w->Add("adapt.seed", a.seed);
 }
 
 }  // namespace devo

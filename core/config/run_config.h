@@ -50,6 +50,31 @@ struct CameraHeightOptions {
   int window = 0;
 };
 
+/// `devo run --adapt online` (core/train/online_adapter.h): a worker fine-tunes a copy of the
+/// networks on the sequence's recent frames with the training objective while the run goes;
+/// the tracker swaps the new weights in at fixed frames, so a run stays deterministic.
+struct OnlineAdaptOptions {
+  std::string mode = "off";  ///< off or online
+  /// An update starts after every this many frames, on the frames seen so far; its weights are
+  /// swapped in when the next one starts (the tracker waits there if it is not done).
+  int every_frames = 10;
+  int steps = 1;          ///< optimiser steps an update
+  int batch_size = 2;     ///< triplets a step (the newest and random ones of the buffer)
+  int scales = 4;         ///< scales of the objective (training's loss.scales; 1 is cheaper)
+  /// photometric (L_p with both masks but M_o, smoothness, L_r: no source depth is rendered,
+  /// half the cost) or full (the training objective, with L_d and M_o).
+  std::string objective = "photometric";
+  int buffer_frames = 100;  ///< recent frames kept for the triplets (a replay buffer)
+  double lr = 1e-4;       ///< Adam, constant
+  /// decoders (depth and pose decoders; the encoders stay, ORB-SfMLearner's choice) or all.
+  std::string parts = "decoders";
+  int threads = 1;        ///< the worker's LibTorch threads
+  /// The worker thread's nice value (0..19): above the tracker's 0 it takes the CPU the
+  /// tracker leaves, most of it when the tracker waits.
+  int nice = 10;
+  uint64_t seed = 7;      ///< the updates' sampling, augmentation and planes
+};
+
 struct RunConfig {
   /// LibTorch threads; 0: one while the refinement overlaps the network (each gets a core of
   /// two), else two. See InferenceThreads.
@@ -80,6 +105,7 @@ struct RunConfig {
   CameraHeightOptions camera_height;
   int checkpoint_every = 50;  ///< frames between saved states (for --resume)
   MapOptions map;
+  OnlineAdaptOptions adapt;
 };
 
 /// The LibTorch thread count a run uses (resolves `threads: 0`).

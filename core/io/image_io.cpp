@@ -49,6 +49,19 @@ cv::Mat ReadDepthPng(const fs::path& path) {
   return depth;
 }
 
+void WriteFloatTiff(const fs::path& path, const cv::Mat& values) {
+  DEVO_CHECK(values.type() == CV_32FC1, "WriteFloatTiff needs CV_32FC1 values");
+  WriteImage(path, values);
+}
+
+cv::Mat ReadFloatTiff(const fs::path& path) {
+  cv::Mat values = Decode(path, cv::IMREAD_UNCHANGED);
+  if (values.type() != CV_32FC1) {
+    throw IoError(path, 0, "expected a single-channel 32-bit float TIFF");
+  }
+  return values;
+}
+
 void WriteDepthPng(const fs::path& path, const cv::Mat& depth_m) {
   DEVO_CHECK(depth_m.type() == CV_32FC1, "depth must be CV_32FC1 metres");
   cv::Mat raw(depth_m.size(), CV_16UC1);

@@ -19,6 +19,12 @@ cv::Mat ReadDepthPng(const std::filesystem::path& path);
 /// non-finite and non-positive values become 0), atomically.
 void WriteDepthPng(const std::filesystem::path& path, const cv::Mat& depth_m);
 
+/// Writes CV_32FC1 values exactly (a 32-bit float TIFF), atomically: state that must come
+/// back bit for bit (a resumed run's keyframe depth).
+void WriteFloatTiff(const std::filesystem::path& path, const cv::Mat& values);
+/// Reads what WriteFloatTiff wrote. Throws IoError when missing, undecodable or not CV_32FC1.
+cv::Mat ReadFloatTiff(const std::filesystem::path& path);
+
 /// Writes any image OpenCV can encode for the extension of `path`, atomically.
 void WriteImage(const std::filesystem::path& path, const cv::Mat& image);
 

@@ -107,6 +107,16 @@ void HalveFloatingTensors(torch::nn::Module& module) {
 
 }  // namespace
 
+DevNet CopyModel(DevNet& model) {
+  DevNet copy(model->config());
+  torch::NoGradGuard no_grad;
+  auto dst_p = copy->named_parameters();
+  for (const auto& p : model->named_parameters()) dst_p[p.key()].copy_(p.value());
+  auto dst_b = copy->named_buffers();
+  for (const auto& b : model->named_buffers()) dst_b[b.key()].copy_(b.value());
+  return copy;
+}
+
 void SaveModel(const fs::path& dir, DevNet& model, const ModelSpec& spec_in) {
   TORCH_CHECK(!model->folded(),
               "a model whose BatchNorms were folded for inference cannot be saved");
@@ -119,14 +129,7 @@ void SaveModel(const fs::path& dir, DevNet& model, const ModelSpec& spec_in) {
   fs::create_directories(dir);
   if (spec.storage == "float16") {
     // A half-precision copy: every floating tensor halved, the model itself untouched.
-    DevNet copy(model->config());
-    {
-      torch::NoGradGuard no_grad;
-      auto dst_p = copy->named_parameters();
-      for (const auto& p : model->named_parameters()) dst_p[p.key()].copy_(p.value());
-      auto dst_b = copy->named_buffers();
-      for (const auto& b : model->named_buffers()) dst_b[b.key()].copy_(b.value());
-    }
+    DevNet copy = CopyModel(model);
     HalveFloatingTensors(*copy);
     WriteModuleFile(dir / "model.pt", copy);
   } else {

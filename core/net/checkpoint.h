@@ -13,6 +13,9 @@ namespace devo::net {
 DevNetConfig ConfigFromSpec(const ModelSpec& spec);
 ModelSpec SpecFromConfig(const DevNetConfig& config);
 
+/// A deep copy of `model` (same config, every parameter and buffer copied; no gradient).
+DevNet CopyModel(DevNet& model);
+
 /// Writes `model` (its config, plus `step` and `note` of `spec`) into `dir`.
 void SaveModel(const std::filesystem::path& dir, DevNet& model, const ModelSpec& spec);
 

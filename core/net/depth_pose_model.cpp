@@ -11,6 +11,7 @@
 #include "core/common/error.h"
 #include "core/common/log.h"
 #include "core/net/checkpoint.h"
+#include "core/net/inference_network.h"
 #include "core/net/weight_import.h"
 
 namespace devo {
@@ -18,6 +19,7 @@ namespace devo {
 struct DepthPoseModel::Impl {
   net::DevNet model{nullptr};
   ModelSpec spec;
+  InferenceOptions options;
   double scale = 1.0;  ///< metres per network unit applied to depth and translation
   torch::Tensor planes_depth, planes_disparity;
   // One reusable input buffer per role: no per-frame allocation of the network input.
@@ -61,7 +63,42 @@ net::DevNet NewModel(const ModelSpec& spec, uint64_t seed) {
   return net::DevNet(config);
 }
 
+// Eval mode, BatchNorms folded, channels-last where asked: a model for inference only (it is
+// never trained or saved).
+void PrepareForInference(net::DevNet& model, bool channels_last) {
+  model->eval();
+  model->FoldBatchNorm();
+  if (channels_last) net::ToChannelsLast(*model);
+}
+
 }  // namespace
+
+namespace net {
+
+std::unique_ptr<InferenceNetwork> MakeInferenceNetwork(DevNet& trained, bool channels_last) {
+  TORCH_CHECK(!trained->folded(), "MakeInferenceNetwork needs an unfolded (trainable) model");
+  auto out = std::make_unique<InferenceNetwork>();
+  out->model = CopyModel(trained);
+  PrepareForInference(out->model, channels_last);
+  return out;
+}
+
+void RefreshDecoders(DevNet& trained, InferenceNetwork& network) {
+  TORCH_CHECK(network.model->config().planes == trained->config().planes &&
+                  network.model->config().decoder == trained->config().decoder,
+              "RefreshDecoders needs networks of one architecture");
+  torch::NoGradGuard no_grad;
+  auto copy = [](torch::nn::Module& from, torch::nn::Module& to) {
+    auto dst_p = to.named_parameters();
+    for (const auto& p : from.named_parameters()) dst_p[p.key()].copy_(p.value());
+    auto dst_b = to.named_buffers();
+    for (const auto& b : from.named_buffers()) dst_b[b.key()].copy_(b.value());
+  };
+  copy(trained->decoder_module(), network.model->decoder_module());
+  copy(*trained->pose_decoder, *network.model->pose_decoder);
+}
+
+}  // namespace net
 
 DepthPoseModel DepthPoseModel::Load(const std::filesystem::path& dir,
                                     const InferenceOptions& options) {
@@ -77,15 +114,14 @@ DepthPoseModel DepthPoseModel::Load(const std::filesystem::path& dir,
                     "(find the scale with `devo calibrate`)",
                     (dir / "meta.json").string()));
   }
-  m.impl_->model->eval();
-  m.impl_->model->FoldBatchNorm();  // inference only: this model is never trained or saved
+  m.impl_->options = options;
+  PrepareForInference(m.impl_->model, options.channels_last);
   const net::Planes planes =
       net::MakePlanes(1, net::ConfigFromSpec(m.impl_->spec).plane_options(), false);
   m.impl_->planes_depth = planes.depth;
   m.impl_->planes_disparity = planes.disparity;
   const auto layout =
       options.channels_last ? torch::MemoryFormat::ChannelsLast : torch::MemoryFormat::Contiguous;
-  if (options.channels_last) net::ToChannelsLast(*m.impl_->model);
   m.impl_->image_buffer = torch::empty({1, 3, m.impl_->spec.height, m.impl_->spec.width},
                                        torch::TensorOptions().memory_format(layout));
   m.impl_->pair_buffer = torch::empty({1, 6, m.impl_->spec.height, m.impl_->spec.width},
@@ -117,6 +153,20 @@ DepthPoseModel::ImportSummary DepthPoseModel::ImportMonodepth2(
 }
 
 const ModelSpec& DepthPoseModel::spec() const { return impl_->spec; }
+
+const InferenceOptions& DepthPoseModel::options() const { return impl_->options; }
+
+std::unique_ptr<net::InferenceNetwork> DepthPoseModel::ReplaceNetwork(
+    std::unique_ptr<net::InferenceNetwork> network) {
+  DEVO_CHECK(network != nullptr && network->model->folded(),
+             "ReplaceNetwork needs a network made by MakeInferenceNetwork");
+  DEVO_CHECK(net::SpecFromConfig(network->model->config()).width == impl_->spec.width &&
+                 net::SpecFromConfig(network->model->config()).height == impl_->spec.height &&
+                 network->model->config().planes == impl_->spec.planes,
+             "ReplaceNetwork needs a network of the model's own architecture");
+  std::swap(impl_->model, network->model);
+  return network;
+}
 
 double DepthPoseModel::metres_per_unit() const { return impl_->scale; }
 

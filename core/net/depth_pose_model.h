@@ -17,6 +17,9 @@
 #include "core/net/model_spec.h"
 
 namespace devo {
+namespace net {
+struct InferenceNetwork;  // core/net/inference_network.h (LibTorch)
+}
 
 struct DepthPrediction {
   cv::Mat depth_m;        ///< CV_32FC1 at the input size
@@ -72,6 +75,13 @@ class DepthPoseModel {
                          const std::string& source);
   /// Intrinsics the model assumes for an image of width x height without calibration.
   PinholeCamera DefaultCamera(int width, int height) const;
+
+  /// Puts `network` (net::MakeInferenceNetwork of a model of this spec) in place of the
+  /// networks in use, from the next prediction on, and returns the one it replaced: online
+  /// adaptation swaps its weights in so.
+  std::unique_ptr<net::InferenceNetwork> ReplaceNetwork(
+      std::unique_ptr<net::InferenceNetwork> network);
+  const InferenceOptions& options() const;
 
   /// `bgr` CV_8UC3 of any size; `camera` its intrinsics.
   DepthPrediction PredictDepth(const cv::Mat& bgr, const PinholeCamera& camera) const;

@@ -74,7 +74,12 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
   cv::Mat grey;
   cv::cvtColor(e->bgr, grey, cv::COLOR_BGR2GRAY);
   grey.convertTo(e->data.grey, CV_32F);
-  if (config_.oracle_depth) {
+  if (!in.depth_m.empty()) {
+    DEVO_CHECK(in.depth_m.size() == e->bgr.size() && in.uncertainty_m.size() == e->bgr.size(),
+               "a keyframe's saved depth must have the working size");
+    e->data.depth_m = in.depth_m;
+    e->data.uncertainty_m = in.uncertainty_m;
+  } else if (config_.oracle_depth) {
     if (in.oracle_depth_m.empty()) {
       throw IoError(
           fmt::format("frame {}", in.index), 0,
@@ -515,6 +520,13 @@ std::vector<Pose> Odometry::ScaledChain(const std::vector<Pose>& poses) const {
   for (size_t i = 1; i < poses.size(); ++i) {
     out[i] = out[i - 1] * ScaledStep(InverseRigid(poses[i - 1]) * poses[i], step[i]);
   }
+  return out;
+}
+
+std::vector<KeyframeDepth> Odometry::WindowDepths() {
+  JoinRefine();
+  std::vector<KeyframeDepth> out;
+  for (const auto& e : window_) out.push_back({e.frame, e.data.depth_m, e.data.uncertainty_m});
   return out;
 }
 

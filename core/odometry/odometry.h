@@ -35,6 +35,16 @@ struct FrameInput {
   size_t index = 0;
   cv::Mat bgr;             ///< CV_8UC3 at the sequence's size
   cv::Mat oracle_depth_m;  ///< ground-truth depth (oracle mode), else empty
+  /// A keyframe's depth and uncertainty at the working size as the network gave them before
+  /// (a resumed run whose weights changed since: online adaptation), else empty.
+  cv::Mat depth_m, uncertainty_m;
+};
+
+/// The depth a window keyframe was made with (WindowDepths), for a resume that cannot predict
+/// it again.
+struct KeyframeDepth {
+  size_t frame = 0;
+  cv::Mat depth_m, uncertainty_m;  ///< at the working size
 };
 
 /// A keyframe whose pose will not change any more (it left the window, or the run ended).
@@ -110,6 +120,8 @@ class Odometry {
   const StageTimes& times() const { return times_; }
   const PinholeCamera& work_camera() const { return work_camera_; }
 
+  /// The window's keyframes' depth (waits for a refinement in flight).
+  std::vector<KeyframeDepth> WindowDepths();
   /// JSON of the state after the last tracked frame (waits for a refinement in flight).
   std::string SaveState();
   /// Restores a state written by SaveState; `load` gives the frames the window needs again.

@@ -1,0 +1,470 @@
+#include "core/train/online_adapter.h"
+
+#include <torch/torch.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+#ifdef __linux__
+#include <sys/resource.h>
+#include <unistd.h>
+#endif
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <future>
+#include <random>
+#include <sstream>
+#include <utility>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/common/atomic_file.h"
+#include "core/common/error.h"
+#include "core/common/log.h"
+#include "core/net/checkpoint.h"
+#include "core/net/depth_pose_model.h"
+#include "core/net/inference_network.h"
+#include "core/train/batch_loader.h"
+#include "core/train/objective.h"
+#include "core/train/triplet_dataset.h"
+
+namespace devo::train {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// The newest frames of an update's buffer whose depth, before and after, fixes the scale.
+constexpr size_t kScaleFrames = 1;
+
+uint64_t Mix(uint64_t seed, uint64_t k) {
+  // splitmix64 of seed + k: independent streams for the updates.
+  uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (k + 1);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+struct BufferedFrame {
+  size_t index = 0;
+  cv::Mat bgr;  ///< at the network resolution, never changed once in the buffer
+};
+
+// The triplets of a snapshot of the buffer (centres with both neighbours present).
+class BufferTriplets : public TripletDataset {
+ public:
+  BufferTriplets(std::vector<BufferedFrame> frames, const PinholeCamera& camera)
+      : frames_(std::move(frames)), camera_(camera) {
+    for (size_t i = 1; i + 1 < frames_.size(); ++i) {
+      if (frames_[i - 1].index + 1 == frames_[i].index &&
+          frames_[i].index + 1 == frames_[i + 1].index) {
+        centres_.push_back(i);
+      }
+    }
+  }
+  size_t size() const override { return centres_.size(); }
+  Triplet Load(size_t index) const override {
+    const size_t c = centres_.at(index);
+    Triplet t;
+    t.bgr = {frames_[c].bgr, frames_[c - 1].bgr, frames_[c + 1].bgr};
+    t.camera = camera_;
+    t.id = fmt::format("frame {}", frames_[c].index);
+    return t;
+  }
+  std::string Describe() const override {
+    return fmt::format("online buffer: {} triplets", centres_.size());
+  }
+  const std::vector<BufferedFrame>& frames() const { return frames_; }
+
+ private:
+  std::vector<BufferedFrame> frames_;
+  PinholeCamera camera_;
+  std::vector<size_t> centres_;
+};
+
+// The tensors an update changes, by name: the trained submodules' parameters and buffers.
+std::vector<std::pair<std::string, torch::Tensor>> TrainedTensors(net::DevNet& model,
+                                                                  const std::string& parts) {
+  std::vector<std::pair<std::string, torch::Tensor>> out;
+  auto add = [&](const std::string& prefix, torch::nn::Module& m) {
+    for (const auto& p : m.named_parameters()) out.emplace_back(prefix + p.key(), p.value());
+    for (const auto& b : m.named_buffers()) out.emplace_back(prefix + b.key(), b.value());
+  };
+  if (parts == "all") {
+    add("", *model);
+  } else {
+    add("depth_decoder.", model->decoder_module());
+    add("pose_decoder.", *model->pose_decoder);
+  }
+  return out;
+}
+
+std::vector<torch::Tensor> CloneTensors(
+    const std::vector<std::pair<std::string, torch::Tensor>>& named) {
+  std::vector<torch::Tensor> out;
+  out.reserve(named.size());
+  for (const auto& [name, t] : named) out.push_back(t.detach().clone());
+  return out;
+}
+
+void WriteTensors(const fs::path& path,
+                  const std::vector<std::pair<std::string, torch::Tensor>>& named,
+                  const std::vector<torch::Tensor>& values) {
+  torch::serialize::OutputArchive archive;
+  for (size_t i = 0; i < named.size(); ++i) archive.write(named[i].first, values[i]);
+  std::ostringstream bytes;
+  archive.save_to(bytes);
+  WriteFileAtomically(path, bytes.str());
+}
+
+std::vector<torch::Tensor> ReadTensors(
+    const fs::path& path, const std::vector<std::pair<std::string, torch::Tensor>>& named) {
+  if (!fs::exists(path)) throw IoError(path, 0, "online adaptation weights not found");
+  std::vector<torch::Tensor> out;
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path.string());
+    for (const auto& [name, like] : named) {
+      torch::Tensor t;
+      archive.read(name, t);
+      if (t.sizes() != like.sizes()) {
+        throw IoError(path, 0, fmt::format("{} has another shape than the model's", name));
+      }
+      out.push_back(t);
+    }
+  } catch (const c10::Error& e) {
+    throw IoError(path, 0, fmt::format("cannot read online adaptation weights: {}",
+                                       e.what_without_backtrace()));
+  }
+  return out;
+}
+
+void Assign(const std::vector<std::pair<std::string, torch::Tensor>>& named,
+            const std::vector<torch::Tensor>& values) {
+  torch::NoGradGuard no_grad;
+  for (size_t i = 0; i < named.size(); ++i) named[i].second.copy_(values[i]);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  const size_t m = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(m), v.end());
+  return v[m];
+}
+
+}  // namespace
+
+struct OnlineAdapter::Impl {
+  OnlineAdaptOptions options;
+  DepthPoseModel* model = nullptr;  ///< the tracker's
+  PinholeCamera net_camera;         ///< at the network resolution
+  net::DevNet train{nullptr};       ///< the training copy
+  std::vector<std::pair<std::string, torch::Tensor>> trained;  ///< its changing tensors
+  std::unique_ptr<torch::optim::Adam> optimizer;
+  TrainLossOptions loss;
+  TrainAugmentOptions augment;
+  std::deque<BufferedFrame> buffer;
+
+  /// The weights the tracker uses (the trained tensors' values), for the state.
+  std::vector<torch::Tensor> live;
+  struct Result {
+    std::unique_ptr<net::InferenceNetwork> network;
+    std::vector<torch::Tensor> values;  ///< the trained tensors after the update
+    double scale_ratio = 1.0;           ///< old depth / new depth on the newest frames
+    double loss = std::nan("");
+    int steps = 0;
+    double seconds = 0;
+  };
+  /// The network the last swap retired (the worker reuses it; only touched between updates).
+  std::unique_ptr<net::InferenceNetwork> spare;
+  std::future<Result> in_flight;
+  bool pending = false;  ///< an update was started whose weights are not swapped in yet
+  Result done;           ///< the finished pending update (after Wait)
+  bool done_ready = false;
+  OnlineAdaptStats stats;
+
+  std::vector<BufferedFrame> Snapshot() const { return {buffer.begin(), buffer.end()}; }
+
+  // Median, over the newest frames, of the per-pixel median depth ratio (`before` / `after`).
+  static double ScaleRatio(const std::vector<torch::Tensor>& before,
+                           const std::vector<torch::Tensor>& after) {
+    std::vector<double> ratios;
+    for (size_t i = 0; i < before.size(); ++i) {
+      const torch::Tensor r = (before[i] / after[i].clamp_min(1e-6)).flatten();
+      ratios.push_back(r.median().item<double>());
+    }
+    return Median(ratios);
+  }
+
+  std::vector<torch::Tensor> AnchorDepths(const BufferTriplets& data) {
+    torch::NoGradGuard no_grad;
+    train->eval();
+    std::vector<torch::Tensor> out;
+    const auto& frames = data.frames();
+    const size_t n = std::min(kScaleFrames, frames.size());
+    const net::Planes planes = net::MakePlanes(1, train->config().plane_options(), false);
+    for (size_t i = frames.size() - n; i < frames.size(); ++i) {
+      cv::Mat rgb;
+      cv::cvtColor(frames[i].bgr, rgb, cv::COLOR_BGR2RGB);
+      cv::Mat f;
+      rgb.convertTo(f, CV_32FC3, 1.0 / 255.0);
+      const torch::Tensor image =
+          torch::from_blob(f.data, {1, f.rows, f.cols, 3}, torch::kFloat32).permute({0, 3, 1, 2}).clone();
+      const net::DepthOutputs d = train->PredictDepth(image, planes, net_camera.fx, net_camera.fy,
+                                                      net_camera.cx, net_camera.cy, false);
+      out.push_back(d.render[0].depth.detach().clone());
+    }
+    return out;
+  }
+
+  Result RunUpdate(int64_t update, const std::shared_ptr<BufferTriplets>& data) {
+    const auto t0 = std::chrono::steady_clock::now();
+#ifdef __linux__
+    // The tracker first: the worker thread runs at a lower priority (its own nice value), on
+    // what the tracker's threads leave; the tracker waits at a swap frame when that was not
+    // enough. (A failure leaves the priority as it is, which changes timing, not results.)
+    if (options.nice > 0) setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), options.nice);
+#endif
+#ifdef _OPENMP
+    // This thread's own OpenMP team size (LibTorch's backend). at::set_num_threads would also
+    // change the process-wide count the tracker's thread reads.
+    omp_set_num_threads(options.threads);
+#endif
+    Result r;
+    const std::vector<torch::Tensor> before = AnchorDepths(*data);
+
+    train->train();
+    if (options.parts == "decoders") {
+      train->depth_encoder->eval();  // BatchNorm statistics stay the original's
+      train->pose_encoder->eval();
+    }
+    std::mt19937_64 rng(Mix(options.seed, static_cast<uint64_t>(update)));
+    const size_t n = data->size();
+    const int64_t h = train->config().height, w = train->config().width;
+    for (int s = 0; s < options.steps; ++s) {
+      std::vector<size_t> indices;
+      // The newest triplet first in every update, the rest drawn from the buffer.
+      if (s == 0) indices.push_back(n - 1);
+      while (indices.size() < static_cast<size_t>(options.batch_size)) {
+        indices.push_back(std::uniform_int_distribution<size_t>(0, n - 1)(rng));
+      }
+      const int64_t tag = update * options.steps + s;
+      const Batch batch = MakeBatch(*data, indices, static_cast<int>(h), static_cast<int>(w),
+                                    augment, Mix(options.seed ^ 0x5EEDULL, 0), tag);
+      auto gen = at::detail::createCPUGenerator(Mix(options.seed ^ 0xA5A5ULL, tag));
+      const net::Planes planes = TrainingPlanes(train->config(), options.batch_size, gen);
+      LossTerms terms = ComputeLoss(train, batch, planes, loss);
+      const double total = terms.total.item<double>();
+      if (s == 0) r.loss = total;
+      optimizer->zero_grad();
+      if (!std::isfinite(total)) continue;
+      terms.total.backward();
+      bool finite = true;
+      for (const auto& p : train->parameters()) {
+        if (p.grad().defined() && !torch::isfinite(p.grad()).all().item<bool>()) finite = false;
+      }
+      if (!finite) {
+        optimizer->zero_grad();
+        continue;
+      }
+      optimizer->step();
+      ++r.steps;
+    }
+    const std::vector<torch::Tensor> after = AnchorDepths(*data);
+    r.scale_ratio = ScaleRatio(before, after);
+    r.values = CloneTensors(trained);
+    if (options.parts == "decoders" && spare != nullptr) {
+      // The encoders never change: the network the last swap retired takes the decoders.
+      r.network = std::move(spare);
+      net::RefreshDecoders(train, *r.network);
+    } else {
+      r.network = net::MakeInferenceNetwork(train, model->options().channels_last);
+    }
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  }
+
+  void Collect() {
+    if (!in_flight.valid()) return;
+    const auto t0 = std::chrono::steady_clock::now();
+    done = in_flight.get();
+    stats.wait_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.worker_seconds += done.seconds;
+    stats.steps += done.steps;
+    stats.losses.push_back(done.loss);
+    done_ready = true;
+  }
+
+  void Swap() {
+    Collect();
+    if (!pending || !done_ready) return;
+    if (std::isfinite(done.scale_ratio) && done.scale_ratio > 0) {
+      spare = model->ReplaceNetwork(std::move(done.network));
+      model->OverrideMetresPerUnit(model->metres_per_unit() * done.scale_ratio);
+      live = std::move(done.values);
+      stats.scale_change *= done.scale_ratio;
+      ++stats.swaps;
+    } else {
+      // No depth to compare on (blank frames): the tracker keeps its weights; the training
+      // copy goes back to them so the two do not part.
+      log::Warn("online adaptation: an update gave no usable depth; its weights are dropped");
+      Assign(trained, live);
+      spare = std::move(done.network);
+    }
+    pending = false;
+    done_ready = false;
+    done = Result{};
+  }
+
+  void Start(int64_t update) {
+    auto data = std::make_shared<BufferTriplets>(Snapshot(), net_camera);
+    if (data->size() == 0) return;  // too few consecutive frames yet
+    ++stats.updates;
+    pending = true;
+    in_flight = std::async(std::launch::async,
+                           [this, update, data] { return RunUpdate(update, data); });
+  }
+};
+
+OnlineAdapter::OnlineAdapter(const fs::path& model_dir, const OnlineAdaptOptions& options,
+                             const PinholeCamera& camera, DepthPoseModel* model)
+    : impl_(std::make_unique<Impl>()) {
+  DEVO_CHECK(model != nullptr, "online adaptation needs the run's model");
+  Impl& m = *impl_;
+  m.options = options;
+  m.model = model;
+  m.loss.scales = options.scales;
+  // "photometric": no source depth is rendered (L_d and M_o need it): half the cost.
+  m.loss.depth_consistency = options.objective == "full";
+  m.loss.occlusion_mask = options.objective == "full";
+  m.train = net::LoadModel(model_dir);
+  const ModelSpec& spec = model->spec();
+  m.net_camera = PinholeCamera{camera}.Resized(spec.width, spec.height);
+  m.trained = TrainedTensors(m.train, options.parts);
+  std::vector<torch::Tensor> params;
+  if (options.parts == "all") {
+    params = m.train->parameters();
+  } else {
+    for (auto& p : m.train->parameters()) p.set_requires_grad(false);
+    for (auto* sub : {&m.train->decoder_module(),
+                      static_cast<torch::nn::Module*>(m.train->pose_decoder.get())}) {
+      for (auto& p : sub->parameters()) {
+        p.set_requires_grad(true);
+        params.push_back(p);
+      }
+    }
+  }
+  m.optimizer = std::make_unique<torch::optim::Adam>(params, torch::optim::AdamOptions(options.lr));
+  m.live = CloneTensors(m.trained);
+}
+
+OnlineAdapter::~OnlineAdapter() {
+  if (impl_ && impl_->in_flight.valid()) {
+    try {
+      impl_->in_flight.wait();
+    } catch (...) {  // NOLINT(bugprone-empty-catch): a destructor stops, it does not report
+    }
+  }
+}
+
+void OnlineAdapter::AddFrame(size_t index, const cv::Mat& bgr) {
+  DEVO_CHECK(bgr.type() == CV_8UC3, "online adaptation needs CV_8UC3 frames");
+  Impl& m = *impl_;
+  const int w = m.model->spec().width, h = m.model->spec().height;
+  BufferedFrame f;
+  f.index = index;
+  if (bgr.cols == w && bgr.rows == h) {
+    f.bgr = bgr.clone();
+  } else {
+    cv::resize(bgr, f.bgr, cv::Size(w, h), 0, 0, bgr.cols > w ? cv::INTER_AREA : cv::INTER_LINEAR);
+  }
+  m.buffer.push_back(std::move(f));
+  while (m.buffer.size() > static_cast<size_t>(m.options.buffer_frames)) m.buffer.pop_front();
+}
+
+void OnlineAdapter::AfterFrame(size_t frames_done) {
+  if (frames_done == 0 || frames_done % static_cast<size_t>(impl_->options.every_frames) != 0) {
+    return;
+  }
+  impl_->Swap();
+  impl_->Start(static_cast<int64_t>(frames_done / static_cast<size_t>(impl_->options.every_frames)));
+}
+
+void OnlineAdapter::Wait() { impl_->Collect(); }
+
+std::string OnlineAdapter::SaveState(const fs::path& dir) {
+  Impl& m = *impl_;
+  m.Collect();
+  fs::create_directories(dir);
+  WriteTensors(dir / "live.pt", m.trained, m.live);
+  WriteTensors(dir / "train.pt", m.trained, CloneTensors(m.trained));
+  {
+    std::ostringstream bytes;
+    torch::save(*m.optimizer, bytes);
+    WriteFileAtomically(dir / "optimizer.pt", bytes.str());
+  }
+  json frames = json::array();
+  for (const auto& f : m.buffer) frames.push_back(f.index);
+  const OnlineAdaptStats& s = m.stats;
+  json j{{"metres_per_unit", m.model->metres_per_unit()},
+         {"pending", m.pending},
+         {"pending_scale_ratio", m.pending ? m.done.scale_ratio : 1.0},
+         {"buffer", frames},
+         {"stats",
+          {{"updates", s.updates},
+           {"swaps", s.swaps},
+           {"steps", s.steps},
+           {"worker_seconds", s.worker_seconds},
+           {"wait_seconds", s.wait_seconds},
+           {"losses", s.losses},
+           {"scale_change", s.scale_change}}}};
+  return j.dump();
+}
+
+void OnlineAdapter::RestoreState(const std::string& text, const fs::path& dir,
+                                 const std::function<cv::Mat(size_t)>& load) {
+  Impl& m = *impl_;
+  const json j = json::parse(text);
+  // The tracker's weights: the original model with the live tensors put in.
+  Assign(m.trained, ReadTensors(dir / "live.pt", m.trained));
+  m.live = CloneTensors(m.trained);
+  m.spare =
+      m.model->ReplaceNetwork(net::MakeInferenceNetwork(m.train, m.model->options().channels_last));
+  m.model->OverrideMetresPerUnit(j.at("metres_per_unit").get<double>());
+  // The training copy and Adam as they were after the update in flight.
+  Assign(m.trained, ReadTensors(dir / "train.pt", m.trained));
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from((dir / "optimizer.pt").string());
+    m.optimizer->load(archive);
+  } catch (const c10::Error& e) {
+    throw IoError(dir / "optimizer.pt", 0,
+                  fmt::format("cannot read the optimiser state: {}", e.what_without_backtrace()));
+  }
+  m.pending = j.at("pending").get<bool>();
+  if (m.pending) {
+    m.done = Impl::Result{};
+    m.done.scale_ratio = j.at("pending_scale_ratio").get<double>();
+    m.done.values = CloneTensors(m.trained);
+    m.done.network = net::MakeInferenceNetwork(m.train, m.model->options().channels_last);
+    m.done_ready = true;
+  }
+  m.buffer.clear();
+  for (const auto& i : j.at("buffer")) AddFrame(i.get<size_t>(), load(i.get<size_t>()));
+  const json& s = j.at("stats");
+  m.stats.updates = s.at("updates").get<int64_t>();
+  m.stats.swaps = s.at("swaps").get<int64_t>();
+  m.stats.steps = s.at("steps").get<int64_t>();
+  m.stats.worker_seconds = s.at("worker_seconds").get<double>();
+  m.stats.wait_seconds = s.at("wait_seconds").get<double>();
+  m.stats.losses = s.at("losses").get<std::vector<double>>();
+  m.stats.scale_change = s.at("scale_change").get<double>();
+}
+
+OnlineAdaptStats OnlineAdapter::stats() const { return impl_->stats; }
+
+}  // namespace devo::train

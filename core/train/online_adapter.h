@@ -1,0 +1,77 @@
+// Online adaptation (`devo run --adapt online`): a worker thread fine-tunes a copy of the
+// networks on the sequence's recent frames with the training objective (no ground truth) while
+// the tracker goes on with the weights it has; at fixed frames the tracker takes the finished
+// update's weights and the next update starts. Fixed swap frames make a run deterministic (the
+// tracker waits at a swap frame for an update that is not done), and the state (the weights in
+// use, the training copy, Adam's moments, the buffer's frames) lets --resume continue exactly.
+//
+// Each update's weights keep the metric scale of those they replace: metres_per_unit is
+// multiplied by the median ratio, over the newest frames, of the old weights' depth to the new
+// ones', so the trajectory's scale does not jump at a swap. Torch-free interface.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "core/config/run_config.h"
+#include "core/geometry/pinhole_camera.h"
+
+namespace devo {
+class DepthPoseModel;
+}
+
+namespace devo::train {
+
+struct OnlineAdaptStats {
+  int64_t updates = 0;  ///< updates started
+  int64_t swaps = 0;    ///< updates whose weights the tracker took
+  int64_t steps = 0;    ///< optimiser steps taken (non-finite ones are skipped)
+  double worker_seconds = 0;  ///< the worker's time in updates
+  double wait_seconds = 0;    ///< the tracker's time waiting at swap frames
+  /// The objective of each update's first step (its batch before the step), in order.
+  std::vector<double> losses;
+  double scale_change = 1.0;  ///< product of the swaps' scale ratios
+};
+
+class OnlineAdapter {
+ public:
+  /// `model_dir`: the model the run loaded (the training copy starts from it); `model` the
+  /// run's inference model, whose networks and metres_per_unit the swaps replace; `camera` the
+  /// sequence's intrinsics at its image size. Throws IoError/ConfigError as model loading does.
+  OnlineAdapter(const std::filesystem::path& model_dir, const OnlineAdaptOptions& options,
+                const PinholeCamera& camera, DepthPoseModel* model);
+  ~OnlineAdapter();  ///< waits for an update in flight
+  OnlineAdapter(const OnlineAdapter&) = delete;
+  OnlineAdapter& operator=(const OnlineAdapter&) = delete;
+
+  /// Frame `index` (a moving camera's, readable) joins the buffer; frames whose indices do not
+  /// follow each other make no triplet across the gap.
+  void AddFrame(size_t index, const cv::Mat& bgr);
+  /// After `frames_done` frames: at a swap frame (a multiple of every_frames) waits for the
+  /// update in flight, swaps its weights into the model, and starts the next on the buffer.
+  void AfterFrame(size_t frames_done);
+  /// Waits for the update in flight (its weights stay pending until the next swap frame).
+  void Wait();
+
+  /// Writes the weights in use, the training copy and Adam's state into `dir` (through
+  /// temporary files and renames) after waiting for the worker; returns the rest as JSON.
+  std::string SaveState(const std::filesystem::path& dir);
+  /// Restores what SaveState wrote (`json` and the files in `dir`) into this adapter and the
+  /// model; `load` gives the buffer's frames again. Throws IoError naming a bad file.
+  void RestoreState(const std::string& json, const std::filesystem::path& dir,
+                    const std::function<cv::Mat(size_t)>& load);
+
+  OnlineAdaptStats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace devo::train

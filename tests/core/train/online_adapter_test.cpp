@@ -1,0 +1,167 @@
+// Online adaptation (core/train/online_adapter.h) through its interface and the inference
+// model it changes: updates change the networks only at swap frames, a swap keeps the metric
+// depth of the newest frame (the scale anchor, checked against the model's own predictions
+// before and after), the result is a function of the frames alone, and a saved state
+// continues exactly.
+#include "core/train/online_adapter.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "core/common/error.h"
+#include "core/net/depth_pose_model.h"
+#include "core/synth/synthetic_sequence.h"
+#include "tests/support/temp_dir.h"
+
+namespace devo::train {
+namespace {
+namespace fs = std::filesystem;
+
+class OnlineAdapterTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ModelSpec spec;
+    spec.height = 64;
+    spec.width = 96;
+    spec.planes = 8;
+    spec.min_depth_m = 1.0;
+    spec.softplus_density = true;
+    DepthPoseModel::CreateUntrained(dir_ / "model", spec, 5);
+    SynthOptions o;
+    o.frames = 18;
+    o.seed = 4;
+    o.width = 96;
+    o.height = 64;
+    o.supersample = 1;
+    const SyntheticSequence seq(o);
+    camera_ = seq.camera();
+    for (size_t i = 0; i < seq.size(); ++i) frames_.push_back(seq.Render(i).image);
+    options_.mode = "online";
+    options_.every_frames = 4;
+    options_.batch_size = 2;
+    options_.lr = 1e-3;  // large: one step must move the depth visibly
+    options_.nice = 0;   // a test beside others: no lower priority
+  }
+  DepthPoseModel Load() const { return DepthPoseModel::Load(dir_ / "model", {1, true}); }
+  // Feeds frames [from, to) as the run does: AddFrame, then AfterFrame.
+  void Feed(OnlineAdapter& a, size_t from, size_t to) const {
+    for (size_t i = from; i < to; ++i) {
+      a.AddFrame(i, frames_[i]);
+      a.AfterFrame(i + 1);
+    }
+  }
+  static cv::Mat Depth(const DepthPoseModel& m, const cv::Mat& bgr, const PinholeCamera& c) {
+    return m.PredictDepth(bgr, c).depth_m;
+  }
+  static double MedianRatio(const cv::Mat& num, const cv::Mat& den) {
+    std::vector<float> r;
+    for (int y = 0; y < num.rows; ++y)
+      for (int x = 0; x < num.cols; ++x) r.push_back(num.at<float>(y, x) / den.at<float>(y, x));
+    std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+    return r[r.size() / 2];
+  }
+  static double MaxRelativeChange(const cv::Mat& a, const cv::Mat& b) {
+    cv::Mat rel = cv::abs(a / b - 1.0);
+    double mx = 0;
+    cv::minMaxLoc(rel, nullptr, &mx);
+    return mx;
+  }
+  testing::TempDir dir_;
+  PinholeCamera camera_;
+  std::vector<cv::Mat> frames_;
+  OnlineAdaptOptions options_;
+};
+
+TEST_F(OnlineAdapterTest, WeightsChangeOnlyAtSwapFramesAndKeepTheNewestFramesMetricDepth) {
+  DepthPoseModel model = Load();
+  const double scale0 = model.metres_per_unit();
+  OnlineAdapter adapter(dir_ / "model", options_, camera_, &model);
+  const cv::Mat probe = frames_[3];  // the newest frame of the update started after frame 4
+  const cv::Mat d0 = Depth(model, probe, camera_);
+  Feed(adapter, 0, 4);  // update 1 starts on frames 0-3
+  adapter.Wait();       // done, but not swapped in before frame 8
+  EXPECT_EQ(cv::norm(Depth(model, probe, camera_), d0, cv::NORM_INF), 0.0);
+  Feed(adapter, 4, 7);
+  EXPECT_EQ(cv::norm(Depth(model, probe, camera_), d0, cv::NORM_INF), 0.0);
+  Feed(adapter, 7, 8);  // frame 8: the swap
+  const OnlineAdaptStats s = adapter.stats();
+  EXPECT_EQ(s.updates, 2);  // the second started at the swap
+  EXPECT_EQ(s.swaps, 1);
+  EXPECT_EQ(s.steps, 1);
+  const cv::Mat d1 = Depth(model, probe, camera_);
+  EXPECT_GT(MaxRelativeChange(d1, d0), 1e-3) << "the update did not change the depth network";
+  // The anchor: the new weights' metric depth of the update's newest frame has the old one's
+  // median scale (computed here from the inference model's own predictions).
+  EXPECT_NEAR(MedianRatio(d1, d0), 1.0, 5e-3);
+  EXPECT_NE(model.metres_per_unit(), scale0);
+  EXPECT_NEAR(model.metres_per_unit() / scale0, s.scale_change, 1e-12);
+}
+
+TEST_F(OnlineAdapterTest, TheSameFramesGiveTheSameWeightsAndASavedStateContinuesExactly) {
+  // Uninterrupted: all 18 frames (swaps at 8, 12 and 16: the last took an update made with
+  // Adam's moments from before the stop).
+  DepthPoseModel whole = Load();
+  {
+    OnlineAdapter a(dir_ / "model", options_, camera_, &whole);
+    Feed(a, 0, 18);
+    a.Wait();
+    EXPECT_EQ(a.stats().swaps, 3);
+  }
+  // The same again, stopped after frame 10 (an update in flight, one swap done), saved,
+  // and continued by a new adapter and model from the state.
+  DepthPoseModel again = Load();
+  std::string state;
+  {
+    OnlineAdapter a(dir_ / "model", options_, camera_, &again);
+    Feed(a, 0, 10);
+    state = a.SaveState(dir_ / "state");
+  }
+  DepthPoseModel resumed = Load();
+  OnlineAdapter b(dir_ / "model", options_, camera_, &resumed);
+  b.RestoreState(state, dir_ / "state", [&](size_t i) { return frames_.at(i); });
+  EXPECT_EQ(b.stats().swaps, 1);
+  Feed(b, 10, 18);
+  b.Wait();
+  EXPECT_EQ(b.stats().swaps, 3);
+  const cv::Mat probe = frames_[17];
+  const cv::Mat dw = Depth(whole, probe, camera_);
+  EXPECT_EQ(cv::norm(Depth(resumed, probe, camera_), dw, cv::NORM_INF), 0.0);
+  EXPECT_EQ(resumed.metres_per_unit(), whole.metres_per_unit());
+  const MotionPrediction mw = whole.PredictMotion(frames_[16], frames_[17]);
+  const MotionPrediction mr = resumed.PredictMotion(frames_[16], frames_[17]);
+  EXPECT_EQ((mw.second_from_first - mr.second_from_first).norm(), 0.0);
+  EXPECT_EQ(mw.a, mr.a);
+}
+
+TEST_F(OnlineAdapterTest, FramesWithGapsMakeNoTripletAndACorruptStateIsOneClearError) {
+  DepthPoseModel model = Load();
+  OnlineAdapter adapter(dir_ / "model", options_, camera_, &model);
+  // Frames 0, 2, 4, 6: no three in a row, so no update can start.
+  for (size_t i = 0; i < 8; i += 2) adapter.AddFrame(i, frames_[i]);
+  adapter.AfterFrame(8);
+  EXPECT_EQ(adapter.stats().updates, 0);
+  // A corrupt state file is one clear error naming it.
+  DepthPoseModel other = Load();
+  OnlineAdapter b(dir_ / "model", options_, camera_, &other);
+  Feed(b, 0, 5);
+  const std::string state = b.SaveState(dir_ / "s");
+  {
+    std::ofstream(dir_ / "s" / "live.pt", std::ios::trunc) << "not an archive";
+  }
+  DepthPoseModel third = Load();
+  OnlineAdapter c(dir_ / "model", options_, camera_, &third);
+  try {
+    c.RestoreState(state, dir_ / "s", [&](size_t i) { return frames_.at(i); });
+    FAIL() << "a corrupt live.pt was accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("live.pt"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace devo::train
