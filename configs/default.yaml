@@ -91,8 +91,9 @@ map:
                          # every frame is a keyframe and neighbouring depth maps overlap)
 adapt:                   # devo run --adapt online: the networks learn the sequence as it runs
   mode: off              # off or online (devo run --adapt sets it)
-  every_frames: 10       # an update starts every 10 frames on the frames so far; its weights
-                         # are swapped in when the next starts (fixed frames: deterministic)
+  every_frames: 40       # an update starts every 40 frames on the frames so far; its weights
+                         # are swapped in when the next starts (fixed frames: deterministic);
+                         # 40 keeps 80-85 % of the frame rate on 2 cores (docs/results.md)
   steps: 1               # optimiser steps an update (the training objective, no ground truth)
   batch_size: 2          # triplets a step: the newest and random ones of the buffer
   scales: 4              # scales of the objective (1..4; fewer is cheaper)

@@ -183,6 +183,59 @@ TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
   EXPECT_EQ(Slurp(dir / "bad" / "trajectory.txt"), whole);
 }
 
+// `devo run --adapt online`: the weights change during the run (the trajectory differs from
+// a run without adaptation), the same input gives the same bytes, and a run stopped by SIGTERM
+// (an update in flight, keyframes made by weights since replaced) resumes to the same bytes.
+TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
+  devo::testing::TempDir dir;
+  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
+                 " --frames 40 --seed 5 --width 320 --height 96 --supersample 1"),
+            0);
+  ASSERT_EQ(Devo("init-model --out " + (dir / "model").string() +
+                 " --height 64 --width 192 --planes 8 --seed 2"),
+            0);
+  std::ofstream(dir / "run.yaml") << "checkpoint_every: 5\nwindow: 4\nwork_width: 320\n"
+                                     "refine:\n  max_iterations: 3\n  pyramid_levels: 1\n"
+                                     "map:\n  pixel_step: 8\n"
+                                     "adapt:\n  every_frames: 4\n  batch_size: 1\n"
+                                     "  lr: 0.001\n  nice: 0\n";
+  const std::string common = "--sequence " + (dir / "data" / "sequences" / "00").string() +
+                             " --model " + (dir / "model").string() + " --config " +
+                             (dir / "run.yaml").string();
+  ASSERT_EQ(Devo("run " + common + " --out " + (dir / "fixed").string()), 0);
+  ASSERT_EQ(Devo("run " + common + " --adapt online --out " + (dir / "whole").string()), 0);
+  const std::string whole = Slurp(dir / "whole" / "trajectory.txt");
+  EXPECT_NE(whole, Slurp(dir / "fixed" / "trajectory.txt")) << "the swaps changed nothing";
+  const auto summary = nlohmann::json::parse(Slurp(dir / "whole" / "summary.json"));
+  EXPECT_EQ(summary.at("adapt").at("swaps").get<int>(), 9);  // at frames 8, 12, ..., 40
+  EXPECT_FALSE(summary.contains("adapt") &&
+               nlohmann::json::parse(Slurp(dir / "fixed" / "summary.json")).contains("adapt"));
+  ASSERT_EQ(Devo("run " + common + " --adapt online --out " + (dir / "again").string()), 0);
+  EXPECT_EQ(Slurp(dir / "again" / "trajectory.txt"), whole);
+
+  std::vector<std::string> args{"run",      "--sequence", (dir / "data" / "sequences" / "00").string(),
+                                "--model",  (dir / "model").string(),
+                                "--config", (dir / "run.yaml").string(),
+                                "--adapt",  "online",
+                                "--out",    (dir / "termed").string()};
+  int status = 0;
+  ASSERT_TRUE(SignalWhen(args, dir / "termed" / "state.json", 0.1, SIGTERM, &status))
+      << "the run ended before it could be stopped";
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 143);
+  EXPECT_TRUE(fs::exists(dir / "termed" / "adapt" / "live.pt"));
+  ExpectNoHalfFiles(dir / "termed");
+  // The state is an adaptive run's: resuming without --adapt online is refused.
+  EXPECT_EQ(Devo("run " + common + " --out " + (dir / "termed").string() + " --resume"), 2);
+  ASSERT_EQ(Devo("run " + common + " --adapt online --out " + (dir / "termed").string() +
+                 " --resume"),
+            0);
+  EXPECT_EQ(Slurp(dir / "termed" / "trajectory.txt"), whole);
+  const auto resumed = nlohmann::json::parse(Slurp(dir / "termed" / "summary.json"));
+  EXPECT_GT(resumed.at("resumed_from").get<size_t>(), 0u);
+  EXPECT_EQ(resumed.at("adapt").at("swaps").get<int>(), 9);
+}
+
 TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
   devo::testing::TempDir dir;
   ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
