@@ -1,7 +1,7 @@
 #include "app/run_pipeline.h"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <fstream>
@@ -155,7 +155,8 @@ RunResult RunPipeline(const RunArgs& args) {
 
   const bool adapt_online = config.adapt.mode == "online";
   if (adapt_online && config.oracle_depth) {
-    throw ConfigError("adapt.mode", 0, "online adaptation needs the network's depth, not oracle_depth");
+    throw ConfigError("adapt.mode", 0,
+                      "online adaptation needs the network's depth, not oracle_depth");
   }
   const fs::path out = args.out;
   const fs::path state_path = out / "state.json";
@@ -191,7 +192,8 @@ RunResult RunPipeline(const RunArgs& args) {
                     MakeCeresTracker(config.tracking));
   std::unique_ptr<train::OnlineAdapter> adapter;
   if (adapt_online) {
-    adapter = std::make_unique<train::OnlineAdapter>(args.model, config.adapt, seq.camera(), &model);
+    adapter =
+        std::make_unique<train::OnlineAdapter>(args.model, config.adapt, seq.camera(), &model);
   }
   std::unique_ptr<MapBuilder> map;
   const fs::path keyframe_dir = out / "keyframes";
@@ -214,9 +216,10 @@ RunResult RunPipeline(const RunArgs& args) {
     const json& j = saved_state;
     if (adapt_online != j.contains("adapt")) {
       throw ConfigError(out, 0,
-                        adapt_online ? "was run without online adaptation: resume it without "
-                                       "--adapt online"
-                                     : "was run with online adaptation: resume it with --adapt online");
+                        adapt_online
+                            ? "was run without online adaptation: resume it without "
+                              "--adapt online"
+                            : "was run with online adaptation: resume it with --adapt online");
     }
     restoring = true;
     odometry.RestoreState(j.at("odometry").dump(), load);
@@ -353,7 +356,9 @@ RunResult RunPipeline(const RunArgs& args) {
       odometry.Track(in);
       if (adapter) {
         // A blank frame or a camera standing still teaches nothing: only moving frames join.
-        const auto last_is = [i](const std::vector<size_t>& v) { return !v.empty() && v.back() == i; };
+        const auto last_is = [i](const std::vector<size_t>& v) {
+          return !v.empty() && v.back() == i;
+        };
         if (!last_is(odometry.blank_frames()) && !last_is(odometry.static_frames())) {
           adapter->AddFrame(i, in.bgr);
         }

@@ -59,21 +59,21 @@ struct OnlineAdaptOptions {
   /// swapped in when the next one starts (the tracker waits there if it is not done). 40 keeps
   /// 80-85 % of the frame rate on 2 cores (docs/results.md).
   int every_frames = 40;
-  int steps = 1;          ///< optimiser steps an update
-  int batch_size = 2;     ///< triplets a step (the newest and random ones of the buffer)
-  int scales = 4;         ///< scales of the objective (training's loss.scales; 1 is cheaper)
+  int steps = 1;       ///< optimiser steps an update
+  int batch_size = 2;  ///< triplets a step (the newest and random ones of the buffer)
+  int scales = 4;      ///< scales of the objective (training's loss.scales; 1 is cheaper)
   /// photometric (L_p with both masks but M_o, smoothness, L_r: no source depth is rendered,
   /// half the cost) or full (the training objective, with L_d and M_o).
   std::string objective = "photometric";
   int buffer_frames = 100;  ///< recent frames kept for the triplets (a replay buffer)
-  double lr = 1e-4;       ///< Adam, constant
+  double lr = 1e-4;         ///< Adam, constant
   /// decoders (depth and pose decoders; the encoders stay, ORB-SfMLearner's choice) or all.
   std::string parts = "decoders";
-  int threads = 1;        ///< the worker's LibTorch threads
+  int threads = 1;  ///< the worker's LibTorch threads
   /// The worker thread's nice value (0..19): above the tracker's 0 it takes the CPU the
   /// tracker leaves, most of it when the tracker waits.
   int nice = 10;
-  uint64_t seed = 7;      ///< the updates' sampling, augmentation and planes
+  uint64_t seed = 7;  ///< the updates' sampling, augmentation and planes
 };
 
 struct RunConfig {

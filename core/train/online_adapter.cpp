@@ -137,8 +137,9 @@ std::vector<torch::Tensor> ReadTensors(
       out.push_back(t);
     }
   } catch (const c10::Error& e) {
-    throw IoError(path, 0, fmt::format("cannot read online adaptation weights: {}",
-                                       e.what_without_backtrace()));
+    throw IoError(
+        path, 0,
+        fmt::format("cannot read online adaptation weights: {}", e.what_without_backtrace()));
   }
   return out;
 }
@@ -160,9 +161,9 @@ double Median(std::vector<double> v) {
 
 struct OnlineAdapter::Impl {
   OnlineAdaptOptions options;
-  DepthPoseModel* model = nullptr;  ///< the tracker's
-  PinholeCamera net_camera;         ///< at the network resolution
-  net::DevNet train{nullptr};       ///< the training copy
+  DepthPoseModel* model = nullptr;                             ///< the tracker's
+  PinholeCamera net_camera;                                    ///< at the network resolution
+  net::DevNet train{nullptr};                                  ///< the training copy
   std::vector<std::pair<std::string, torch::Tensor>> trained;  ///< its changing tensors
   std::unique_ptr<torch::optim::Adam> optimizer;
   TrainLossOptions loss;
@@ -212,8 +213,9 @@ struct OnlineAdapter::Impl {
       cv::cvtColor(frames[i].bgr, rgb, cv::COLOR_BGR2RGB);
       cv::Mat f;
       rgb.convertTo(f, CV_32FC3, 1.0 / 255.0);
-      const torch::Tensor image =
-          torch::from_blob(f.data, {1, f.rows, f.cols, 3}, torch::kFloat32).permute({0, 3, 1, 2}).clone();
+      const torch::Tensor image = torch::from_blob(f.data, {1, f.rows, f.cols, 3}, torch::kFloat32)
+                                      .permute({0, 3, 1, 2})
+                                      .clone();
       const net::DepthOutputs d = train->PredictDepth(image, planes, net_camera.fx, net_camera.fy,
                                                       net_camera.cx, net_camera.cy, false);
       out.push_back(d.render[0].depth.detach().clone());
@@ -292,7 +294,8 @@ struct OnlineAdapter::Impl {
     if (!in_flight.valid()) return;
     const auto t0 = std::chrono::steady_clock::now();
     done = in_flight.get();
-    stats.wait_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.wait_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     stats.worker_seconds += done.seconds;
     stats.steps += done.steps;
     stats.losses.push_back(done.loss);
@@ -325,8 +328,8 @@ struct OnlineAdapter::Impl {
     if (data->size() == 0) return;  // too few consecutive frames yet
     ++stats.updates;
     pending = true;
-    in_flight = std::async(std::launch::async,
-                           [this, update, data] { return RunUpdate(update, data); });
+    in_flight =
+        std::async(std::launch::async, [this, update, data] { return RunUpdate(update, data); });
   }
 };
 
@@ -391,7 +394,8 @@ void OnlineAdapter::AfterFrame(size_t frames_done) {
     return;
   }
   impl_->Swap();
-  impl_->Start(static_cast<int64_t>(frames_done / static_cast<size_t>(impl_->options.every_frames)));
+  impl_->Start(
+      static_cast<int64_t>(frames_done / static_cast<size_t>(impl_->options.every_frames)));
 }
 
 void OnlineAdapter::Wait() { impl_->Collect(); }

@@ -29,9 +29,9 @@ class DepthPoseModel;
 namespace devo::train {
 
 struct OnlineAdaptStats {
-  int64_t updates = 0;  ///< updates started
-  int64_t swaps = 0;    ///< updates whose weights the tracker took
-  int64_t steps = 0;    ///< optimiser steps taken (non-finite ones are skipped)
+  int64_t updates = 0;        ///< updates started
+  int64_t swaps = 0;          ///< updates whose weights the tracker took
+  int64_t steps = 0;          ///< optimiser steps taken (non-finite ones are skipped)
   double worker_seconds = 0;  ///< the worker's time in updates
   double wait_seconds = 0;    ///< the tracker's time waiting at swap frames
   /// The objective of each update's first step (its batch before the step), in order.

@@ -213,11 +213,17 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
   ASSERT_EQ(Devo("run " + common + " --adapt online --out " + (dir / "again").string()), 0);
   EXPECT_EQ(Slurp(dir / "again" / "trajectory.txt"), whole);
 
-  std::vector<std::string> args{"run",      "--sequence", (dir / "data" / "sequences" / "00").string(),
-                                "--model",  (dir / "model").string(),
-                                "--config", (dir / "run.yaml").string(),
-                                "--adapt",  "online",
-                                "--out",    (dir / "termed").string()};
+  std::vector<std::string> args{"run",
+                                "--sequence",
+                                (dir / "data" / "sequences" / "00").string(),
+                                "--model",
+                                (dir / "model").string(),
+                                "--config",
+                                (dir / "run.yaml").string(),
+                                "--adapt",
+                                "online",
+                                "--out",
+                                (dir / "termed").string()};
   int status = 0;
   ASSERT_TRUE(SignalWhen(args, dir / "termed" / "state.json", 0.1, SIGTERM, &status))
       << "the run ended before it could be stopped";
@@ -227,9 +233,9 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
   ExpectNoHalfFiles(dir / "termed");
   // The state is an adaptive run's: resuming without --adapt online is refused.
   EXPECT_EQ(Devo("run " + common + " --out " + (dir / "termed").string() + " --resume"), 2);
-  ASSERT_EQ(Devo("run " + common + " --adapt online --out " + (dir / "termed").string() +
-                 " --resume"),
-            0);
+  ASSERT_EQ(
+      Devo("run " + common + " --adapt online --out " + (dir / "termed").string() + " --resume"),
+      0);
   EXPECT_EQ(Slurp(dir / "termed" / "trajectory.txt"), whole);
   const auto resumed = nlohmann::json::parse(Slurp(dir / "termed" / "summary.json"));
   EXPECT_GT(resumed.at("resumed_from").get<size_t>(), 0u);

@@ -150,9 +150,7 @@ TEST_F(OnlineAdapterTest, FramesWithGapsMakeNoTripletAndACorruptStateIsOneClearE
   OnlineAdapter b(dir_ / "model", options_, camera_, &other);
   Feed(b, 0, 5);
   const std::string state = b.SaveState(dir_ / "s");
-  {
-    std::ofstream(dir_ / "s" / "live.pt", std::ios::trunc) << "not an archive";
-  }
+  { std::ofstream(dir_ / "s" / "live.pt", std::ios::trunc) << "not an archive"; }
   DepthPoseModel third = Load();
   OnlineAdapter c(dir_ / "model", options_, camera_, &third);
   try {
