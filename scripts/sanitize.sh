@@ -31,6 +31,7 @@ heavy+='|EarlyStopping.TheFinalModelIsTheBestEvaluatedAndTheLogHasEveryEvaluatio
 heavy+='|EarlyStopping.PatienceEndsATrainingThatNoLongerImproves'
 heavy+='|EarlyStopping.AStoppedRunResumesToTheSameBestModel'
 heavy+='|Adapt.FitsTheSequenceKeepsTheMetricScaleAndLeavesTheModelAlone'
+heavy+='|CrashResume.OnlineAdaptiveRunIsDeterministicAndResumesExactly'
 exclude=(-E "$heavy")
 [ "${DEVO_SANITIZE_ALL:-0}" = 1 ] && exclude=()
 ctest --test-dir build-asan --output-on-failure --parallel "$(nproc)" --timeout 900 "${exclude[@]}"
