@@ -356,12 +356,7 @@ RunResult RunPipeline(const RunArgs& args) {
       odometry.Track(in);
       if (adapter) {
         // A blank frame or a camera standing still teaches nothing: only moving frames join.
-        const auto last_is = [i](const std::vector<size_t>& v) {
-          return !v.empty() && v.back() == i;
-        };
-        if (!last_is(odometry.blank_frames()) && !last_is(odometry.static_frames())) {
-          adapter->AddFrame(i, in.bgr);
-        }
+        if (odometry.ShowsMotion(i)) adapter->AddFrame(i, in.bgr);
         adapter->AfterFrame(i + 1);
       }
       drain();

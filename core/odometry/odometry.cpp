@@ -474,6 +474,11 @@ std::vector<size_t> Odometry::static_frames() const {
   return out;
 }
 
+bool Odometry::ShowsMotion(size_t index) const {
+  const FrameRecord& r = records_.at(index);
+  return !r.skipped && !r.held;
+}
+
 std::vector<size_t> Odometry::blank_frames() const {
   std::vector<size_t> out;
   for (size_t i = 0; i < records_.size(); ++i)

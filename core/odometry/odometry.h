@@ -94,6 +94,8 @@ class Odometry {
   /// Frames Track found to repeat the frame before (a camera standing still): each keeps the
   /// pose of the frame before it.
   std::vector<size_t> static_frames() const;
+  /// Whether frame `index` was tracked from its own image (not unreadable, blank or static).
+  bool ShowsMotion(size_t index) const;
   /// Ends the run: the window's keyframes become final.
   void Finish();
   /// Waits for the refinement (and the final-keyframe call) in flight, if any.

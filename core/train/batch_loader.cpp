@@ -90,6 +90,12 @@ void ApplyColourJitter(const ColourJitter& j, cv::Mat* rgb) {
   }
 }
 
+torch::Tensor ImageTensor(const cv::Mat& bgr, int height, int width) {
+  torch::Tensor out = torch::empty({3, height, width}, torch::kFloat32);
+  CopyInto(ToRgbFloat(bgr, width, height), out);
+  return out;
+}
+
 Batch MakeBatch(const TripletDataset& dataset, const std::vector<size_t>& indices, int height,
                 int width, const TrainAugmentOptions& augment, uint64_t seed, int64_t epoch) {
   const auto b = static_cast<int64_t>(indices.size());

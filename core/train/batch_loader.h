@@ -36,6 +36,10 @@ struct ColourJitter {
 /// Applies `jitter` to an RGB CV_32FC3 image in [0, 1] (in place; result clamped to [0, 1]).
 void ApplyColourJitter(const ColourJitter& jitter, cv::Mat* rgb);
 
+/// `bgr` (CV_8UC3, any size) as the networks see it: [3, height, width] RGB in [0, 1], resized
+/// as a batch's frames are (no augmentation).
+torch::Tensor ImageTensor(const cv::Mat& bgr, int height, int width);
+
 /// Builds one batch from `indices` of `dataset`; `epoch` seeds the augmentation.
 Batch MakeBatch(const TripletDataset& dataset, const std::vector<size_t>& indices, int height,
                 int width, const TrainAugmentOptions& augment, uint64_t seed, int64_t epoch);

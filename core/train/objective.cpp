@@ -255,4 +255,11 @@ LossTerms ComputeLoss(const Batch& batch, const Predictions& pred, const net::Pl
   return terms;
 }
 
+bool GradientsFinite(net::DevNet& model) {
+  for (const auto& p : model->parameters()) {
+    if (p.grad().defined() && !torch::isfinite(p.grad()).all().item<bool>()) return false;
+  }
+  return true;
+}
+
 }  // namespace devo::train

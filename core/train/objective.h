@@ -93,6 +93,9 @@ LossTerms ComputeLoss(const Batch& batch, const Predictions& predictions, const 
                       const TrainLossOptions& options, const net::RenderOptions& render,
                       const BatchShard* shard = nullptr);
 
+/// Whether every gradient `model` holds is finite (a step with one that is not is skipped).
+bool GradientsFinite(net::DevNet& model);
+
 /// Predict, then the objective. `planes` are the (training: stratified random) planes.
 LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes& planes,
                       const TrainLossOptions& options, const BatchShard* shard = nullptr);

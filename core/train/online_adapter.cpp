@@ -184,8 +184,7 @@ struct OnlineAdapter::Impl {
   std::unique_ptr<net::InferenceNetwork> spare;
   std::future<Result> in_flight;
   bool pending = false;  ///< an update was started whose weights are not swapped in yet
-  Result done;           ///< the finished pending update (after Wait)
-  bool done_ready = false;
+  Result done;           ///< the finished pending update (after Wait; its network set)
   OnlineAdaptStats stats;
 
   std::vector<BufferedFrame> Snapshot() const { return {buffer.begin(), buffer.end()}; }
@@ -208,14 +207,10 @@ struct OnlineAdapter::Impl {
     const auto& frames = data.frames();
     const size_t n = std::min(kScaleFrames, frames.size());
     const net::Planes planes = net::MakePlanes(1, train->config().plane_options(), false);
+    const auto h = static_cast<int>(train->config().height);
+    const auto w = static_cast<int>(train->config().width);
     for (size_t i = frames.size() - n; i < frames.size(); ++i) {
-      cv::Mat rgb;
-      cv::cvtColor(frames[i].bgr, rgb, cv::COLOR_BGR2RGB);
-      cv::Mat f;
-      rgb.convertTo(f, CV_32FC3, 1.0 / 255.0);
-      const torch::Tensor image = torch::from_blob(f.data, {1, f.rows, f.cols, 3}, torch::kFloat32)
-                                      .permute({0, 3, 1, 2})
-                                      .clone();
+      const torch::Tensor image = ImageTensor(frames[i].bgr, h, w).unsqueeze(0);
       const net::DepthOutputs d = train->PredictDepth(image, planes, net_camera.fx, net_camera.fy,
                                                       net_camera.cx, net_camera.cy, false);
       out.push_back(d.render[0].depth.detach().clone());
@@ -265,11 +260,7 @@ struct OnlineAdapter::Impl {
       optimizer->zero_grad();
       if (!std::isfinite(total)) continue;
       terms.total.backward();
-      bool finite = true;
-      for (const auto& p : train->parameters()) {
-        if (p.grad().defined() && !torch::isfinite(p.grad()).all().item<bool>()) finite = false;
-      }
-      if (!finite) {
+      if (!GradientsFinite(train)) {
         optimizer->zero_grad();
         continue;
       }
@@ -299,12 +290,11 @@ struct OnlineAdapter::Impl {
     stats.worker_seconds += done.seconds;
     stats.steps += done.steps;
     stats.losses.push_back(done.loss);
-    done_ready = true;
   }
 
   void Swap() {
     Collect();
-    if (!pending || !done_ready) return;
+    if (!pending || done.network == nullptr) return;
     if (std::isfinite(done.scale_ratio) && done.scale_ratio > 0) {
       spare = model->ReplaceNetwork(std::move(done.network));
       model->OverrideMetresPerUnit(model->metres_per_unit() * done.scale_ratio);
@@ -319,7 +309,6 @@ struct OnlineAdapter::Impl {
       spare = std::move(done.network);
     }
     pending = false;
-    done_ready = false;
     done = Result{};
   }
 
@@ -455,7 +444,6 @@ void OnlineAdapter::RestoreState(const std::string& text, const fs::path& dir,
     m.done.scale_ratio = j.at("pending_scale_ratio").get<double>();
     m.done.values = CloneTensors(m.trained);
     m.done.network = net::MakeInferenceNetwork(m.train, m.model->options().channels_last);
-    m.done_ready = true;
   }
   m.buffer.clear();
   for (const auto& i : j.at("buffer")) AddFrame(i.get<size_t>(), load(i.get<size_t>()));

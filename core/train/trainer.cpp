@@ -141,13 +141,6 @@ double LearningRate(const TrainOptimOptions& o, int64_t epoch) {
   return o.lr * std::pow(o.lr_gamma, static_cast<double>(decays));
 }
 
-bool GradientsFinite(net::DevNet& model) {
-  for (const auto& p : model->parameters()) {
-    if (p.grad().defined() && !torch::isfinite(p.grad()).all().item<bool>()) return false;
-  }
-  return true;
-}
-
 // The model, optimiser and position every rank starts from: rank 0 reads the output folder
 // (checks, resume), every rank builds the model from the config (or init_model) and then takes
 // rank 0's weights, buffers and optimiser state, so a group needs only rank 0's folder.

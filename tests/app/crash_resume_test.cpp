@@ -91,17 +91,25 @@ void ExpectNoHalfFiles(const fs::path& dir) {
   }
 }
 
-TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
-  devo::testing::TempDir dir;
-  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
-                 " --frames 80 --seed 3 --width 320 --height 96 --supersample 1"),
+// What the run tests share under `dir`: a synthetic sequence (`frames` frames of seed `seed`,
+// 320x96) in data/, a small untrained model in model/, and run.yaml: `extra` keys, then a
+// small window, one pyramid level and a sparse map.
+void MakeRunInputs(const fs::path& dir, int frames, int seed, const std::string& extra) {
+  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() + " --frames " + std::to_string(frames) +
+                 " --seed " + std::to_string(seed) + " --width 320 --height 96 --supersample 1"),
             0);
   ASSERT_EQ(Devo("init-model --out " + (dir / "model").string() +
                  " --height 64 --width 192 --planes 8 --seed 2"),
             0);
-  std::ofstream(dir / "run.yaml") << "checkpoint_every: 3\nwindow: 4\nwork_width: 320\n"
+  std::ofstream(dir / "run.yaml") << extra
+                                  << "window: 4\nwork_width: 320\n"
                                      "refine:\n  max_iterations: 3\n  pyramid_levels: 1\n"
                                      "map:\n  pixel_step: 8\n";
+}
+
+TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
+  devo::testing::TempDir dir;
+  ASSERT_NO_FATAL_FAILURE(MakeRunInputs(dir.path(), 80, 3, "checkpoint_every: 3\n"));
   const std::string common = "--sequence " + (dir / "data" / "sequences" / "00").string() +
                              " --model " + (dir / "model").string() + " --config " +
                              (dir / "run.yaml").string();
@@ -188,17 +196,9 @@ TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
 // (an update in flight, keyframes made by weights since replaced) resumes to the same bytes.
 TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
   devo::testing::TempDir dir;
-  ASSERT_EQ(Devo("synth --out " + (dir / "data").string() +
-                 " --frames 40 --seed 5 --width 320 --height 96 --supersample 1"),
-            0);
-  ASSERT_EQ(Devo("init-model --out " + (dir / "model").string() +
-                 " --height 64 --width 192 --planes 8 --seed 2"),
-            0);
-  std::ofstream(dir / "run.yaml") << "checkpoint_every: 5\nwindow: 4\nwork_width: 320\n"
-                                     "refine:\n  max_iterations: 3\n  pyramid_levels: 1\n"
-                                     "map:\n  pixel_step: 8\n"
-                                     "adapt:\n  every_frames: 4\n  batch_size: 1\n"
-                                     "  lr: 0.001\n  nice: 0\n";
+  ASSERT_NO_FATAL_FAILURE(MakeRunInputs(dir.path(), 40, 5,
+                                        "checkpoint_every: 5\nadapt:\n  every_frames: 4\n"
+                                        "  batch_size: 1\n  lr: 0.001\n  nice: 0\n"));
   const std::string common = "--sequence " + (dir / "data" / "sequences" / "00").string() +
                              " --model " + (dir / "model").string() + " --config " +
                              (dir / "run.yaml").string();
