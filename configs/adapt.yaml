@@ -4,6 +4,9 @@ data:
   replay_fraction: 0.25  # a quarter of every batch replays synthetic frames of the model's
                          # training world (devo adapt renders 60 at the model's resolution)
                          # against forgetting (CoVIO-style replay)
+loss:
+  distillation: 1.0      # the replayed frames' depth pinned to the original model's
+                         # (learning without forgetting): |log D - log D_original|
 optim:
   batch_size: 4
   lr: 0.0001             # CoVIO / CL-SLAM's online adaptation rate; Adam

@@ -33,6 +33,7 @@ loss:
   eta: 0.01              # brightness regulariser weight L_r
   gamma: 0.1             # occlusion threshold of M_o (relative depth difference)
   ssim_weight: 0.85
+  distillation: 0.0      # fine-tuning: weight of |log D - log D_init| on replayed samples (0: off)
   scales: 4              # scales in the loss (1..4)
   automask: true         # Monodepth2's identity automask M_i
   occlusion_mask: true   # M_o
@@ -53,6 +54,7 @@ optim:
   log_every: 10          # steps between flushes of train_log.jsonl
   max_bad_steps: 20      # consecutive non-finite steps before the run stops
   max_minutes: 0         # stop after this much training time, model written (0: no limit)
+  freeze_batch_norm: false   # fine-tuning: BatchNorm keeps the initial model's statistics
 validation:              # early stopping; the final model is the best one evaluated
   every: 0               # steps between evaluations of the objective on fixed triplets (0: off)
   samples: 16            # evenly spaced target triplets, no augmentation, fixed planes

@@ -60,6 +60,7 @@ TrainConfig ReadTrainConfig(ConfigReader& r, const TrainConfig& base) {
   r.Read("loss.eta", &l.eta);
   r.Read("loss.gamma", &l.gamma);
   r.Read("loss.ssim_weight", &l.ssim_weight);
+  r.Read("loss.distillation", &l.distillation);
   r.Read("loss.scales", &l.scales);
   r.Read("loss.automask", &l.automask);
   r.Read("loss.occlusion_mask", &l.occlusion_mask);
@@ -68,6 +69,9 @@ TrainConfig ReadTrainConfig(ConfigReader& r, const TrainConfig& base) {
   if (l.scales < 1 || l.scales > 4) r.Fail("loss.scales", "must be 1 to 4");
   if (l.gamma <= 0) r.Fail("loss.gamma", "must be positive");
   if (l.ssim_weight < 0 || l.ssim_weight > 1) r.Fail("loss.ssim_weight", "must be in [0, 1]");
+  if (!(l.distillation >= 0 && std::isfinite(l.distillation))) {
+    r.Fail("loss.distillation", "must be finite and not negative");
+  }
 
   TrainOptimOptions& o = c.optim;
   r.Read("optim.batch_size", &o.batch_size);
@@ -95,6 +99,7 @@ TrainConfig ReadTrainConfig(ConfigReader& r, const TrainConfig& base) {
   if (o.log_every < 1) r.Fail("optim.log_every", "must be at least 1");
   if (o.max_bad_steps < 1) r.Fail("optim.max_bad_steps", "must be at least 1");
   r.Read("optim.max_minutes", &o.max_minutes);
+  r.Read("optim.freeze_batch_norm", &o.freeze_batch_norm);
   if (!(o.max_minutes >= 0 && std::isfinite(o.max_minutes))) {
     r.Fail("optim.max_minutes", "must be finite and not negative");
   }
@@ -155,6 +160,7 @@ void WriteTrainConfig(const TrainConfig& c, ConfigWriter* w) {
   w->Add("loss.eta", l.eta);
   w->Add("loss.gamma", l.gamma);
   w->Add("loss.ssim_weight", l.ssim_weight);
+  w->Add("loss.distillation", l.distillation);
   w->Add("loss.scales", l.scales);
   w->Add("loss.automask", l.automask);
   w->Add("loss.occlusion_mask", l.occlusion_mask);
@@ -175,6 +181,7 @@ void WriteTrainConfig(const TrainConfig& c, ConfigWriter* w) {
   w->Add("optim.log_every", o.log_every);
   w->Add("optim.max_bad_steps", o.max_bad_steps);
   w->Add("optim.max_minutes", o.max_minutes);
+  w->Add("optim.freeze_batch_norm", o.freeze_batch_norm);
   w->Add("validation.every", c.validation.every);
   w->Add("validation.samples", c.validation.samples);
   w->Add("validation.patience", c.validation.patience);

@@ -37,6 +37,11 @@ struct TrainLossOptions {
   double eta = 1e-2;    ///< brightness regulariser weight L_r
   double gamma = 0.1;   ///< occlusion threshold of M_o (relative depth difference)
   double ssim_weight = 0.85;
+  /// Fine-tuning against forgetting (learning without forgetting, Li & Hoiem 2016): the weight
+  /// of |log D - log D_init| between the depth and the initial model's depth of the replayed
+  /// samples' target frames (scale 0, the same input and planes), averaged over the batch.
+  /// Needs init_model and data.replay_fraction > 0; 0: off.
+  double distillation = 0.0;
   int scales = 4;  ///< scales used in the loss (1..4)
   bool automask = true;
   bool occlusion_mask = true;
@@ -59,6 +64,9 @@ struct TrainOptimOptions {
   int64_t log_every = 10;  ///< steps between flushes of the JSON-lines log
   int max_bad_steps = 20;  ///< consecutive non-finite steps before the run stops
   double max_minutes = 0;  ///< stop after this much training time (0: no limit)
+  /// Fine-tuning: the BatchNorm layers normalise with the initial model's running statistics
+  /// and leave them unchanged (their scale and shift still learn).
+  bool freeze_batch_norm = false;
 };
 
 /// Early stopping on a fixed validation set: the objective of `samples` evenly spaced training

@@ -79,6 +79,17 @@ torch::Tensor BatchNorm2dImpl::SynchronisedForward(const torch::Tensor& x) {
   return y;
 }
 
+int FreezeStatistics(torch::nn::Module& root) {
+  int n = 0;
+  for (const auto& m : root.modules(/*include_self=*/true)) {
+    if (auto* bn = dynamic_cast<BatchNorm2dImpl*>(m.get())) {
+      bn->eval();
+      ++n;
+    }
+  }
+  return n;
+}
+
 int SetCrossProcessSum(torch::nn::Module& root, const c10::intrusive_ptr<CrossProcessSum>& sum) {
   int n = 0;
   for (const auto& m : root.modules(/*include_self=*/true)) {

@@ -48,6 +48,10 @@ class BatchNorm2dImpl : public torch::nn::Cloneable<BatchNorm2dImpl> {
 };
 TORCH_MODULE(BatchNorm2d);
 
+/// Puts every BatchNorm2d under `root` in eval mode (normalising with, and keeping, its running
+/// statistics) whatever the mode of the modules around it; returns how many there are.
+int FreezeStatistics(torch::nn::Module& root);
+
 /// Sets `sum` on every BatchNorm2d under `root`; returns how many there are.
 int SetCrossProcessSum(torch::nn::Module& root, const c10::intrusive_ptr<CrossProcessSum>& sum);
 

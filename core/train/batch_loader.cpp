@@ -103,6 +103,7 @@ Batch MakeBatch(const TripletDataset& dataset, const std::vector<size_t>& indice
   batch.colour = torch::empty({b, 3, 3, height, width});
   batch.colour_aug = torch::empty({b, 3, 3, height, width});
   batch.k = torch::zeros({b, 3, 3}, torch::kFloat64);
+  batch.replay = torch::zeros({b}, torch::kBool);
   for (int64_t i = 0; i < b; ++i) {
     const size_t index = indices[static_cast<size_t>(i)];
     const Triplet t = dataset.Load(index);
@@ -140,6 +141,7 @@ Batch MakeBatch(const TripletDataset& dataset, const std::vector<size_t>& indice
       }
     }
     batch.ids.push_back(t.id);
+    batch.replay[i] = t.replay;
   }
   batch.k = batch.k.to(torch::kFloat32);
   return batch;

@@ -25,6 +25,7 @@ struct Batch {
   torch::Tensor colour_aug;  ///< the same after colour jitter (what the networks see)
   torch::Tensor k;           ///< [B, 3, 3] intrinsics at H x W (pixel centres at integers)
   std::vector<std::string> ids;
+  torch::Tensor replay;  ///< [B] bool: the sample comes from the replay set (Triplet::replay)
 };
 
 /// The jitter of one sample (torchvision ColorJitter(0.2, 0.2, 0.2, 0.1) factors), applied in

@@ -154,6 +154,17 @@ Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& p
   return pred;
 }
 
+torch::Tensor DistillationLoss(const torch::Tensor& depth, const torch::Tensor& teacher,
+                               int64_t batch_size) {
+  TORCH_CHECK(depth.sizes() == teacher.sizes() && depth.dim() == 4 &&
+                  depth.size(0) <= batch_size && batch_size > 0,
+              "DistillationLoss: depth ", depth.sizes(), ", teacher ", teacher.sizes(),
+              ", batch ", batch_size);
+  const torch::Tensor per_sample =
+      (torch::log(depth) - torch::log(teacher.detach())).abs().mean({1, 2, 3});
+  return per_sample.sum() / static_cast<double>(batch_size);
+}
+
 LossTerms ComputeLoss(net::DevNet& model, const Batch& batch, const net::Planes& planes,
                       const TrainLossOptions& o, const BatchShard* shard) {
   return ComputeLoss(batch, Predict(model, batch, planes, o), planes, o, model->config().render,

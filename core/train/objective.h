@@ -27,6 +27,7 @@ namespace devo::train {
 struct LossTerms {
   torch::Tensor total;  ///< scalar, differentiable
   double photometric = 0, smoothness = 0, depth_consistency = 0, brightness = 0;
+  double distillation = 0;    ///< DistillationLoss (unweighted), 0 when off
   double automask_kept = 0;   ///< fraction of pixels where a reprojection beat the identity
   double occlusion_kept = 0;  ///< fraction of (pixel, source) pairs M_o keeps, scale 0
 };
@@ -92,6 +93,14 @@ struct BatchShard {
 LossTerms ComputeLoss(const Batch& batch, const Predictions& predictions, const net::Planes& planes,
                       const TrainLossOptions& options, const net::RenderOptions& render,
                       const BatchShard* shard = nullptr);
+
+/// Learning without forgetting's term for depth: the sum over the samples given of
+/// mean |log depth - log teacher| over their pixels, divided by `batch_size`, the samples of
+/// the whole batch (those without a teacher count 0, so that data-parallel shards weighted by
+/// their fraction sum to the global batch's value). `depth`, `teacher` [N, 1, H, W], positive;
+/// the teacher gets no gradient.
+torch::Tensor DistillationLoss(const torch::Tensor& depth, const torch::Tensor& teacher,
+                               int64_t batch_size);
 
 /// Whether every gradient `model` holds is finite (a step with one that is not is skipped).
 bool GradientsFinite(net::DevNet& model);

@@ -18,6 +18,7 @@
 #include "core/common/progress.h"
 #include "core/common/text_parse.h"
 #include "core/config/config_reader.h"
+#include "core/net/batch_norm.h"
 #include "core/net/checkpoint.h"
 #include "core/train/batch_loader.h"
 #include "core/train/objective.h"
@@ -148,6 +149,7 @@ struct Start {
   std::shared_ptr<TripletDataset> target, replay;
   std::shared_ptr<TripletDataset> dataset;  // target, or target mixed with replay
   net::DevNet model{nullptr};
+  net::DevNet teacher{nullptr};  // the initial model, frozen (loss.distillation)
   ModelSpec spec;
   std::optional<Checkpoint> latest;
   std::string optimizer_bytes;  // of the checkpoint resumed from
@@ -192,6 +194,16 @@ Start Prepare(const TrainConfig& config, const fs::path& out, bool resume, bool 
     if (config.init_forward_m != 0.0) {
       st.model->pose_decoder->SetInitialTranslation(0.0, 0.0, -config.init_forward_m);
     }
+  }
+  if (config.loss.distillation > 0) {
+    if (config.init_model.empty() || config.data.replay_fraction <= 0) {
+      throw ConfigError("loss.distillation", 0,
+                        "distillation fine-tunes a model: it needs init_model and "
+                        "data.replay_fraction > 0");
+    }
+    st.teacher = net::LoadModel(config.init_model);  // the initial weights, also on --resume
+    st.teacher->eval();
+    for (auto& p : st.teacher->parameters()) p.set_requires_grad(false);
   }
   if (resume && writer) {
     st.latest = FindLatest(out);
@@ -238,6 +250,31 @@ void ShareStart(ProcessGroup& group, Start* st, int64_t* step, int64_t* bad_step
   v.best = validation[1].item<double>();
   v.best_step = static_cast<int64_t>(validation[2].item<double>());
   v.since_best = static_cast<int>(validation[3].item<double>());
+}
+
+// The objective plus loss.distillation times the distillation term of the batch's replayed
+// samples (their target frames as the model saw them, the step's planes) against `teacher`.
+LossTerms WithDistillation(net::DevNet& teacher, const Batch& batch, const net::Planes& planes,
+                           const Predictions& predictions, const TrainConfig& config,
+                           LossTerms terms) {
+  const torch::Tensor rows = batch.replay.nonzero().view({-1});
+  if (rows.numel() == 0) return terms;
+  torch::Tensor reference;
+  {
+    torch::NoGradGuard no_grad;
+    const net::Planes p{planes.depth.index_select(0, rows), planes.disparity.index_select(0, rows)};
+    reference = teacher
+                    ->PredictDepth(batch.colour_aug.select(1, 0).index_select(0, rows), p,
+                                   batch.k.index_select(0, rows), false)
+                    .render[0]
+                    .depth;
+  }
+  const torch::Tensor term =
+      DistillationLoss(predictions.target.render[0].depth.index_select(0, rows), reference,
+                       batch.colour.size(0));
+  terms.total = terms.total + config.loss.distillation * term;
+  terms.distillation = term.item<double>();
+  return terms;
 }
 
 // `model` as the best model so far (out/best, through a rename).
@@ -301,6 +338,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
     net::SetCrossProcessSum(*model, group->BatchNormSum());  // synchronised BatchNorm
   }
   model->train();
+  if (config.optim.freeze_batch_norm) net::FreezeStatistics(*model);
   // The architecture actually trained: with init_model (or --resume) the model's own, whose
   // resolution the batches must have, whatever the config's model section says.
   TrainConfig run = config;
@@ -383,14 +421,17 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
       planes.depth = planes.depth.narrow(0, rank * shard_size, shard_size).contiguous();
       planes.disparity = planes.disparity.narrow(0, rank * shard_size, shard_size).contiguous();
     }
-    LossTerms terms =
-        ComputeLoss(model, batch, planes, config.loss, group != nullptr ? &shard : nullptr);
+    const Predictions predictions = Predict(model, batch, planes, config.loss);
+    LossTerms terms = ComputeLoss(batch, predictions, planes, config.loss, model->config().render,
+                                  group != nullptr ? &shard : nullptr);
+    if (st.teacher) terms = WithDistillation(st.teacher, batch, planes, predictions, config, terms);
     double total = terms.total.item<double>();
     if (group != nullptr) {
       // The global batch's terms: the fraction-weighted sum of every rank's.
       torch::Tensor v =
           torch::tensor({total, terms.photometric, terms.smoothness, terms.depth_consistency,
-                         terms.brightness, terms.automask_kept, terms.occlusion_kept},
+                         terms.brightness, terms.automask_kept, terms.occlusion_kept,
+                         terms.distillation},
                         torch::kFloat64) *
           fraction;
       group->SumInPlace(v);
@@ -401,6 +442,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
       terms.brightness = v[4].item<double>();
       terms.automask_kept = v[5].item<double>();
       terms.occlusion_kept = v[6].item<double>();
+      terms.distillation = v[7].item<double>();
     }
     bool good = std::isfinite(total);
     optimizer.zero_grad();
@@ -457,6 +499,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
               {"skipped", !good},
               {"seconds", elapsed}};
     if (!std::isnan(validation_loss)) line["validation"] = validation_loss;
+    if (st.teacher) line["distillation"] = terms.distillation;
     if (writer) log_lines.push_back(line.dump());
     if (good) {
       recent.push_back(total);

@@ -177,7 +177,9 @@ class Mixed final : public TripletDataset {
     if (index < target_.size()) return target_.Load(index);
     const size_t r = index - target_.size();
     if (r >= replayed_) throw std::out_of_range("Mixed::Load");
-    return replay_.Load(r * replay_.size() / replayed_);
+    Triplet t = replay_.Load(r * replay_.size() / replayed_);
+    t.replay = true;
+    return t;
   }
   std::string Describe() const override {
     return fmt::format("{} + replay of {} from {}", target_.Describe(), replayed_,

@@ -21,6 +21,7 @@ struct Triplet {
   std::array<cv::Mat, 3> bgr;  ///< target, previous, next (CV_8UC3, one size)
   PinholeCamera camera;        ///< intrinsics of these images
   std::string id;              ///< "seq 00 frame 12" style, for messages
+  bool replay = false;         ///< from the replay set of a MixTriplets dataset
 };
 
 class TripletDataset {

@@ -27,7 +27,13 @@ ValidationSet::ValidationSet(const TripletDataset& dataset, const TrainValidatio
 }
 
 double ValidationSet::Loss(net::DevNet& model, const TrainLossOptions& loss) const {
-  const bool was_training = model->is_training();
+  // Each module's mode, to restore as it was (frozen BatchNorms stay in eval mode); modules()
+  // lists a parent before its children, so restoring in that order overrides what a parent's
+  // train() set on them.
+  const std::vector<std::shared_ptr<torch::nn::Module>> modules = model->modules();
+  std::vector<bool> training;
+  training.reserve(modules.size());
+  for (const auto& m : modules) training.push_back(m->is_training());
   model->eval();
   torch::NoGradGuard no_grad;
   double sum = 0;
@@ -35,7 +41,7 @@ double ValidationSet::Loss(net::DevNet& model, const TrainLossOptions& loss) con
     const LossTerms terms = ComputeLoss(model, batches_[i], planes_[i], loss);
     sum += terms.total.item<double>() * static_cast<double>(batches_[i].ids.size());
   }
-  if (was_training) model->train();
+  for (size_t i = 0; i < modules.size(); ++i) modules[i]->train(training[i]);
   return sum / static_cast<double>(samples_);
 }
 

@@ -332,6 +332,28 @@ TEST_F(GroundTruthObjective, DepthConsistencyPrefersTheTrueVolumes) {
   EXPECT_GT(moved, 1.8 * truth);
 }
 
+// Hand-worked: two samples of two pixels, in a batch of four.
+TEST(Distillation, MeanAbsoluteLogRatioOverTheBatchWithTheTeachersGradientCut) {
+  torch::Tensor depth = torch::tensor({2.0, 1.0, 3.0, 3.0}).view({2, 1, 1, 2}).requires_grad_();
+  torch::Tensor teacher = torch::tensor({1.0, 1.0, 1.0, 6.0}).view({2, 1, 1, 2}).requires_grad_();
+  const torch::Tensor l = DistillationLoss(depth, teacher, 4);
+  // Sample 1: (ln 2 + 0) / 2; sample 2: (ln 3 + ln 2) / 2; over 4 samples.
+  const double expected = (std::log(2.0) / 2 + (std::log(3.0) + std::log(2.0)) / 2) / 4;
+  EXPECT_NEAR(l.item<double>(), expected, 1e-6);
+  l.backward();
+  EXPECT_FALSE(teacher.grad().defined());
+  // d/dD |ln D - ln T| / (2 pixels * 4) = sign / (8 D); at D = T (pixel 2) the subgradient 0.
+  const auto g = depth.grad().view({-1});
+  EXPECT_NEAR(g[0].item<double>(), 1.0 / 16, 1e-7);
+  EXPECT_NEAR(g[1].item<double>(), 0.0, 1e-7);
+  EXPECT_NEAR(g[2].item<double>(), 1.0 / 24, 1e-7);
+  EXPECT_NEAR(g[3].item<double>(), -1.0 / 24, 1e-7);
+  // Scale matters (it pins the metric depth of the replayed frames, not only its shape).
+  EXPECT_NEAR(DistillationLoss(teacher.detach() * 2, teacher.detach(), 2).item<double>(),
+              std::log(2.0), 1e-6);
+  EXPECT_THROW(DistillationLoss(depth, teacher, 1), c10::Error);
+}
+
 TEST(Objective, TrainingPlanesAreRandomOnlyForADecoderThatSeesThem) {
   net::DevNetConfig paper = TinyConfig();
   net::DevNetConfig released = TinyConfig();

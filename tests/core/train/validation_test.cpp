@@ -5,13 +5,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
 #include "core/common/error.h"
 #include "core/common/text_parse.h"
+#include "core/net/batch_norm.h"
 #include "core/net/checkpoint.h"
 #include "core/synth/synthetic_sequence.h"
+#include "core/train/batch_loader.h"
+#include "core/train/objective.h"
 #include "core/train/trainer.h"
 #include "core/train/triplet_dataset.h"
 #include "tests/support/shared_data.h"
@@ -43,6 +47,8 @@ TEST(MixTriplets, ReplayIsTheAskedShareSpreadOverTheReplaySet) {
   const auto mixed = MixTriplets(target, replay, 0.25);
   ASSERT_EQ(mixed->size(), 40u);  // 30 + 30 * 0.25 / 0.75
   for (size_t i = 0; i < 30; ++i) EXPECT_EQ(mixed->Load(i).id, "t" + std::to_string(i));
+  EXPECT_FALSE(mixed->Load(29).replay);
+  EXPECT_TRUE(mixed->Load(30).replay);
   std::set<std::string> replayed;
   for (size_t i = 30; i < 40; ++i) replayed.insert(mixed->Load(i).id);
   EXPECT_EQ(replayed.size(), 10u);  // distinct samples
@@ -125,6 +131,18 @@ TEST_F(EarlyStopping, ValidationLossIsRepeatableAndLeavesTheModeAlone) {
   const double b = set.Loss(model, config_.loss);
   EXPECT_EQ(a, b);
   EXPECT_GT(a, 0.0);
+  // Frozen BatchNorms (fine-tuning) stay frozen after an evaluation.
+  const int frozen = net::FreezeStatistics(*model);
+  ASSERT_GT(frozen, 0);
+  EXPECT_EQ(set.Loss(model, config_.loss), a);  // eval-mode BatchNorm either way
+  int still_frozen = 0;
+  for (const auto& m : model->modules()) {
+    if (dynamic_cast<net::BatchNorm2dImpl*>(m.get()) != nullptr && !m->is_training()) {
+      ++still_frozen;
+    }
+  }
+  EXPECT_EQ(still_frozen, frozen);
+  EXPECT_TRUE(model->depth_decoder->is_training());
   // Other weights, another value.
   torch::manual_seed(4);
   net::DevNet other(nc);
@@ -181,6 +199,103 @@ TEST_F(EarlyStopping, TheTimeLimitEndsTrainingWithAModel) {
   EXPECT_TRUE(fs::exists(dir_ / "out" / "model" / "model.pt"));
   // Evaluated where it stopped.
   EXPECT_EQ(Validations(dir_ / "out" / "train_log.jsonl").size(), 1u);
+}
+
+// Fine-tuning with optim.freeze_batch_norm: every BatchNorm's running statistics are the
+// initial model's, bit for bit, while the weights (BatchNorm's scale and shift among them)
+// learn; without it the same training moves the statistics.
+TEST_F(EarlyStopping, FrozenBatchNormKeepsTheInitialModelsStatistics) {
+  torch::manual_seed(5);
+  net::DevNet init(net::ConfigFromSpec(config_.model));
+  init->eval();
+  net::SaveModel(dir_ / "init", init, config_.model);
+  config_.init_model = (dir_ / "init").string();
+  config_.validation.every = 0;  // the last model, not the best evaluated
+  config_.optim.max_steps = 3;
+  config_.optim.lr = 1e-3;
+  auto buffers = [](const fs::path& dir) {
+    std::map<std::string, torch::Tensor> out;
+    for (const auto& b : net::LoadModel(dir)->named_buffers()) {
+      if (b.key().find("running_") != std::string::npos) out[b.key()] = b.value().clone();
+    }
+    return out;
+  };
+  auto weights = [](const fs::path& dir) {
+    std::map<std::string, torch::Tensor> out;
+    for (const auto& p : net::LoadModel(dir)->named_parameters()) out[p.key()] = p.value().clone();
+    return out;
+  };
+  const auto before = buffers(dir_ / "init");
+  const auto w0 = weights(dir_ / "init");
+  ASSERT_FALSE(before.empty());
+  config_.optim.freeze_batch_norm = true;
+  RunTraining(config_, dir_ / "frozen", false, quiet_);
+  config_.optim.freeze_batch_norm = false;
+  RunTraining(config_, dir_ / "free", false, quiet_);
+  const auto frozen = buffers(dir_ / "frozen" / "model");
+  const auto free = buffers(dir_ / "free" / "model");
+  ASSERT_EQ(frozen.size(), before.size());
+  int moved = 0;
+  for (const auto& [name, value] : before) {
+    EXPECT_TRUE(torch::equal(frozen.at(name), value)) << name;
+    if (!torch::equal(free.at(name), value)) ++moved;
+  }
+  EXPECT_EQ(moved, static_cast<int>(before.size()));
+  const auto w = weights(dir_ / "frozen" / "model");
+  int learned = 0, bn_learned = 0;
+  for (const auto& [name, value] : w0) {
+    if (torch::equal(w.at(name), value)) continue;
+    ++learned;
+    if (name.find("bn") != std::string::npos) ++bn_learned;
+  }
+  EXPECT_GT(learned, static_cast<int>(w0.size()) / 2);
+  EXPECT_GT(bn_learned, 0);
+}
+
+// loss.distillation: the same training moves the replayed frames' depth away from the initial
+// model's less with the term than without it, and logs the term; without an initial model or
+// a replay it is refused.
+TEST_F(EarlyStopping, DistillationKeepsTheReplayedFramesDepthNearTheInitialModels) {
+  torch::manual_seed(6);
+  net::DevNet init(net::ConfigFromSpec(config_.model));
+  init->eval();
+  net::SaveModel(dir_ / "init", init, config_.model);
+  config_.validation.every = 0;
+  config_.optim.max_steps = 4;
+  config_.optim.lr = 1e-3;
+  config_.data.replay_fraction = 0.5;
+  config_.data.replay_root = (dir_ / "data").string();
+  config_.loss.distillation = 1.0;
+  EXPECT_THROW(RunTraining(config_, dir_ / "no_init", false, quiet_), ConfigError);
+  config_.init_model = (dir_ / "init").string();
+  RunTraining(config_, dir_ / "with", false, quiet_);
+  config_.loss.distillation = 0.0;
+  RunTraining(config_, dir_ / "without", false, quiet_);
+
+  TrainDataOptions replay;
+  replay.root = config_.data.replay_root;
+  const auto frames = OpenOdometryTriplets(replay);
+  const Batch batch = MakeBatch(*frames, {0, 2, 4}, 64, 96, TrainAugmentOptions{false, false}, 1, 0);
+  auto depth = [&](const fs::path& dir) {
+    net::DevNet m = net::LoadModel(dir);
+    m->eval();
+    torch::NoGradGuard no_grad;
+    auto gen = at::detail::createCPUGenerator(1);
+    const net::Planes planes = net::MakePlanes(3, m->config().plane_options(), false, gen);
+    return m->PredictDepth(batch.colour.select(1, 0), planes, batch.k, false).render[0].depth;
+  };
+  const torch::Tensor d0 = depth(dir_ / "init");
+  const double with = DistillationLoss(depth(dir_ / "with" / "model"), d0, 3).item<double>();
+  const double without = DistillationLoss(depth(dir_ / "without" / "model"), d0, 3).item<double>();
+  EXPECT_GT(without, 0.0);
+  EXPECT_LT(with, 0.5 * without) << "with " << with << ", without " << without;
+  int logged = 0;
+  for (const auto& line : ReadTextLines(dir_ / "with" / "train_log.jsonl")) {
+    if (line.text.empty()) continue;
+    const auto j = nlohmann::json::parse(line.text);
+    if (j.contains("distillation") && j.at("distillation").get<double>() > 0) ++logged;
+  }
+  EXPECT_GT(logged, 0);
 }
 
 TEST_F(EarlyStopping, AStoppedRunResumesToTheSameBestModel) {
