@@ -156,10 +156,10 @@ Predictions Predict(net::DevNet& model, const Batch& batch, const net::Planes& p
 
 torch::Tensor DistillationLoss(const torch::Tensor& depth, const torch::Tensor& teacher,
                                int64_t batch_size) {
-  TORCH_CHECK(depth.sizes() == teacher.sizes() && depth.dim() == 4 &&
-                  depth.size(0) <= batch_size && batch_size > 0,
-              "DistillationLoss: depth ", depth.sizes(), ", teacher ", teacher.sizes(),
-              ", batch ", batch_size);
+  TORCH_CHECK(depth.sizes() == teacher.sizes() && depth.dim() == 4 && depth.size(0) <= batch_size &&
+                  batch_size > 0,
+              "DistillationLoss: depth ", depth.sizes(), ", teacher ", teacher.sizes(), ", batch ",
+              batch_size);
   const torch::Tensor per_sample =
       (torch::log(depth) - torch::log(teacher.detach())).abs().mean({1, 2, 3});
   return per_sample.sum() / static_cast<double>(batch_size);

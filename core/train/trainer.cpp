@@ -269,9 +269,8 @@ LossTerms WithDistillation(net::DevNet& teacher, const Batch& batch, const net::
                     .render[0]
                     .depth;
   }
-  const torch::Tensor term =
-      DistillationLoss(predictions.target.render[0].depth.index_select(0, rows), reference,
-                       batch.colour.size(0));
+  const torch::Tensor term = DistillationLoss(
+      predictions.target.render[0].depth.index_select(0, rows), reference, batch.colour.size(0));
   terms.total = terms.total + config.loss.distillation * term;
   terms.distillation = term.item<double>();
   return terms;
@@ -429,10 +428,10 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
     if (group != nullptr) {
       // The global batch's terms: the fraction-weighted sum of every rank's.
       torch::Tensor v =
-          torch::tensor({total, terms.photometric, terms.smoothness, terms.depth_consistency,
-                         terms.brightness, terms.automask_kept, terms.occlusion_kept,
-                         terms.distillation},
-                        torch::kFloat64) *
+          torch::tensor(
+              {total, terms.photometric, terms.smoothness, terms.depth_consistency,
+               terms.brightness, terms.automask_kept, terms.occlusion_kept, terms.distillation},
+              torch::kFloat64) *
           fraction;
       group->SumInPlace(v);
       total = v[0].item<double>();

@@ -275,7 +275,8 @@ TEST_F(EarlyStopping, DistillationKeepsTheReplayedFramesDepthNearTheInitialModel
   TrainDataOptions replay;
   replay.root = config_.data.replay_root;
   const auto frames = OpenOdometryTriplets(replay);
-  const Batch batch = MakeBatch(*frames, {0, 2, 4}, 64, 96, TrainAugmentOptions{false, false}, 1, 0);
+  const Batch batch =
+      MakeBatch(*frames, {0, 2, 4}, 64, 96, TrainAugmentOptions{false, false}, 1, 0);
   auto depth = [&](const fs::path& dir) {
     net::DevNet m = net::LoadModel(dir);
     m->eval();
