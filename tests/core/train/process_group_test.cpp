@@ -187,7 +187,7 @@ TEST(DataParallelStep, TwoShardsGiveTheWholeBatchsLossAndGradientsInDoublePrecis
     net::DevNet& m = models[static_cast<size_t>(rank)];
     EXPECT_EQ(net::SetCrossProcessSum(*m, group.BatchNormSum()), 2 * 20);  // two ResNet-18s
     const auto slice = [&](const torch::Tensor& t) { return t.narrow(0, int64_t{rank} * 2, 2); };
-    Batch shard_batch{slice(batch.colour), slice(batch.colour_aug), slice(batch.k), {}};
+    Batch shard_batch{slice(batch.colour), slice(batch.colour_aug), slice(batch.k), {}, {}};
     const net::Planes shard_planes{slice(planes.depth), slice(planes.disparity)};
     BatchShard shard;
     shard.fraction = 0.5;
