@@ -3,6 +3,7 @@
 // uninterrupted run.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -20,9 +21,18 @@ namespace devo {
 namespace {
 namespace fs = std::filesystem;
 
+// What the last Devo() call printed (its last lines), for failure messages.
+std::string last_output;
+
 int Devo(const std::string& args) {
-  const std::string cmd = std::string("'") + DEVO_BINARY + "' " + args + " >/dev/null 2>&1";
+  const fs::path log =
+      fs::temp_directory_path() / ("devo_test_" + std::to_string(getpid()) + ".log");
+  const std::string cmd =
+      std::string("'") + DEVO_BINARY + "' " + args + " >'" + log.string() + "' 2>&1";
   const int status = std::system(cmd.c_str());
+  last_output = fs::exists(log) ? testing::Slurp(log) : "";
+  if (last_output.size() > 2000) last_output = last_output.substr(last_output.size() - 2000);
+  fs::remove(log);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
@@ -234,8 +244,8 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
   // The state is an adaptive run's: resuming without --adapt online is refused.
   EXPECT_EQ(Devo("run " + common + " --out " + (dir / "termed").string() + " --resume"), 2);
   ASSERT_EQ(
-      Devo("run " + common + " --adapt online --out " + (dir / "termed").string() + " --resume"),
-      0);
+      Devo("run " + common + " --adapt online --out " + (dir / "termed").string() + " --resume"), 0)
+      << last_output;
   EXPECT_EQ(Slurp(dir / "termed" / "trajectory.txt"), whole);
   const auto resumed = nlohmann::json::parse(Slurp(dir / "termed" / "summary.json"));
   EXPECT_GT(resumed.at("resumed_from").get<size_t>(), 0u);
