@@ -99,10 +99,10 @@ TrainConfig ReadTrainConfig(ConfigReader& r, const TrainConfig& base) {
   if (o.log_every < 1) r.Fail("optim.log_every", "must be at least 1");
   if (o.max_bad_steps < 1) r.Fail("optim.max_bad_steps", "must be at least 1");
   r.Read("optim.max_minutes", &o.max_minutes);
-  r.Read("optim.freeze_batch_norm", &o.freeze_batch_norm);
   if (!(o.max_minutes >= 0 && std::isfinite(o.max_minutes))) {
     r.Fail("optim.max_minutes", "must be finite and not negative");
   }
+  r.Read("optim.freeze_batch_norm", &o.freeze_batch_norm);
 
   TrainValidationOptions& v = c.validation;
   r.Read("validation.every", &v.every);

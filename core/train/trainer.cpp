@@ -201,7 +201,8 @@ Start Prepare(const TrainConfig& config, const fs::path& out, bool resume, bool 
                         "distillation fine-tunes a model: it needs init_model and "
                         "data.replay_fraction > 0");
     }
-    st.teacher = net::LoadModel(config.init_model);  // the initial weights, also on --resume
+    // The initial weights (before a --resume replaces st.model), without reading them again.
+    st.teacher = net::CopyModel(st.model);
     st.teacher->eval();
     for (auto& p : st.teacher->parameters()) p.set_requires_grad(false);
   }
@@ -255,8 +256,7 @@ void ShareStart(ProcessGroup& group, Start* st, int64_t* step, int64_t* bad_step
 // The objective plus loss.distillation times the distillation term of the batch's replayed
 // samples (their target frames as the model saw them, the step's planes) against `teacher`.
 LossTerms WithDistillation(net::DevNet& teacher, const Batch& batch, const net::Planes& planes,
-                           const Predictions& predictions, const TrainConfig& config,
-                           LossTerms terms) {
+                           const Predictions& predictions, double weight, LossTerms terms) {
   const torch::Tensor rows = batch.replay.nonzero().view({-1});
   if (rows.numel() == 0) return terms;
   torch::Tensor reference;
@@ -271,7 +271,7 @@ LossTerms WithDistillation(net::DevNet& teacher, const Batch& batch, const net::
   }
   const torch::Tensor term = DistillationLoss(
       predictions.target.render[0].depth.index_select(0, rows), reference, batch.colour.size(0));
-  terms.total = terms.total + config.loss.distillation * term;
+  terms.total = terms.total + weight * term;
   terms.distillation = term.item<double>();
   return terms;
 }
@@ -423,7 +423,10 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
     const Predictions predictions = Predict(model, batch, planes, config.loss);
     LossTerms terms = ComputeLoss(batch, predictions, planes, config.loss, model->config().render,
                                   group != nullptr ? &shard : nullptr);
-    if (st.teacher) terms = WithDistillation(st.teacher, batch, planes, predictions, config, terms);
+    if (st.teacher) {
+      terms =
+          WithDistillation(st.teacher, batch, planes, predictions, config.loss.distillation, terms);
+    }
     double total = terms.total.item<double>();
     if (group != nullptr) {
       // The global batch's terms: the fraction-weighted sum of every rank's.
