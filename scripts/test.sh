@@ -8,12 +8,20 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CCACHE_BASEDIR=$PWD
-bash scripts/setup.sh
-bash scripts/build.sh --tests --bench
+# Each step's wall time is printed when it ends, so a slow CI run shows where the time went.
+step() {
+  local name=$1 start=$SECONDS
+  shift
+  echo "== $name"
+  "$@"
+  echo "== $name: $((SECONDS - start)) s"
+}
+step setup bash scripts/setup.sh
+step build bash scripts/build.sh --tests --bench
 if [ "${DEVO_QUICK:-0}" != 1 ]; then
-  echo "== lint";     bash scripts/lint.sh
-  echo "== fuzz";     bash scripts/fuzz.sh "${DEVO_FUZZ_SECONDS:-30}"
-  echo "== sanitize"; bash scripts/sanitize.sh
+  step lint bash scripts/lint.sh
+  step fuzz bash scripts/fuzz.sh "${DEVO_FUZZ_SECONDS:-30}"
+  step sanitize bash scripts/sanitize.sh
 fi
-echo "== tests (Release)"
-ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 600
+step "tests (Release)" ctest --test-dir build --output-on-failure --parallel "$(nproc)" --timeout 600
+echo "== total: $SECONDS s"
