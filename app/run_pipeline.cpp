@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -165,6 +166,18 @@ RunResult RunPipeline(const RunArgs& args) {
                       "holds a run already: pass --resume to continue it, or choose "
                       "another --out");
   }
+  json saved_state;  // the state a resumed run continues from (null when fresh)
+  if (args.resume && fs::exists(state_path)) {
+    saved_state = json::parse(ReadTextFile(state_path));
+    // Refused before anything in OUT is written (its config.yaml is the stopped run's).
+    if (adapt_online != saved_state.contains("adapt")) {
+      throw ConfigError(out, 0,
+                        adapt_online
+                            ? "was run without online adaptation: resume it without "
+                              "--adapt online"
+                            : "was run with online adaptation: resume it with --adapt online");
+    }
+  }
   fs::create_directories(out);
   ConfigWriter writer;
   WriteRunConfig(config, &writer);
@@ -174,14 +187,16 @@ RunResult RunPipeline(const RunArgs& args) {
   // keyframes' depth from the state (as the network gave it then), not from today's weights.
   const fs::path adapt_dir = out / "adapt";
   const fs::path adapt_depth_dir = adapt_dir / "keyframes";
-  bool restoring = false;
+  // Only the window's keyframes have their depth in the state: the restore also reloads the
+  // last frame given to the networks, for its image alone, and that frame is not always one.
+  std::set<size_t> saved_window;
   auto load = [&](size_t i) {
     FrameInput in;
     in.index = i;
     in.bgr = seq.LoadImage(i);
     if (config.oracle_depth)
       in.oracle_depth_m = ReadDepthPng(depth_dir / fmt::format("{:06d}.png", i));
-    if (restoring && adapt_online) {
+    if (saved_window.count(i) != 0) {
       in.depth_m = ReadFloatTiff(adapt_depth_dir / (KeyframeName(i) + "_depth.tiff"));
       in.uncertainty_m = ReadFloatTiff(adapt_depth_dir / (KeyframeName(i) + "_sigma.tiff"));
     }
@@ -210,20 +225,14 @@ RunResult RunPipeline(const RunArgs& args) {
   };
 
   size_t first = 0;
-  json saved_state;  // the state a resumed run continues from (null when fresh)
-  if (args.resume && fs::exists(state_path)) saved_state = json::parse(ReadTextFile(state_path));
   if (!saved_state.is_null()) {
     const json& j = saved_state;
-    if (adapt_online != j.contains("adapt")) {
-      throw ConfigError(out, 0,
-                        adapt_online
-                            ? "was run without online adaptation: resume it without "
-                              "--adapt online"
-                            : "was run with online adaptation: resume it with --adapt online");
+    if (adapt_online) {
+      for (const auto& w : j.at("odometry").at("window"))
+        saved_window.insert(w.at("frame").get<size_t>());
     }
-    restoring = true;
     odometry.RestoreState(j.at("odometry").dump(), load);
-    restoring = false;
+    saved_window.clear();
     if (adapter) {
       adapter->RestoreState(j.at("adapt").dump(), adapt_dir,
                             [&](size_t i) { return seq.LoadImage(i); });

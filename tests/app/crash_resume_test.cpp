@@ -242,7 +242,9 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
   EXPECT_TRUE(fs::exists(dir / "termed" / "adapt" / "live.pt"));
   ExpectNoHalfFiles(dir / "termed");
   // The state is an adaptive run's: resuming without --adapt online is refused.
+  const std::string config = Slurp(dir / "termed" / "config.yaml");
   EXPECT_EQ(Devo("run " + common + " --out " + (dir / "termed").string() + " --resume"), 2);
+  EXPECT_EQ(Slurp(dir / "termed" / "config.yaml"), config) << "the refused resume wrote over it";
   ASSERT_EQ(
       Devo("run " + common + " --adapt online --out " + (dir / "termed").string() + " --resume"), 0)
       << last_output;
@@ -250,6 +252,26 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
   const auto resumed = nlohmann::json::parse(Slurp(dir / "termed" / "summary.json"));
   EXPECT_GT(resumed.at("resumed_from").get<size_t>(), 0u);
   EXPECT_EQ(resumed.at("adapt").at("swaps").get<int>(), 9);
+
+  // A stop whose last frame is not a keyframe (where a signal lands by chance): frame 8 is
+  // corrupt, so the state is saved after frame 7, which follows keyframe 6. The resume reloads
+  // frame 7's image for the next prediction; only the window's keyframes have depth saved.
+  const fs::path frame = dir / "data" / "sequences" / "00" / "image_2" / "000008.png";
+  const fs::path grey = dir / "data" / "sequences" / "00" / "image_0" / "000008.png";
+  const std::string good = Slurp(frame), good_grey = Slurp(grey);
+  std::ofstream(frame, std::ios::binary) << good.substr(0, good.size() / 3);  // truncated PNG
+  std::ofstream(grey, std::ios::binary) << good_grey.substr(0, good_grey.size() / 3);
+  const std::string bad = " --adapt online --out " + (dir / "bad").string();
+  EXPECT_EQ(Devo("run " + common + bad), 2);
+  const auto state = nlohmann::json::parse(Slurp(dir / "bad" / "state.json"));
+  ASSERT_EQ(state.at("odometry").at("frames").size(), 8u);
+  for (const auto& w : state.at("odometry").at("window")) {
+    EXPECT_NE(w.at("frame").get<size_t>(), 7u) << "frame 7 became a keyframe: the case is gone";
+  }
+  std::ofstream(frame, std::ios::binary) << good;
+  std::ofstream(grey, std::ios::binary) << good_grey;
+  ASSERT_EQ(Devo("run " + common + bad + " --resume"), 0) << last_output;
+  EXPECT_EQ(Slurp(dir / "bad" / "trajectory.txt"), whole);
 }
 
 TEST(CrashResume, TrainKilledThenResumedEqualsUninterrupted) {
