@@ -31,9 +31,12 @@ for f in "${files[@]}"; do
   case "$f" in tests/fuzz/*) continue ;; esac  # clang-only targets, not in the gcc database
   [[ "$f" == *.cpp ]] && sources+=("$f")
 done
+[ ${#sources[@]} -eq 0 ] && { echo "lint: no C++ sources for clang-tidy"; exit 0; }
 log=$(mktemp)
 set +e
-printf '%s\n' "${sources[@]}" | xargs -P "$(nproc)" -n 4 clang-tidy -p build --quiet >"$log" 2>&1
+# A source whose preprocessed input passed before is not checked again (the cache and its key:
+# scripts/clang_tidy_cached.py).
+python3 scripts/clang_tidy_cached.py build "${sources[@]}" >"$log" 2>&1
 rc=$?
 set -e
 grep -v -E '^[0-9]+ warnings? (and [0-9]+ errors? )?generated|^Suppressed [0-9]+ warnings|^Use -header-filter' "$log" || true
