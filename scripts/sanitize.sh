@@ -15,10 +15,10 @@ cmake --build build-asan --parallel "$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/sanitizer/lsan.supp
-# Thirteen tests run LibTorch's training loop for tens of steps (minutes under ASan, little of it
+# Fourteen tests run LibTorch's training loop for tens of steps (minutes under ASan, little of it
 # devo's own code; the crash-resume one took 296 s here), three of them as groups of devo
 # processes (the data-parallel ones; ProcessGroup.* and DataParallelStep.* cover the same code
-# in one process and do run here), six the early-stopping, frozen-statistics, distillation and adaptation loops
+# in one process and do run here), seven the early-stopping, frozen-statistics, distillation, weight-blend and adaptation loops
 # (EarlyStopping.TheTimeLimitEndsTrainingWithAModel, one step, covers their code here): they
 # run in the Release suite only,
 # which keeps CI inside its time; DEVO_SANITIZE_ALL=1 (scripts/nightly.sh) runs them here too.
@@ -32,8 +32,20 @@ heavy+='|EarlyStopping.PatienceEndsATrainingThatNoLongerImproves'
 heavy+='|EarlyStopping.AStoppedRunResumesToTheSameBestModel'
 heavy+='|EarlyStopping.FrozenBatchNormKeepsTheInitialModelsStatistics'
 heavy+='|EarlyStopping.DistillationKeepsTheReplayedFramesDepthNearTheInitialModels'
+heavy+='|EarlyStopping.InitBlendMixesTheInitialAndTheTrainedWeights'
 heavy+='|Adapt.FitsTheSequenceKeepsTheMetricScaleAndLeavesTheModelAlone'
 heavy+='|CrashResume.OnlineAdaptiveRunIsDeterministicAndResumesExactly'
+# Five more repeat under the sanitizers what shorter tests there cover, at minutes each on a
+# slow 2-core machine (CI's, 2026-12-20, partly beside other work: 43 to 260 s each): a longer refinement run with
+# marginalisation, two more refinement scenarios (CeresRefiner.ExactPosesStayAndCostIsSmall
+# and the marginalization/photometric unit tests run the same cost functions), the demo
+# (the other Cli.* tests run each stage) and a SIGKILLed run resumed (FaultInjection.* resume a
+# run with --resume here).
+heavy+='|CeresRefiner.MarginalisationReducesDriftOverALongerRun'
+heavy+='|CeresRefiner.FreeInverseDepthsUndoTheNetworksDepthErrors'
+heavy+='|CeresRefiner.PhotometricSigmaWeighsImagesAgainstThePrior'
+heavy+='|Cli.DemoRunsTheWholePipeline'
+heavy+='|CrashResume.RunKilledThenResumedEqualsUninterrupted'
 exclude=(-E "$heavy")
 [ "${DEVO_SANITIZE_ALL:-0}" = 1 ] && exclude=()
 ctest --test-dir build-asan --output-on-failure --parallel "$(nproc)" --timeout 900 "${exclude[@]}"
