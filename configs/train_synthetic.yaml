@@ -65,3 +65,4 @@ augment:
   colour_jitter: true    # brightness/contrast/saturation 0.8-1.2, hue +-0.1, p = 0.5, one per sample
 init_model: ""           # start from this model folder
 init_forward_m: 0.0      # from scratch: pose head starts at this forward motion (m); 0: zero bias
+init_blend: 0.0          # share of init_model's weights in the final model (WiSE-FT); 0: none

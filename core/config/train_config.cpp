@@ -123,6 +123,8 @@ TrainConfig ReadTrainConfig(ConfigReader& r, const TrainConfig& base) {
   if (!std::isfinite(c.init_forward_m) || std::abs(c.init_forward_m) > 10) {
     r.Fail("init_forward_m", "must be a finite translation within +-10 m");
   }
+  r.Read("init_blend", &c.init_blend);
+  if (!(c.init_blend >= 0 && c.init_blend < 1)) r.Fail("init_blend", "must be in [0, 1)");
   r.Finish();
   return c;
 }
@@ -190,6 +192,7 @@ void WriteTrainConfig(const TrainConfig& c, ConfigWriter* w) {
   w->Add("augment.colour_jitter", c.augment.colour_jitter);
   w->Add("init_model", c.init_model);
   w->Add("init_forward_m", c.init_forward_m);
+  w->Add("init_blend", c.init_blend);
 }
 
 }  // namespace devo

@@ -99,6 +99,11 @@ struct TrainConfig {
   /// zero. A prior for forward-driving data: a from-scratch pose network otherwise explains
   /// forward motion by rotation and sideways translation (see models/README.md).
   double init_forward_m = 0.0;
+  /// Share of init_model's weights in the final model (WiSE-FT, Wortsman et al. 2022): the
+  /// model written to model/ is init_blend x initial + (1 - init_blend) x trained, parameters
+  /// and BatchNorm statistics alike. It gives back part of what fine-tuning forgot of the
+  /// initial model's domain for part of the gain. 0: the trained model as it is.
+  double init_blend = 0.0;
   /// Storage of the final model/ folder: "float32" or "float16" (half the size; the demo
   /// model). Checkpoints always keep float32.
   std::string final_storage = "float32";

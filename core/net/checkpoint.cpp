@@ -117,6 +117,24 @@ DevNet CopyModel(DevNet& model) {
   return copy;
 }
 
+void BlendModels(DevNet& model, DevNet& other, double share) {
+  TORCH_CHECK(share >= 0 && share <= 1, "BlendModels: share must be in [0, 1]");
+  torch::NoGradGuard no_grad;
+  auto blend = [share](const torch::OrderedDict<std::string, torch::Tensor>& into,
+                       const torch::OrderedDict<std::string, torch::Tensor>& from) {
+    TORCH_CHECK(into.size() == from.size(), "BlendModels: the models differ in architecture");
+    for (const auto& t : into) {
+      const torch::Tensor* o = from.find(t.key());
+      TORCH_CHECK(o != nullptr && o->sizes() == t.value().sizes(),
+                  "BlendModels: the models differ in ", t.key());
+      if (!t.value().is_floating_point()) continue;
+      t.value().lerp_(o->to(t.value().dtype()), share);
+    }
+  };
+  blend(model->named_parameters(), other->named_parameters());
+  blend(model->named_buffers(), other->named_buffers());
+}
+
 void SaveModel(const fs::path& dir, DevNet& model, const ModelSpec& spec_in) {
   TORCH_CHECK(!model->folded(),
               "a model whose BatchNorms were folded for inference cannot be saved");

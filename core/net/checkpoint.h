@@ -16,6 +16,12 @@ ModelSpec SpecFromConfig(const DevNetConfig& config);
 /// A deep copy of `model` (same config, every parameter and buffer copied; no gradient).
 DevNet CopyModel(DevNet& model);
 
+/// Moves `model` towards `other` in weight space (WiSE-FT, Wortsman et al. 2022): every
+/// floating parameter and buffer (BatchNorm statistics too) becomes
+/// share x other + (1 - share) x model; integer buffers (BatchNorm's step counts) stay.
+/// `other` must have the same architecture; share is in [0, 1].
+void BlendModels(DevNet& model, DevNet& other, double share);
+
 /// Writes `model` (its config, plus `step` and `note` of `spec`) into `dir`.
 void SaveModel(const std::filesystem::path& dir, DevNet& model, const ModelSpec& spec);
 

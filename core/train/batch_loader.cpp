@@ -106,7 +106,7 @@ Batch MakeBatch(const TripletDataset& dataset, const std::vector<size_t>& indice
   batch.replay = torch::zeros({b}, torch::kBool);
   for (int64_t i = 0; i < b; ++i) {
     const size_t index = indices[static_cast<size_t>(i)];
-    const Triplet t = dataset.Load(index);
+    const Triplet t = dataset.LoadInEpoch(index, epoch);
     std::mt19937_64 rng(Mix(Mix(seed, static_cast<uint64_t>(epoch)), index));
     std::uniform_real_distribution<double> u01(0.0, 1.0);
     const bool flip = augment.flip && u01(rng) < 0.5;

@@ -195,6 +195,9 @@ Start Prepare(const TrainConfig& config, const fs::path& out, bool resume, bool 
       st.model->pose_decoder->SetInitialTranslation(0.0, 0.0, -config.init_forward_m);
     }
   }
+  if (config.init_blend > 0 && config.init_model.empty()) {
+    throw ConfigError("init_blend", 0, "blends the trained model with init_model: set it");
+  }
   if (config.loss.distillation > 0) {
     if (config.init_model.empty() || config.data.replay_fraction <= 0) {
       throw ConfigError("loss.distillation", 0,
@@ -562,15 +565,23 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   ModelSpec final_spec = spec;
   final_spec.step = step;
   final_spec.storage = config.final_storage;
+  auto save_final = [&](net::DevNet& m) {
+    m->eval();
+    if (config.init_blend > 0) {
+      net::DevNet initial = net::LoadModel(config.init_model);
+      net::BlendModels(m, initial, config.init_blend);
+      final_spec.note += fmt::format("; weights {} x the initial model's + {} x the trained ones",
+                                     config.init_blend, 1 - config.init_blend);
+    }
+    net::SaveModel(summary.model_dir, m, final_spec);
+  };
   if (validation_set && val.best_step >= 0 && fs::exists(out / "best" / "meta.json")) {
     // The best model evaluated, not the last one.
     net::DevNet best = net::LoadModel(out / "best");
     final_spec.step = val.best_step;
-    best->eval();
-    net::SaveModel(summary.model_dir, best, final_spec);
+    save_final(best);
   } else {
-    model->eval();
-    net::SaveModel(summary.model_dir, model, final_spec);
+    save_final(model);
   }
   json s{{"steps", summary.steps},
          {"bad_steps", summary.bad_steps},
@@ -588,6 +599,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
                        {"samples", validation_set->samples()}};
   }
   if (world > 1) s["ranks"] = world;
+  if (config.init_blend > 0) s["init_blend"] = config.init_blend;
   WriteFileAtomically(out / "summary.json", s.dump(2) + "\n");
   return summary;
 }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numeric>
+#include <random>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -167,17 +169,23 @@ class DriveTriplets final : public TripletDataset {
 class Mixed final : public TripletDataset {
  public:
   Mixed(const TripletDataset& target, const TripletDataset& replay, double fraction)
-      : target_(target), replay_(replay) {
+      : target_(target), replay_(replay), order_(replay.size()) {
     const double n = static_cast<double>(target.size());
     replayed_ =
         std::max<size_t>(1, static_cast<size_t>(std::lround(n * fraction / (1 - fraction))));
+    // A fixed shuffle: neighbouring replay frames, nearly alike, fall into different epochs.
+    std::iota(order_.begin(), order_.end(), size_t{0});
+    std::mt19937_64 rng(kReplayShuffleSeed);
+    std::shuffle(order_.begin(), order_.end(), rng);
   }
   size_t size() const override { return target_.size() + replayed_; }
-  Triplet Load(size_t index) const override {
+  Triplet Load(size_t index) const override { return LoadInEpoch(index, 0); }
+  Triplet LoadInEpoch(size_t index, int64_t epoch) const override {
     if (index < target_.size()) return target_.Load(index);
     const size_t r = index - target_.size();
-    if (r >= replayed_) throw std::out_of_range("Mixed::Load");
-    Triplet t = replay_.Load(r * replay_.size() / replayed_);
+    if (r >= replayed_ || epoch < 0) throw std::out_of_range("Mixed::LoadInEpoch");
+    const size_t k = (static_cast<size_t>(epoch) % order_.size()) * replayed_ + r;
+    Triplet t = replay_.Load(order_[k % order_.size()]);
     t.replay = true;
     return t;
   }
@@ -187,8 +195,10 @@ class Mixed final : public TripletDataset {
   }
 
  private:
+  static constexpr uint64_t kReplayShuffleSeed = 0x5e91a7;
   const TripletDataset& target_;
   const TripletDataset& replay_;
+  std::vector<size_t> order_;  // the replay's samples, shuffled once
   size_t replayed_ = 0;
 };
 

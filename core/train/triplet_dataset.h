@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -30,6 +31,12 @@ class TripletDataset {
   virtual size_t size() const = 0;
   /// Decodes sample `index`; throws IoError naming the frame on a bad file.
   virtual Triplet Load(size_t index) const = 0;
+  /// Sample `index` of training epoch `epoch` (the batch loader's call): the same as Load but
+  /// for a dataset whose samples change from epoch to epoch (MixTriplets' replay).
+  virtual Triplet LoadInEpoch(size_t index, int64_t epoch) const {
+    (void)epoch;
+    return Load(index);
+  }
   /// Short description ("odometry: 3 sequences, 597 triplets").
   virtual std::string Describe() const = 0;
 };
@@ -50,9 +57,11 @@ std::unique_ptr<TripletDataset> OpenKittiRawDriveTriplets(const TrainDataOptions
 /// One of the above, as `options.kind` says (the replay keys are not read here).
 std::unique_ptr<TripletDataset> OpenTriplets(const TrainDataOptions& options);
 
-/// `target` followed by round(n f / (1 - f)) samples (at least one) spread evenly over
-/// `replay`, so that a share `replay_fraction` = f of a shuffled epoch is replay. Both must
-/// outlive the result.
+/// `target` followed by m = round(n f / (1 - f)) replay samples (at least one), so that a share
+/// `replay_fraction` = f of a shuffled epoch is replay. The replay rotates: epoch e replays
+/// samples e m ... e m + m - 1 (modulo its size) of a fixed shuffle of `replay`, so every
+/// replay sample is used, equally often, however small the target is (Load: epoch 0). Both
+/// must outlive the result.
 std::unique_ptr<TripletDataset> MixTriplets(const TripletDataset& target,
                                             const TripletDataset& replay, double replay_fraction);
 

@@ -80,6 +80,11 @@ TEST(TrainConfigReader, KeysOverABaseKeepTheBaseWhereAbsentAndRangesNameTheKey) 
   EXPECT_INPUT_ERROR(ReadTrainConfig(kind), ConfigError, 2, "kitti_raw_drive");
   ConfigReader patience = ConfigReader::FromText("validation:\n  patience: 0\n", "adapt.yaml");
   EXPECT_INPUT_ERROR(ReadTrainConfig(patience), ConfigError, 2, "validation.patience");
+  for (const char* share : {"1.0", "-0.1", ".nan"}) {
+    ConfigReader blend =
+        ConfigReader::FromText(std::string("init_blend: ") + share + "\n", "a.yaml");
+    EXPECT_INPUT_ERROR(ReadTrainConfig(blend), ConfigError, 1, "init_blend");
+  }
 }
 
 TEST(ConfigWriter, RoundTripsTrainAndRunConfigs) {
@@ -91,6 +96,7 @@ TEST(ConfigWriter, RoundTripsTrainAndRunConfigs) {
   t.data.replay_sequences = {"11"};
   t.validation.every = 25;
   t.optim.max_minutes = 12.5;
+  t.init_blend = 0.3;
   ConfigWriter w;
   WriteTrainConfig(t, &w);
   ConfigReader r = ConfigReader::FromText(w.Yaml(), "dump.yaml");
@@ -102,6 +108,7 @@ TEST(ConfigWriter, RoundTripsTrainAndRunConfigs) {
   EXPECT_EQ(back.data.replay_sequences, t.data.replay_sequences);
   EXPECT_EQ(back.validation.every, 25);
   EXPECT_EQ(back.optim.max_minutes, 12.5);
+  EXPECT_EQ(back.init_blend, 0.3);
 
   RunConfig c;
   c.window = 7;

@@ -285,6 +285,39 @@ TEST(Checkpoint, RoundTripIsBitExact) {
   EXPECT_EQ(loaded_spec.note, "round trip");
 }
 
+TEST(Checkpoint, BlendModelsIsTheWeightSpaceMixAndRefusesAnotherArchitecture) {
+  torch::manual_seed(3);
+  DevNet a(Tiny()), b(Tiny());
+  DevNet a0 = CopyModel(a);
+  a->named_buffers()["depth_encoder.encoder.bn1.num_batches_tracked"].fill_(7);
+  BlendModels(a, b, 0.0);  // share 0: unchanged
+  for (const auto& p : a->named_parameters()) {
+    EXPECT_TRUE(torch::equal(p.value(), a0->named_parameters()[p.key()])) << p.key();
+  }
+  // Hand-worked on one weight: 0.2 x 5 + 0.8 x 1 = 1.8.
+  const std::string name = a->named_parameters().begin()->key();
+  a->named_parameters()[name].data().fill_(1.0);
+  b->named_parameters()[name].data().fill_(5.0);
+  const std::string bn = "depth_encoder.encoder.bn1.running_var";
+  a->named_buffers()[bn].fill_(1.0);
+  b->named_buffers()[bn].fill_(3.0);
+  BlendModels(a, b, 0.2);
+  EXPECT_TRUE(torch::allclose(a->named_parameters()[name],
+                              torch::full_like(a->named_parameters()[name], 1.8)));
+  // BatchNorm statistics are mixed too: 0.8 x 1 + 0.2 x 3.
+  EXPECT_TRUE(
+      torch::allclose(a->named_buffers()[bn], torch::full_like(a->named_buffers()[bn], 1.4)));
+  // Step counts are integers: they stay.
+  EXPECT_EQ(a->named_buffers()["depth_encoder.encoder.bn1.num_batches_tracked"].item<int64_t>(), 7);
+  BlendModels(a, b, 1.0);  // share 1: the other model
+  for (const auto& p : a->named_parameters()) {
+    EXPECT_TRUE(torch::allclose(p.value(), b->named_parameters()[p.key()])) << p.key();
+  }
+  DevNet other(Tiny(16));
+  EXPECT_THROW(BlendModels(a, other, 0.5), c10::Error);
+  EXPECT_THROW(BlendModels(a, b, 1.5), c10::Error);
+}
+
 TEST(Checkpoint, BadModelFoldersAreClearErrors) {
   testing::TempDir dir;
   torch::manual_seed(8);

@@ -42,21 +42,48 @@ class Labelled final : public TripletDataset {
   size_t n_;
 };
 
-TEST(MixTriplets, ReplayIsTheAskedShareSpreadOverTheReplaySet) {
+TEST(MixTriplets, ReplayIsTheAskedShareAndRotatesThroughTheWholeReplaySet) {
   const Labelled target("t", 30), replay("r", 100);
   const auto mixed = MixTriplets(target, replay, 0.25);
   ASSERT_EQ(mixed->size(), 40u);  // 30 + 30 * 0.25 / 0.75
-  for (size_t i = 0; i < 30; ++i) EXPECT_EQ(mixed->Load(i).id, "t" + std::to_string(i));
+  for (size_t i = 0; i < 30; ++i) {
+    EXPECT_EQ(mixed->Load(i).id, "t" + std::to_string(i));
+    EXPECT_EQ(mixed->LoadInEpoch(i, 7).id, "t" + std::to_string(i));  // the target stays
+  }
   EXPECT_FALSE(mixed->Load(29).replay);
   EXPECT_TRUE(mixed->Load(30).replay);
-  std::set<std::string> replayed;
-  for (size_t i = 30; i < 40; ++i) replayed.insert(mixed->Load(i).id);
-  EXPECT_EQ(replayed.size(), 10u);  // distinct samples
-  EXPECT_EQ(mixed->Load(30).id, "r0");
-  EXPECT_EQ(mixed->Load(39).id, "r90");  // evenly spread: every tenth
+  EXPECT_EQ(mixed->Load(35).id, mixed->LoadInEpoch(35, 0).id);
   EXPECT_THROW(mixed->Load(40), std::out_of_range);
-  // A tiny target still gets one replay sample; fractions outside (0, 1) are refused.
-  EXPECT_EQ(MixTriplets(Labelled("t", 2), replay, 0.1)->size(), 3u);
+  // Ten replay samples an epoch, all distinct, another ten the next epoch: the 100 replay
+  // samples are all used once in ten epochs, each exactly once, then the cycle repeats.
+  std::map<std::string, int> uses;
+  for (int64_t epoch = 0; epoch < 10; ++epoch) {
+    std::set<std::string> in_epoch;
+    for (size_t i = 30; i < 40; ++i) {
+      const Triplet t = mixed->LoadInEpoch(i, epoch);
+      EXPECT_TRUE(t.replay);
+      in_epoch.insert(t.id);
+      ++uses[t.id];
+    }
+    EXPECT_EQ(in_epoch.size(), 10u) << "epoch " << epoch;
+  }
+  EXPECT_EQ(uses.size(), 100u);
+  for (const auto& [id, n] : uses) EXPECT_EQ(n, 1) << id;
+  for (size_t i = 30; i < 40; ++i) EXPECT_EQ(mixed->LoadInEpoch(i, 10).id, mixed->Load(i).id);
+  // Not the replay set in order: neighbouring frames (nearly alike) are spread over epochs.
+  std::set<std::string> first_epoch;
+  for (size_t i = 30; i < 40; ++i) first_epoch.insert(mixed->Load(i).id);
+  EXPECT_NE(first_epoch,
+            (std::set<std::string>{"r0", "r1", "r2", "r3", "r4", "r5", "r6", "r7", "r8", "r9"}));
+  // A tiny target still gets one replay sample, a different one each epoch; fractions
+  // outside (0, 1) are refused.
+  const Labelled two("t", 2);
+  const auto tiny = MixTriplets(two, replay, 0.1);
+  ASSERT_EQ(tiny->size(), 3u);
+  std::set<std::string> tiny_replayed;
+  for (int64_t epoch = 0; epoch < 100; ++epoch)
+    tiny_replayed.insert(tiny->LoadInEpoch(2, epoch).id);
+  EXPECT_EQ(tiny_replayed.size(), 100u);
   EXPECT_THROW(MixTriplets(target, replay, 1.0), std::invalid_argument);
   EXPECT_THROW(MixTriplets(target, replay, 0.0), std::invalid_argument);
 }
@@ -199,6 +226,50 @@ TEST_F(EarlyStopping, TheTimeLimitEndsTrainingWithAModel) {
   EXPECT_TRUE(fs::exists(dir_ / "out" / "model" / "model.pt"));
   // Evaluated where it stopped.
   EXPECT_EQ(Validations(dir_ / "out" / "train_log.jsonl").size(), 1u);
+}
+
+// init_blend (WiSE-FT): the final model is the share's mix of the initial model and the
+// trained one (the last checkpoint, here), parameters and BatchNorm statistics alike, while
+// BatchNorm's step counts stay the trained model's; without init_model it is refused.
+TEST_F(EarlyStopping, InitBlendMixesTheInitialAndTheTrainedWeights) {
+  torch::manual_seed(7);
+  net::DevNet init(net::ConfigFromSpec(config_.model));
+  init->eval();
+  net::SaveModel(dir_ / "init", init, config_.model);
+  config_.validation.every = 0;  // the last model, which the last checkpoint holds too
+  config_.optim.max_steps = 1;
+  config_.optim.checkpoint_every = 1;
+  config_.optim.lr = 1e-2;
+  config_.init_blend = 0.25;
+  EXPECT_THROW(RunTraining(config_, dir_ / "refused", false, quiet_), ConfigError);
+  config_.init_model = (dir_ / "init").string();
+  RunTraining(config_, dir_ / "out", false, quiet_);
+  net::DevNet trained = net::LoadModel(dir_ / "out" / "checkpoints" / "step_00000001");
+  net::DevNet blended = net::LoadModel(dir_ / "out" / "model");
+  auto check = [](const torch::OrderedDict<std::string, torch::Tensor>& b,
+                  const torch::OrderedDict<std::string, torch::Tensor>& t,
+                  const torch::OrderedDict<std::string, torch::Tensor>& i) {
+    int differ = 0;
+    for (const auto& e : b) {
+      const torch::Tensor& tv = t[e.key()];
+      const torch::Tensor& iv = i[e.key()];
+      if (!e.value().is_floating_point()) {
+        EXPECT_TRUE(torch::equal(e.value(), tv)) << e.key();
+        continue;
+      }
+      const torch::Tensor expected = 0.25 * iv + 0.75 * tv;
+      EXPECT_TRUE(torch::allclose(e.value(), expected, 1e-5, 1e-6)) << e.key();
+      if (!torch::equal(iv, tv)) ++differ;
+    }
+    return differ;
+  };
+  // The training moved most tensors: the mix is not the trivial one of equal models.
+  EXPECT_GT(
+      check(blended->named_parameters(), trained->named_parameters(), init->named_parameters()),
+      static_cast<int>(init->named_parameters().size()) / 2);
+  EXPECT_GT(check(blended->named_buffers(), trained->named_buffers(), init->named_buffers()), 0);
+  const auto summary = nlohmann::json::parse(ReadTextFile(dir_ / "out" / "summary.json"));
+  EXPECT_DOUBLE_EQ(summary.at("init_blend").get<double>(), 0.25);
 }
 
 // Fine-tuning with optim.freeze_batch_norm: every BatchNorm's running statistics are the
