@@ -180,12 +180,14 @@ AdaptResult Adapt(const AdaptRequest& r) {
       {"best_step", s.best_step},
       {"stop_reason", s.stop_reason},
       {"loss_before", s.validation_before},
-      {"loss_after", s.validation_best},
+      {"loss_after", s.validation_final},
+      {"loss_best_adapted", s.validation_best},
       {"validation", {{"samples", config.validation.samples}, {"every", config.validation.every}}},
       {"replay",
        {{"fraction", config.data.replay_fraction},
         {"root", config.data.replay_root},
         {"distillation", config.loss.distillation}}},
+      {"init_blend", config.init_blend},
       {"optim", {{"lr", config.optim.lr}, {"batch_size", config.optim.batch_size}}},
       {"seconds", s.seconds},
       {"scale",
@@ -211,7 +213,7 @@ AdaptResult Adapt(const AdaptRequest& r) {
   result.model_dir = r.out;
   result.best_step = s.best_step;
   result.loss_before = s.validation_before;
-  result.loss_after = s.validation_best;
+  result.loss_after = s.validation_final;
   result.metres_per_unit = anchor.metres_per_unit;
   result.seconds = s.seconds;
   result.stop_reason = s.stop_reason;

@@ -3,10 +3,12 @@
 data:
   replay_fraction: 0.25  # a quarter of every batch replays synthetic frames of the model's
                          # training world (devo adapt renders 60 at the model's resolution)
-                         # against forgetting (CoVIO-style replay)
+                         # against forgetting (CoVIO-style replay), other ones each epoch
 loss:
   distillation: 1.0      # the replayed frames' depth pinned to the original model's
                          # (learning without forgetting): |log D - log D_original|
+init_blend: 0.3          # the output is 0.3 x the original weights + 0.7 x the adapted ones
+                         # (WiSE-FT): less forgetting for a little of the gain
 optim:
   batch_size: 4
   lr: 0.0001             # CoVIO / CL-SLAM's online adaptation rate; Adam

@@ -565,6 +565,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   ModelSpec final_spec = spec;
   final_spec.step = step;
   final_spec.storage = config.final_storage;
+  summary.validation_final = val.best;
   auto save_final = [&](net::DevNet& m) {
     m->eval();
     if (config.init_blend > 0) {
@@ -572,6 +573,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
       net::BlendModels(m, initial, config.init_blend);
       final_spec.note += fmt::format("; weights {} x the initial model's + {} x the trained ones",
                                      config.init_blend, 1 - config.init_blend);
+      if (validation_set) summary.validation_final = validation_set->Loss(m, config.loss);
     }
     net::SaveModel(summary.model_dir, m, final_spec);
   };
@@ -596,6 +598,7 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
     s["validation"] = {{"before", val.before},
                        {"best", val.best},
                        {"best_step", val.best_step},
+                       {"final", summary.validation_final},
                        {"samples", validation_set->samples()}};
   }
   if (world > 1) s["ranks"] = world;

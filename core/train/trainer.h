@@ -36,6 +36,9 @@ struct TrainSummary {
   /// With validation: the objective before the first step (NaN when the run resumed past it
   /// from an older checkpoint), the best one, and the step of the best (the final model's).
   double validation_before = 0, validation_best = 0;
+  /// The objective of the model written to model/: the best one's, or with init_blend the
+  /// blended model's, evaluated on the same samples.
+  double validation_final = 0;
   int64_t best_step = -1;
   std::filesystem::path model_dir;
 };

@@ -3,6 +3,8 @@
 // left as it was; bad input is one line and exit code 2.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -56,7 +58,12 @@ TEST(Adapt, FitsTheSequenceKeepsTheMetricScaleAndLeavesTheModelAlone) {
   EXPECT_EQ(record.at("steps").get<int64_t>(), 6);
   EXPECT_EQ(record.at("from_model").get<std::string>(), model.string());
   EXPECT_GT(record.at("loss_before").get<double>(), 0.0);
-  EXPECT_LT(record.at("loss_after").get<double>(), record.at("loss_before").get<double>());
+  EXPECT_LT(record.at("loss_best_adapted").get<double>(), record.at("loss_before").get<double>());
+  // The output is the default blend of the original and the adapted weights, its objective
+  // evaluated again (not the adapted model's).
+  EXPECT_EQ(record.at("init_blend").get<double>(), 0.3);
+  EXPECT_TRUE(std::isfinite(record.at("loss_after").get<double>()));
+  EXPECT_NE(record.at("loss_after").get<double>(), record.at("loss_best_adapted").get<double>());
   EXPECT_EQ(record.at("replay").at("fraction").get<double>(), 0.25);
   EXPECT_NE(record.at("protocol").get<std::string>().find("reported apart"), std::string::npos);
   const auto adapted_meta = Json(out / "meta.json");
