@@ -14,6 +14,8 @@ optim:
   lr: 0.0001             # CoVIO / CL-SLAM's online adaptation rate; Adam
   lr_step_epochs: 1000   # a constant rate (the epochs of a short sequence are a few steps)
   max_steps: 600         # an upper bound; early stopping usually ends sooner (--steps, --minutes)
+  max_minutes: 25        # and a time bound, so the whole command stays within 30 minutes on a
+                         # slow 2-core machine (600 steps took 31 min on one; --minutes)
   checkpoint_every: 50   # --resume continues from here
 validation:
   every: 25              # the objective on fixed triplets of the sequence every 25 steps
