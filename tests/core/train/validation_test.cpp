@@ -332,11 +332,14 @@ TEST_F(EarlyStopping, DistillationKeepsTheReplayedFramesDepthNearTheInitialModel
   init->eval();
   net::SaveModel(dir_ / "init", init, config_.model);
   config_.validation.every = 0;
-  config_.optim.max_steps = 4;
+  config_.optim.max_steps = 12;
   config_.optim.lr = 1e-3;
   config_.data.replay_fraction = 0.5;
   config_.data.replay_root = (dir_ / "data").string();
   config_.loss.distillation = 1.0;
+  // The BatchNorms on the initial statistics: the depth compared below (inference mode) is then
+  // the function the term acted on in training, not also four steps of running statistics.
+  config_.optim.freeze_batch_norm = true;
   EXPECT_THROW(RunTraining(config_, dir_ / "no_init", false, quiet_), ConfigError);
   config_.init_model = (dir_ / "init").string();
   RunTraining(config_, dir_ / "with", false, quiet_);
