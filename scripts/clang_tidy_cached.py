@@ -6,9 +6,9 @@ usage: clang_tidy_cached.py BUILD_DIR SOURCE...
 A source passes when clang-tidy (-p BUILD_DIR --quiet) exits 0 on it. A pass is remembered
 under a key: the hash of the source's preprocessed translation unit (its compile command from
 BUILD_DIR/compile_commands.json with -E, so every header it includes counts), its path in the
-project, the compile flags, .clang-tidy and clang-tidy's version. The checkout's folder is
-replaced by a placeholder first, so a clean clone elsewhere (CI) finds the passes of this
-machine. Only passes are kept: a source with findings is checked again every time. The cache
+project, the compile flags, .clang-tidy and clang-tidy's version. The checkout's folder and the
+shared test data's (DEVO_SHARED_DATA, compiled into the tests) are replaced by placeholders
+first, so a clean clone elsewhere (CI) finds the passes of this machine. Only passes are kept: a source with findings is checked again every time. The cache
 lives in $DEVO_TIDY_CACHE (default ~/.cache/devo/clang-tidy), like ccache's.
 Runs nproc clang-tidy processes at once; prints their output; exits 1 when any source failed.
 """
@@ -58,10 +58,20 @@ def main():
                              capture_output=True, check=False)
         if out.returncode != 0:
             return None
+        # Folders that differ from checkout to checkout: the checkout's own and the shared
+        # test data's (tests get its path compiled in, and it lies outside the checkout).
+        places = [(root, "@ROOT@")]
+        for a in pre:
+            if a.startswith("-DDEVO_SHARED_DATA="):
+                places.insert(0, (a.split("=", 1)[1].strip('"'), "@SHARED@"))
+        flags, text = " ".join(pre[1:]), out.stdout
+        for place, name in places:
+            if place:
+                flags = flags.replace(place, name)
+                text = text.replace(place.encode(), name.encode())
         h = hashlib.sha256()
         for part in (version.encode(), config, os.path.relpath(source, root).encode(),
-                     " ".join(pre[1:]).replace(root, "@ROOT@").encode(),
-                     out.stdout.replace(root.encode(), b"@ROOT@")):
+                     flags.encode(), text):
             h.update(hashlib.sha256(part).digest())
         return h.hexdigest()
 
