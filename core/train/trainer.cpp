@@ -569,7 +569,8 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   auto save_final = [&](net::DevNet& m) {
     m->eval();
     if (config.init_blend > 0) {
-      net::DevNet initial = net::LoadModel(config.init_model);
+      // The distillation teacher is a copy of the initial weights already; otherwise read them.
+      net::DevNet initial = st.teacher ? st.teacher : net::LoadModel(config.init_model);
       net::BlendModels(m, initial, config.init_blend);
       final_spec.note += fmt::format("; weights {} x the initial model's + {} x the trained ones",
                                      config.init_blend, 1 - config.init_blend);
