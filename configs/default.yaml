@@ -39,6 +39,9 @@ tracking:
   enabled: true          # every frame tracked directly against the newest keyframe (with refine);
                          # false: frames between keyframes take the pose network's chain
   levels: 3              # coarse-to-fine pyramid levels (each halves the image)
+  window_points: true    # against the points of every window keyframe moved into the newest
+                         # (DSO's reference: depths refined over several windows, more points);
+                         # false: the newest keyframe's own points only
   max_iterations: 8      # Levenberg-Marquardt iterations per level
   huber: 9               # Huber threshold of its photometric residuals (grey levels)
   search_deg: 4          # before the solve, try the network's rotation at yaw offsets of every
@@ -71,6 +74,9 @@ refine:
   max_depth_m: 80        # farther points are not used
   marginalize: true      # the keyframe leaving the window and its points become a Gaussian prior
                          # on the keyframes that stay (Schur complement); false: dropped
+  epipolar_search: true  # a new keyframe's points start where a search along their epipolar
+                         # lines in the keyframe before matches best, within +-2 sigma of the
+                         # network's depth (DSO's point tracking); false: at the network's depth
 map:
   enabled: true          # fuse final keyframes into map.bt / map.ot and cloud.pcd / cloud.ply
   resolution_m: 0.25     # OctoMap leaf size

@@ -44,9 +44,11 @@ RunConfig ReadRunConfig(ConfigReader& r) {
   r.Read("refine.occlusion_threshold", &o.occlusion_threshold);
   r.Read("refine.max_depth_m", &o.max_depth_m);
   r.Read("refine.marginalize", &o.marginalize);
+  r.Read("refine.epipolar_search", &o.epipolar_search);
   TrackOptions& t = c.tracking;
   r.Read("tracking.enabled", &t.enabled);
   r.Read("tracking.levels", &t.levels);
+  r.Read("tracking.window_points", &t.window_points);
   r.Read("tracking.max_iterations", &t.max_iterations);
   r.Read("tracking.huber", &t.huber);
   r.Read("tracking.search_deg", &t.search_deg);
@@ -178,9 +180,11 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("refine.occlusion_threshold", o.occlusion_threshold);
   w->Add("refine.max_depth_m", o.max_depth_m);
   w->Add("refine.marginalize", o.marginalize);
+  w->Add("refine.epipolar_search", o.epipolar_search);
   const TrackOptions& t = c.tracking;
   w->Add("tracking.enabled", t.enabled);
   w->Add("tracking.levels", t.levels);
+  w->Add("tracking.window_points", t.window_points);
   w->Add("tracking.max_iterations", t.max_iterations);
   w->Add("tracking.huber", t.huber);
   w->Add("tracking.search_deg", t.search_deg);

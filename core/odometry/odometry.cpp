@@ -11,6 +11,8 @@
 #include "core/common/error.h"
 #include "core/common/log.h"
 #include "core/odometry/keyframe_policy.h"
+#include "core/refine/epipolar_search.h"
+#include "core/refine/tracking_reference.h"
 
 namespace devo {
 using nlohmann::json;
@@ -117,7 +119,20 @@ bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>*
     pyramid = &own;
   }
   const KeyframeState& ks = keyframes_.at(kf.frame);
-  const TrackResult r = tracker_->Track(*kf.data.data, ks.a, ks.b, *pyramid, rec->anchor_from_frame,
+  const KeyframeData* reference = kf.data.data.get();
+  if (config_.tracking.window_points) {
+    if (reference_ == nullptr || reference_frame_ != kf.frame) {
+      std::vector<ReferenceKeyframe> window;
+      for (const auto& w : window_) {
+        window.push_back({w.data.data.get(), keyframes_.at(w.frame).world_from_cam});
+      }
+      reference_ = BuildTrackingReference(window, work_camera_,
+                                          std::max(config_.refine_options.cell_px / 2, 4));
+      reference_frame_ = kf.frame;
+    }
+    reference = reference_.get();
+  }
+  const TrackResult r = tracker_->Track(*reference, ks.a, ks.b, *pyramid, rec->anchor_from_frame,
                                         *a, *b, GapGuesses(in.index, *rec));
   times_.track_ms += MsSince(t0);
   ++times_.track_calls;
@@ -128,6 +143,12 @@ bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>*
                            r.message));
     return false;
   }
+  log::Debug(
+      fmt::format("frame {}: tracked, rmse {:.2f}, inliers {:.2f}, {} points, search "
+                  "{:+.0f}/{:+.0f} deg, |t| {:.3f} m (network {:.3f} m)",
+                  in.index, r.rmse, r.inlier_share, r.points, r.search_yaw_deg, r.search_pitch_deg,
+                  r.keyframe_from_frame.topRightCorner<3, 1>().norm(),
+                  rec->anchor_from_frame.topRightCorner<3, 1>().norm()));
   ++tracking_.tracked;
   tracking_.rmse_sum += r.rmse;
   if (r.search_yaw_deg != 0 || r.search_pitch_deg != 0) ++tracking_.search_moved;
@@ -260,6 +281,20 @@ void Odometry::Track(const FrameInput& in) {
     if (!records_.empty()) {
       world_from_cam = keyframes_.at(rec.anchor).world_from_cam * rec.anchor_from_frame;
       e.data.prior_prev_from_this = rec.net_anchor_from_frame;
+      // The new points' depths along their epipolar lines in the keyframe before (DSO), so
+      // that the window starts them inside its basin.
+      if (config_.refine && config_.refine_options.epipolar_search && !config_.oracle_depth &&
+          !window_.empty() && window_.back().frame == rec.anchor) {
+        const KeyframeState& prev = keyframes_.at(rec.anchor);
+        const EpipolarStats st =
+            SearchPointDepths(e.data.data.get(), a, b, window_.back().data.data->pyramid[0], prev.a,
+                              prev.b, rec.anchor_from_frame);
+        log::Debug(fmt::format("keyframe {}: epipolar search moved {} of {} points ({} unclear)",
+                               in.index, st.moved, st.searched, st.ambiguous));
+        epipolar_.searched += st.searched;
+        epipolar_.moved += st.moved;
+        epipolar_.ambiguous += st.ambiguous;
+      }
       // The pose network's chain is the prior, unless it spans a skipped frame: it saw the
       // frames beside the gap as a pair, a motion it was not trained on.
       bool gap = false;
@@ -323,6 +358,7 @@ void Odometry::StartRefine() {
 void Odometry::JoinRefine() {
   if (!pending_.valid()) return;
   const RefineDone done = pending_.get();
+  reference_.reset();  // the window moved: the tracking reference is built again
   const RefineSummary& s = done.summary;
   const RefineProblem& problem = pending_problem_;
   DEVO_CHECK(window_.size() == problem.frames.size() && window_.back().frame == pending_frame_,
@@ -583,6 +619,9 @@ std::string Odometry::SaveState() {
       {"tracked", tracking_.tracked},           {"failed", tracking_.failed},
       {"search_moved", tracking_.search_moved}, {"gap_starts", tracking_.gap_starts},
       {"rmse_sum", tracking_.rmse_sum},         {"failed_frames", tracking_.failed_frames}};
+  j["epipolar"] = {{"searched", epipolar_.searched},
+                   {"moved", epipolar_.moved},
+                   {"ambiguous", epipolar_.ambiguous}};
   j["times"] = {{"depth_ms", times_.depth_ms},     {"pose_ms", times_.pose_ms},
                 {"refine_ms", times_.refine_ms},   {"map_ms", times_.map_ms},
                 {"track_ms", times_.track_ms},     {"depth_calls", times_.depth_calls},
@@ -702,6 +741,13 @@ void Odometry::RestoreState(const std::string& text,
   prev_b_ = j.at("prev_b").get<double>();
   next_is_keyframe_ = j.at("next_is_keyframe").get<bool>();
   first_rmse_ = j.at("first_rmse").get<double>();
+  epipolar_ = EpipolarStats();
+  if (j.contains("epipolar")) {  // absent in states before the search
+    const json& ep = j.at("epipolar");
+    epipolar_.searched = ep.at("searched").get<int>();
+    epipolar_.moved = ep.at("moved").get<int>();
+    epipolar_.ambiguous = ep.at("ambiguous").get<int>();
+  }
   const json& tr = j.at("tracking");
   tracking_ = TrackingStats();
   tracking_.tracked = tr.at("tracked").get<int>();

@@ -26,6 +26,7 @@
 #include "core/geometry/trajectory.h"
 #include "core/net/depth_pose_model.h"
 #include "core/odometry/camera_height_scale.h"
+#include "core/refine/epipolar_search.h"
 #include "core/refine/frame_tracker.h"
 #include "core/refine/window_refiner.h"
 
@@ -112,6 +113,8 @@ class Odometry {
   std::vector<Pose> RawPoses() const;
   const std::vector<RefineSummary>& refine_summaries() const { return summaries_; }
   const TrackingStats& tracking() const { return tracking_; }
+  /// The new keyframes' epipolar depth searches, summed (refine.epipolar_search).
+  const EpipolarStats& epipolar() const { return epipolar_; }
   /// The camera-height scale's estimates, one per final keyframe (empty when it is off). With
   /// it on, the camera height is an output correction: the backend runs in the model's scale;
   /// each keyframe, when final, gets a scale from the road plane of its refined points
@@ -187,6 +190,11 @@ class Odometry {
   bool next_is_keyframe_ = false;  ///< the last tracking's error doubled
   double first_rmse_ = 0;          ///< rmse of the first frame tracked on the newest keyframe
   TrackingStats tracking_;
+  EpipolarStats epipolar_;
+  /// The window's points in the newest keyframe (tracking.window_points), built once per
+  /// refined window, for the frames tracked against `reference_frame_`.
+  std::shared_ptr<KeyframeData> reference_;
+  size_t reference_frame_ = 0;
   CameraHeightScale height_;  ///< the scale of each final keyframe (camera height)
   Pose last_final_ = Pose::Identity(), last_final_scaled_ = Pose::Identity();
   /// Applies the keyframes' camera-height scales to `poses` (a chain over every frame): the

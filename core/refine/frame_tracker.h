@@ -26,6 +26,9 @@ struct TrackOptions {
   double min_inlier_share = 0.2;  ///< below it (share of pattern pixels under huber): failed
   int min_points = 20;            ///< fewer points seen at the finest level: failed
   double max_exposure_log = 1.0;  ///< |log(a / a_guess)| above it: failed (a degenerate gain)
+  /// Track against the points of every window keyframe moved into the newest (DSO), not the
+  /// newest keyframe's own alone (the odometry builds that reference: tracking_reference.h).
+  bool window_points = true;
 };
 
 struct TrackResult {

@@ -49,6 +49,9 @@ struct RefineOptions {
   double occlusion_threshold = 0.15;  ///< skip a (point, target) pair whose depths disagree more
   double max_depth_m = 80;            ///< points farther than this are not used
   bool marginalize = true;  ///< keyframes leaving the window become a prior (else dropped)
+  /// A new keyframe's points start at the depth their epipolar search in the keyframe before
+  /// finds (epipolar_search.h; the odometry runs it), not the network's (network depth only).
+  bool epipolar_search = true;
 
   PointOptions points() const {
     PointOptions p;
