@@ -100,10 +100,10 @@ EpipolarStats SearchPointDepths(KeyframeData* host, double a_h, double b_h,
     // Sub-step: the parabola through the best and its neighbours, costed again there.
     double offset = 0;
     double cb = cost[static_cast<size_t>(best)];
-    if (best > 0 && best + 1 < steps && inside[static_cast<size_t>(best - 1)] &&
-        inside[static_cast<size_t>(best + 1)]) {
-      const double cm = cost[static_cast<size_t>(best - 1)],
-                   cp = cost[static_cast<size_t>(best + 1)];
+    if (best > 0 && best + 1 < steps && inside[static_cast<size_t>(best) - 1] &&
+        inside[static_cast<size_t>(best) + 1]) {
+      const double cm = cost[static_cast<size_t>(best) - 1],
+                   cp = cost[static_cast<size_t>(best) + 1];
       const double curvature = cm - 2 * cb + cp;
       if (curvature > 0) offset = std::clamp(0.5 * (cm - cp) / curvature, -0.5, 0.5);
       double c;

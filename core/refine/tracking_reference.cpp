@@ -34,8 +34,8 @@ std::shared_ptr<KeyframeData> BuildTrackingReference(const std::vector<Reference
             v <= camera.height - 1 - kMargin)) {
         continue;
       }
-      const size_t c =
-          static_cast<size_t>(static_cast<int>(v) / cell * cols + static_cast<int>(u) / cell);
+      const int cell_index = static_cast<int>(v) / cell * cols + static_cast<int>(u) / cell;
+      const auto c = static_cast<size_t>(cell_index);
       const double rho = 1.0 / x.z();
       if (kept[c] >= 0 && out->points[static_cast<size_t>(kept[c])].rho >= rho) continue;
       DirectPoint q;
