@@ -9,16 +9,12 @@
 
 #include "core/refine/epipolar_search.h"
 #include "core/synth/synthetic_sequence.h"
+#include "tests/support/synth_frames.h"
 
 namespace devo {
 namespace {
 
-cv::Mat Grey(const cv::Mat& bgr) {
-  cv::Mat g, f;
-  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
-  g.convertTo(f, CV_32F);
-  return f;
-}
+using testing::GreyF;
 
 struct Pair {
   std::shared_ptr<KeyframeData> host;  // frame 1, its depth prior 30 % too far
@@ -29,19 +25,12 @@ struct Pair {
 };
 
 Pair MakePair(uint64_t seed) {
-  SynthOptions o;
-  o.frames = 2;
-  o.seed = seed;
-  o.width = 640;
-  o.height = 192;
-  o.supersample = 2;
-  o.moving_objects = 0;
-  const SyntheticSequence seq(o);
+  const SyntheticSequence seq(testing::StaticStreet(seed, 2));
   const SynthFrame a = seq.Render(0), b = seq.Render(1);
   Pair p;
   const cv::Mat far = 1.3 * b.depth_m;
-  p.host = BuildKeyframeData(Grey(b.image), far, 0.3 * far, seq.camera(), 1, PointOptions());
-  p.target_grey = Grey(a.image);
+  p.host = BuildKeyframeData(GreyF(b.image), far, 0.3 * far, seq.camera(), 1, PointOptions());
+  p.target_grey = GreyF(a.image);
   p.target = BuildPyramid(p.target_grey, seq.camera(), 1);
   p.host_depth = b.depth_m;
   p.target_from_host = InverseRigid(a.world_from_cam) * b.world_from_cam;

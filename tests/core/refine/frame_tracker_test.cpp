@@ -7,6 +7,7 @@
 
 #include "core/refine/frame_tracker.h"
 #include "core/synth/synthetic_sequence.h"
+#include "tests/support/synth_frames.h"
 
 namespace devo {
 namespace {
@@ -17,27 +18,15 @@ struct Pair {
   Pose truth;  // keyframe_from_frame
 };
 
-cv::Mat Grey(const cv::Mat& bgr) {
-  cv::Mat g, f;
-  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
-  g.convertTo(f, CV_32F);
-  return f;
-}
+using testing::GreyF;
 
 Pair MakePair(uint64_t seed) {
-  SynthOptions o;
-  o.frames = 2;
-  o.seed = seed;
-  o.width = 640;
-  o.height = 192;
-  o.supersample = 2;
-  o.moving_objects = 0;
-  const SyntheticSequence seq(o);
+  const SyntheticSequence seq(testing::StaticStreet(seed, 2));
   const SynthFrame a = seq.Render(0), b = seq.Render(1);
   Pair p;
-  p.keyframe = BuildKeyframeData(Grey(a.image), a.depth_m, 0.01 * a.depth_m, seq.camera(), 3,
+  p.keyframe = BuildKeyframeData(GreyF(a.image), a.depth_m, 0.01 * a.depth_m, seq.camera(), 3,
                                  PointOptions());
-  p.frame = BuildPyramid(Grey(b.image), seq.camera(), 3);
+  p.frame = BuildPyramid(GreyF(b.image), seq.camera(), 3);
   p.truth = InverseRigid(a.world_from_cam) * b.world_from_cam;
   return p;
 }

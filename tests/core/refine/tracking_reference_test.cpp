@@ -11,16 +11,12 @@
 #include "core/refine/frame_tracker.h"
 #include "core/refine/tracking_reference.h"
 #include "core/synth/synthetic_sequence.h"
+#include "tests/support/synth_frames.h"
 
 namespace devo {
 namespace {
 
-cv::Mat Grey(const cv::Mat& bgr) {
-  cv::Mat g, f;
-  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
-  g.convertTo(f, CV_32F);
-  return f;
-}
+using testing::GreyF;
 
 struct Scene {
   std::vector<SynthFrame> frames;
@@ -29,20 +25,13 @@ struct Scene {
 };
 
 Scene MakeScene(uint64_t seed, size_t n) {
-  SynthOptions o;
-  o.frames = n;
-  o.seed = seed;
-  o.width = 640;
-  o.height = 192;
-  o.supersample = 2;
-  o.moving_objects = 0;
-  const SyntheticSequence seq(o);
+  const SyntheticSequence seq(testing::StaticStreet(seed, n));
   Scene s;
   s.camera = seq.camera();
   for (size_t i = 0; i < n; ++i) {
     s.frames.push_back(seq.Render(i));
     const SynthFrame& f = s.frames.back();
-    s.keyframes.push_back(BuildKeyframeData(Grey(f.image), f.depth_m, 0.01 * f.depth_m,
+    s.keyframes.push_back(BuildKeyframeData(GreyF(f.image), f.depth_m, 0.01 * f.depth_m,
                                             seq.camera(), 3, PointOptions()));
   }
   return s;
@@ -95,7 +84,7 @@ TEST(TrackingReference, AFrameTrackedAgainstItFindsItsTruePose) {
   guess.topRightCorner<3, 1>() += Eigen::Vector3d(0.04, -0.03, 0.12);
   TrackOptions o;
   o.search_deg = 0;
-  const auto frame = BuildPyramid(Grey(s.frames[3].image), s.camera, 3);
+  const auto frame = BuildPyramid(GreyF(s.frames[3].image), s.camera, 3);
   const TrackResult r = MakeCeresTracker(o)->Track(*ref, 1, 0, frame, guess, 1, 0);
   ASSERT_TRUE(r.ok) << r.message;
   EXPECT_GT(r.points, static_cast<int>(s.keyframes[2]->points.size()));
