@@ -9,7 +9,7 @@ work_width: 640          # images are processed at most this wide (aspect kept, 
 min_frame_contrast: 2.0  # a frame whose grey levels vary less than this standard deviation is
                          # blank (black or washed out, a lens cap): skipped like an unreadable
                          # frame, its pose interpolated (summary.json blank_frames); 0: off
-static_frame_difference: 0.1   # a frame differing from the one before by less than this mean
+static_frame_difference: 0.07  # a frame differing from the one before by less than this mean
                          # absolute difference (quarter size, each normalised to zero mean and
                          # unit deviation: exposure does not count) shows a standing camera: it
                          # keeps the pose before, the networks skip it (static_frames); 0: off

@@ -89,7 +89,7 @@ struct RunConfig {
   /// at a quarter of the work size, normalised to zero mean and unit deviation, so exposure
   /// changes do not count) shows a camera standing still: it keeps the pose of the frame
   /// before and is not given to the networks; 0: off.
-  double static_frame_difference = 0.1;
+  double static_frame_difference = 0.07;
   KeyframeOptions keyframe;
   int window = 6;      ///< keyframes in the sliding window
   bool refine = true;  ///< false: the raw pose-network chain
