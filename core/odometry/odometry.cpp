@@ -121,14 +121,13 @@ bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>*
   const KeyframeState& ks = keyframes_.at(kf.frame);
   const KeyframeData* reference = kf.data.data.get();
   if (config_.tracking.window_points) {
-    if (reference_ == nullptr || reference_frame_ != kf.frame) {
+    if (reference_ == nullptr) {
       std::vector<ReferenceKeyframe> window;
       for (const auto& w : window_) {
         window.push_back({w.data.data.get(), keyframes_.at(w.frame).world_from_cam});
       }
       reference_ = BuildTrackingReference(window, work_camera_,
                                           std::max(config_.refine_options.cell_px / 2, 4));
-      reference_frame_ = kf.frame;
     }
     reference = reference_.get();
   }
@@ -286,9 +285,11 @@ void Odometry::Track(const FrameInput& in) {
       if (config_.refine && config_.refine_options.epipolar_search && !config_.oracle_depth &&
           !window_.empty() && window_.back().frame == rec.anchor) {
         const KeyframeState& prev = keyframes_.at(rec.anchor);
+        EpipolarOptions eo;
+        eo.min_rho = 1.0 / config_.refine_options.max_depth_m;
         const EpipolarStats st =
             SearchPointDepths(e.data.data.get(), a, b, window_.back().data.data->pyramid[0], prev.a,
-                              prev.b, rec.anchor_from_frame);
+                              prev.b, rec.anchor_from_frame, eo);
         log::Debug(fmt::format("keyframe {}: epipolar search moved {} of {} points ({} unclear)",
                                in.index, st.moved, st.searched, st.ambiguous));
         epipolar_.searched += st.searched;
@@ -307,6 +308,7 @@ void Odometry::Track(const FrameInput& in) {
     e.data.b = b;
     keyframes_[in.index] = {world_from_cam, a, b};
     window_.push_back(std::move(e));
+    reference_.reset();  // a new newest keyframe: the tracking reference is built again
     rec.anchor = in.index;
     rec.anchor_from_frame = Pose::Identity();
     rec.net_anchor_from_frame = Pose::Identity();

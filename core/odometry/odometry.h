@@ -191,10 +191,9 @@ class Odometry {
   double first_rmse_ = 0;          ///< rmse of the first frame tracked on the newest keyframe
   TrackingStats tracking_;
   EpipolarStats epipolar_;
-  /// The window's points in the newest keyframe (tracking.window_points), built once per
-  /// refined window, for the frames tracked against `reference_frame_`.
+  /// The window's points in the newest keyframe (tracking.window_points), built for the
+  /// first frame tracked after the window changed (a keyframe entered, a refinement joined).
   std::shared_ptr<KeyframeData> reference_;
-  size_t reference_frame_ = 0;
   CameraHeightScale height_;  ///< the scale of each final keyframe (camera height)
   Pose last_final_ = Pose::Identity(), last_final_scaled_ = Pose::Identity();
   /// Applies the keyframes' camera-height scales to `poses` (a chain over every frame): the

@@ -52,26 +52,24 @@ EpipolarStats SearchPointDepths(KeyframeData* host, double a_h, double b_h,
       rr[i] = r * Eigen::Vector3d((p.u + kPattern[i][0] - cam.cx) / cam.fx,
                                   (p.v + kPattern[i][1] - cam.cy) / cam.fy, 1.0);
     }
-    const Eigen::Vector3d& centre = rr[4];  // kPattern[4] is (0, 0)
-    auto project = [&](double rho, double* u, double* v) {
-      const Eigen::Vector3d x = centre + rho * t;
+    // Pattern pixel i's place in the target at inverse depth rho; false behind the camera.
+    auto pixel = [&](size_t i, double rho, std::array<double, 2>* uv) {
+      const Eigen::Vector3d x = rr[i] + rho * t;
       if (x.z() <= 1e-6) return false;
-      *u = cam.fx * x.x() / x.z() + cam.cx;
-      *v = cam.fy * x.y() / x.z() + cam.cy;
+      *uv = {cam.fx * x.x() / x.z() + cam.cx, cam.fy * x.y() / x.z() + cam.cy};
       return true;
     };
     std::array<std::array<double, 2>, 8> uv;
     auto cost_at = [&](double rho, double* c) {
       for (size_t i = 0; i < kPattern.size(); ++i) {
-        const Eigen::Vector3d x = rr[i] + rho * t;
-        if (x.z() <= 1e-6) return false;
-        uv[i] = {cam.fx * x.x() / x.z() + cam.cx, cam.fy * x.y() / x.z() + cam.cy};
+        if (!pixel(i, rho, &uv[i])) return false;
       }
       return PatternCost(target.igg, uv, expected, c);
     };
-    double u0, v0, u1, v1;
-    if (!project(lo, &u0, &v0) || !project(hi, &u1, &v1)) continue;
-    const double length = std::hypot(u1 - u0, v1 - v0);
+    constexpr size_t kCentre = 4;  // kPattern[4] is (0, 0)
+    std::array<double, 2> near_end, far_end;
+    if (!pixel(kCentre, lo, &near_end) || !pixel(kCentre, hi, &far_end)) continue;
+    const double length = std::hypot(far_end[0] - near_end[0], far_end[1] - near_end[1]);
     // A match a pixel off moves rho by (hi - lo) / length: on a line shorter than min_length_px
     // (near the epipole) that is no better than the prior's own sigma.
     if (length < o.min_length_px) continue;

@@ -13,6 +13,7 @@
 
 #include "core/refine/window_refiner.h"
 #include "core/synth/synthetic_sequence.h"
+#include "tests/support/synth_frames.h"
 
 namespace devo {
 namespace {
@@ -23,14 +24,8 @@ struct Window {
 };
 
 Window MakeWindow(int frames, uint64_t seed, double perturb_m, double perturb_deg) {
-  SynthOptions o;
-  o.frames = frames;
-  o.seed = seed;
-  o.width = 640;
-  o.height = 192;
-  o.supersample = 2;
-  o.moving_objects = 0;  // a static world: what the photometric model assumes
-  const SyntheticSequence seq(o);
+  // A static world: what the photometric model assumes.
+  const SyntheticSequence seq(testing::StaticStreet(seed, static_cast<size_t>(frames)));
   Window w;
   w.problem.camera = seq.camera();
   std::mt19937_64 rng(seed);
@@ -38,9 +33,7 @@ Window MakeWindow(int frames, uint64_t seed, double perturb_m, double perturb_de
   for (int i = 0; i < frames; ++i) {
     const SynthFrame f = seq.Render(static_cast<size_t>(i));
     RefineFrame r;
-    cv::Mat grey;
-    cv::cvtColor(f.image, grey, cv::COLOR_BGR2GRAY);
-    grey.convertTo(r.grey, CV_32F);
+    r.grey = testing::GreyF(f.image);
     r.depth_m = f.depth_m;
     r.uncertainty_m = 0.01 * f.depth_m;  // exact depth: trusted to 1 %
     w.truth.push_back(f.world_from_cam);
