@@ -33,6 +33,7 @@
 #include "core/odometry/odometry.h"
 #include "core/refine/window_refiner.h"
 #include "core/train/online_adapter.h"
+#include "mapping/background_fusion.h"
 #include "mapping/map_builder.h"
 
 namespace devo::app {
@@ -213,13 +214,26 @@ RunResult RunPipeline(const RunArgs& args) {
   std::unique_ptr<MapBuilder> map;
   const fs::path keyframe_dir = out / "keyframes";
   if (config.map.enabled) map = std::make_unique<MapBuilder>(ToMapSettings(config.map));
-  // A final keyframe is fused on the thread that hands it on (the refinement's worker, beside
-  // the next frame's network); its files are written on this thread between frames (drain),
-  // so the worker, which bounds the frame rate, does not wait for PNG compression.
+  // A final keyframe is fused on a thread of its own (the refinement's worker, which bounds
+  // the frame rate, only hands it over; the ray casting fills the time the network's thread
+  // and the worker wait for each other), and its files are written on this thread between
+  // frames (drain), so that the worker does not wait for PNG compression either.
+  std::unique_ptr<BackgroundFusion> fusion;
+  if (map) fusion = std::make_unique<BackgroundFusion>(map.get());
+  // On any way out, the worker's window ends before the fusion and the map it feeds go.
+  const struct JoinWorker {
+    Odometry* odometry;
+    ~JoinWorker() {
+      try {
+        odometry->Sync();
+      } catch (...) {  // the error that unwinds is the one to report
+      }
+    }
+  } join_worker{&odometry};
   std::mutex final_mutex;
   std::vector<FinalKeyframe> to_save;
   odometry.on_final_keyframe = [&](const FinalKeyframe& k) {
-    if (map) map->Insert(ToMapKeyframe(k));
+    if (fusion) fusion->Push(ToMapKeyframe(k));
     const std::lock_guard<std::mutex> lock(final_mutex);
     to_save.push_back(k);  // the images are shared, not copied, and no longer change
   };
@@ -250,7 +264,7 @@ RunResult RunPipeline(const RunArgs& args) {
         const fs::path sigma = keyframe_dir / (KeyframeName(f) + "_sigma.png");
         if (fs::exists(sigma)) fk.uncertainty_m = ReadDepthPng(sigma);
         fk.camera = odometry.work_camera();
-        map->Insert(ToMapKeyframe(fk));
+        fusion->Push(ToMapKeyframe(fk));
       }
     }
     log::Info(fmt::format("resuming {} at frame {} of {}", out.string(), first, total));
@@ -316,6 +330,7 @@ RunResult RunPipeline(const RunArgs& args) {
   // what the streaming itself holds is the difference.
   json memory_trace = json::array();
   auto trace_memory = [&](size_t frames) {
+    if (fusion) fusion->Wait();  // the map is read here
     const double map_mb = map ? static_cast<double>(map->MemoryBytes()) / (1024.0 * 1024.0) : 0.0;
     memory_trace.push_back(
         {{"frames", frames}, {"rss_mb", ProcMemoryMb("VmRSS")}, {"map_mb", map_mb}});
@@ -384,6 +399,7 @@ RunResult RunPipeline(const RunArgs& args) {
     }
   }
   odometry.Finish();
+  if (fusion) fusion->Wait();
   if (adapter) adapter->Wait();
   drain();
   const double peak_tracking_mb = ProcMemoryMb("VmHWM");
@@ -481,6 +497,7 @@ RunResult RunPipeline(const RunArgs& args) {
   }
 
   const StageTimes& t = odometry.times();
+  const double fused_ms = fusion ? fusion->fused_ms() : 0.0;  // the map thread's own time
   auto per = [](double ms, int n) { return n > 0 ? ms / n : 0.0; };
   int usable = 0, marginalized = 0;
   for (const auto& s : odometry.refine_summaries()) {
@@ -497,7 +514,7 @@ RunResult RunPipeline(const RunArgs& args) {
                  {"pose", per(t.pose_ms, t.pose_calls)},
                  {"track", per(t.track_ms, t.track_calls)},
                  {"refine", per(t.refine_ms, t.refine_calls)},
-                 {"map", per(t.map_ms, t.map_calls)}}},
+                 {"map", per(t.map_ms + fused_ms, t.map_calls)}}},
                {"stage_calls",
                 {{"depth", t.depth_calls},
                  {"pose", t.pose_calls},

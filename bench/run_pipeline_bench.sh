@@ -12,7 +12,7 @@ model=${1:-models/devnet_r18_k24_96x320}
 shift || true
 lengths=("$@")
 [ ${#lengths[@]} -gt 0 ] || lengths=(200 2000)
-devo=build/app/devo
+devo=${DEVO:-build/app/devo}  # DEVO=path runs another build (side by side with a baseline)
 [ -x "$devo" ] || bash scripts/build.sh >/dev/null
 out=runs/pipeline_bench
 mkdir -p "$out"

@@ -91,6 +91,14 @@ struct MapBuilder::Impl {
     // more than the threshold after thinning).
     thin_above = std::max<size_t>(kThinAbove, 2 * cloud->size());
   }
+  // Merges the leaves that lazy insertion left unmerged (eight equal children), which keeps
+  // the tree as small as eager updates would, at a cost amortised over the doubling.
+  void Prune() {
+    tree.prune();
+    prune_above = std::max<size_t>(kPruneAbove, 2 * tree.size());
+  }
+  static constexpr size_t kPruneAbove = 200000;
+  size_t prune_above = kPruneAbove;
   static constexpr size_t kThinAbove = 2000000;
   size_t thin_above = kThinAbove;
   MapSettings settings;
@@ -162,7 +170,9 @@ bool MapBuilder::Insert(const MapKeyframe& k) {
   }
   const octomap::point3d origin(static_cast<float>(t.x()), static_cast<float>(t.y()),
                                 static_cast<float>(t.z()));
-  impl_->tree.insertPointCloud(scan, origin, s.max_range_m, false, true);
+  // Lazy evaluation: the leaves are updated, the inner nodes (their occupancy and colour, and
+  // the pruning) not at every ray but once per doubling of the tree (Prune) and before a save.
+  impl_->tree.insertPointCloud(scan, origin, s.max_range_m, true, true);
   impl_->inserted += scan.size();
   for (const auto& c : colours) {
     impl_->tree.integrateNodeColor(c.x, c.y, c.z, c.r, c.g, c.b);
@@ -176,6 +186,7 @@ bool MapBuilder::Insert(const MapKeyframe& k) {
     impl_->cloud->push_back(p);
   }
   if (impl_->cloud->size() > impl_->thin_above) impl_->Thin();
+  if (impl_->tree.size() > impl_->prune_above) impl_->Prune();
   return true;
 }
 
@@ -270,7 +281,10 @@ Cloud::Ptr CentresCloud(const std::vector<Eigen::Vector3d>& centres) {
 MapStats MapBuilder::Save(const fs::path& bt, const fs::path& ot, const fs::path& pcd,
                           const fs::path& ply) {
   // ColorOcTree::updateInnerOccupancy does not check for an empty tree (null root).
-  if (impl_->tree.size() > 0) impl_->tree.updateInnerOccupancy();
+  if (impl_->tree.size() > 0) {
+    impl_->tree.updateInnerOccupancy();
+    impl_->Prune();
+  }
   if (!bt.empty()) SaveTree(bt, impl_->tree, true);
   if (!ot.empty()) SaveTree(ot, impl_->tree, false);
   Cloud::Ptr cloud = impl_->cloud;

@@ -2,13 +2,17 @@
 // and PCL's own readers.
 #include "mapping/map_builder.h"
 
+#include "mapping/background_fusion.h"
 #include "mapping/map_accuracy.h"
 
 #include <gtest/gtest.h>
+#include <octomap/ColorOcTree.h>
+#include <octomap/OcTree.h>
 
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <set>
 
 #include "core/common/error.h"
@@ -126,6 +130,107 @@ TEST_F(MapFixture, FilesReadBackWithTheLibrariesReaders) {
   // Conversion: the octree's occupied centres as a cloud.
   ConvertMapFile(dir / "m.ot", dir / "voxels.pcd");
   EXPECT_EQ(ReadMapFile(dir / "voxels.pcd").points, ot.occupied);
+}
+
+TEST_F(MapFixture, LazyFusionGivesTheTreeOfEagerUpdates) {
+  // MapBuilder updates the leaves lazily and prunes once per doubling and before a save; the
+  // saved tree must be OctoMap's eager one (every ray's inner nodes updated and pruned at
+  // once), built here from the same rays.
+  devo::testing::TempDir dir;
+  MapSettings s;
+  s.pixel_step = 2;
+  s.max_range_m = 20;
+  s.weighting = false;  // every sampled pixel at or beyond min_depth is a ray
+  MapBuilder map(s);
+  octomap::OcTree eager(s.resolution_m);
+  eager.setProbHit(s.prob_hit);
+  eager.setProbMiss(s.prob_miss);
+  eager.setClampingThresMin(s.clamp_min);
+  eager.setClampingThresMax(s.clamp_max);
+  // Three passes over the frames: free space reaches the clamp, where eager updates prune.
+  for (int pass = 0; pass < 3; ++pass) {
+    for (const auto& f : Frames()) {
+      const MapKeyframe k = Keyframe(f);
+      map.Insert(k);
+      const Eigen::Matrix3d r = k.world_from_cam.topLeftCorner<3, 3>();
+      const Eigen::Vector3d t = k.world_from_cam.topRightCorner<3, 1>();
+      octomap::Pointcloud scan;
+      for (int v = 0; v < k.depth_m.rows; v += s.pixel_step) {
+        for (int u = 0; u < k.depth_m.cols; u += s.pixel_step) {
+          const float d = k.depth_m.at<float>(v, u);
+          if (!(d > 0) || !std::isfinite(d) || d < s.min_depth_m) continue;
+          const Eigen::Vector3d pw = r * Eigen::Vector3d((u - k.camera.cx) / k.camera.fx * d,
+                                                         (v - k.camera.cy) / k.camera.fy * d, d) +
+                                     t;
+          scan.push_back(static_cast<float>(pw.x()), static_cast<float>(pw.y()),
+                         static_cast<float>(pw.z()));
+        }
+      }
+      eager.insertPointCloud(scan,
+                             octomap::point3d(static_cast<float>(t.x()), static_cast<float>(t.y()),
+                                              static_cast<float>(t.z())),
+                             s.max_range_m, /*lazy_eval=*/false, /*discretize=*/true);
+    }
+  }
+  map.Save({}, dir / "m.ot", {}, {});
+  std::ifstream in(dir / "m.ot", std::ios::binary);
+  std::unique_ptr<octomap::AbstractOcTree> read(octomap::AbstractOcTree::read(in));
+  auto* lazy = dynamic_cast<octomap::ColorOcTree*>(read.get());
+  ASSERT_NE(lazy, nullptr);
+  ASSERT_GT(eager.size(), 10000u);
+  // The same pruned structure and, leaf by leaf, the same log-odds (the inner nodes too).
+  EXPECT_EQ(lazy->size(), eager.size());
+  EXPECT_EQ(lazy->getNumLeafNodes(), eager.getNumLeafNodes());
+  size_t leaves = 0, occupied = 0, merged = 0;
+  for (auto it = eager.begin_leafs(); it != eager.end_leafs(); ++it) {
+    const octomap::ColorOcTreeNode* n = lazy->search(it.getKey(), it.getDepth());
+    ASSERT_NE(n, nullptr);
+    EXPECT_NEAR(n->getLogOdds(), it->getLogOdds(), 1e-4f);
+    ++leaves;
+    if (it.getDepth() < eager.getTreeDepth()) ++merged;
+    if (eager.isNodeOccupied(*it)) ++occupied;
+  }
+  EXPECT_GT(occupied, 1000u);
+  EXPECT_GT(merged, 1000u);  // eager updates pruned: the lazy tree had to be pruned too
+  EXPECT_NEAR(lazy->getRoot()->getLogOdds(), eager.getRoot()->getLogOdds(), 1e-4f);
+  std::printf("eager and lazy fusion: %zu leaves (%zu merged), %zu occupied, the same log-odds\n",
+              leaves, merged, occupied);
+}
+
+TEST_F(MapFixture, BackgroundFusionBuildsTheMapOfInsertsInOrder) {
+  // The same keyframes, fused on the background thread (two waiting at most) and directly:
+  // the saved trees are the same byte for byte; a bad keyframe's error comes back from Wait.
+  devo::testing::TempDir dir;
+  MapSettings s;
+  s.pixel_step = 2;
+  s.min_spacing_m = 1.0;  // the spacing rule depends on the order
+  MapBuilder direct(s), queued(s);
+  {
+    BackgroundFusion fusion(&queued, 2);
+    for (const auto& f : Frames()) {
+      direct.Insert(Keyframe(f));
+      fusion.Push(Keyframe(f));
+    }
+    fusion.Wait();
+    EXPECT_GT(fusion.fused_ms(), 0.0);
+  }
+  const MapStats a = direct.Save(dir / "a.bt", {}, {}, {});
+  const MapStats b = queued.Save(dir / "b.bt", {}, {}, {});
+  EXPECT_EQ(a.points_inserted, b.points_inserted);
+  EXPECT_EQ(a.nodes, b.nodes);
+  auto bytes = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_GT(bytes(dir / "a.bt").size(), 1000u);
+  EXPECT_EQ(bytes(dir / "a.bt"), bytes(dir / "b.bt"));
+
+  MapBuilder other(s);
+  BackgroundFusion fusion(&other);
+  MapKeyframe bad = Keyframe(Frames().front());
+  bad.depth_m.convertTo(bad.depth_m, CV_8U);  // MapBuilder::Insert refuses it
+  fusion.Push(bad);
+  EXPECT_THROW(fusion.Wait(), std::exception);
 }
 
 TEST(MapBuilder, KeyframesCloserThanTheSpacingAreSkipped) {
