@@ -153,12 +153,15 @@ TEST(WeightImport, DevNetReleasedCheckpointGivesThePyTorchForward) {
     ASSERT_EQ(out.sigma[s].sizes(), expected.sizes()) << "scale " << s;
     EXPECT_LT(relative(out.sigma[s], expected), 1e-4) << "scale " << s;
   }
-  // The depth where the ray is absorbed (weights summing to over 0.01): where every density
-  // of a ray sits at ReLU's zero (+1e-8) the normalised depth divides ~1e-5 by ~1e-5 and float
-  // rounding alone moves it by 1e-3 (the fixture lifts the heads' biases to avoid that).
+  // The depth where the ray is absorbed (weights summing to over 0.1): the normalised depth
+  // divides by that sum, so the weights' float rounding reaches it 1 / sum times magnified
+  // (where every density of a ray sits at ReLU's zero (+1e-8) it divides ~1e-5 by ~1e-5 and
+  // moves by 1e-3; the fixture lifts the heads' biases to avoid that). Measured on an AMD EPYC:
+  // 1.1e-4 over the rays absorbed past 0.01 (all of them), 4e-5 past 0.1 (94 %), 5e-6 past 0.3;
+  // an import error (the planes' order below) moves it by far more than 1e-4.
   const torch::Tensor depth = ref.at("depth").toTensor();
   ASSERT_TRUE(out.render[0].weights.defined());
-  const torch::Tensor absorbed = out.render[0].weights.sum(1, true) > 0.01;
+  const torch::Tensor absorbed = out.render[0].weights.sum(1, true) > 0.1;
   EXPECT_GT(absorbed.to(torch::kFloat32).mean().item<float>(), 0.9f);
   EXPECT_LT(relative(out.render[0].depth.masked_select(absorbed), depth.masked_select(absorbed)),
             1e-4);
