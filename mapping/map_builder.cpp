@@ -170,8 +170,9 @@ bool MapBuilder::Insert(const MapKeyframe& k) {
   }
   const octomap::point3d origin(static_cast<float>(t.x()), static_cast<float>(t.y()),
                                 static_cast<float>(t.z()));
-  // Lazy evaluation: the leaves are updated, the inner nodes (their occupancy and colour, and
-  // the pruning) not at every ray but once per doubling of the tree (Prune) and before a save.
+  // Lazy evaluation: only the leaves are updated. The tree is pruned once it has doubled
+  // (Prune), and the inner nodes' occupancy and colour are brought up to date before a save
+  // (nothing reads them before: Stats and OccupiedCentres walk the leaves).
   impl_->tree.insertPointCloud(scan, origin, s.max_range_m, true, true);
   impl_->inserted += scan.size();
   for (const auto& c : colours) {

@@ -147,7 +147,8 @@ TEST_F(MapFixture, LazyFusionGivesTheTreeOfEagerUpdates) {
   eager.setProbMiss(s.prob_miss);
   eager.setClampingThresMin(s.clamp_min);
   eager.setClampingThresMax(s.clamp_max);
-  // Three passes over the frames: free space reaches the clamp, where eager updates prune.
+  // Three passes over the frames: more nodes whose eight children agree, which eager updates
+  // prune at once and the lazy tree only when it is pruned.
   for (int pass = 0; pass < 3; ++pass) {
     for (const auto& f : Frames()) {
       const MapKeyframe k = Keyframe(f);
