@@ -27,8 +27,9 @@ int Lines(const fs::path& p) {
 TEST(FaultInjection, ARunSurvivesEveryFaultAndKeepsItsAccuracy) {
   testing::TempDir dir;
   const std::string faults = "black@8,freeze@12-14,corrupt@18,exposure@22-24,blur@28,corrupt@33";
-  // 320x96, the bundled model's own resolution, to keep the test short (under ASan too).
-  const std::string synth = " --frames 40 --seed 101 --width 320 --height 96 --supersample 2";
+  // 320x96, the bundled model's own resolution, and one sample a pixel, to keep the test short
+  // under ASan too (three syntheses at --supersample 2 took 135 s of it there).
+  const std::string synth = " --frames 40 --seed 101 --width 320 --height 96 --supersample 1";
   ASSERT_EQ(RunDevo("synth --out " + (dir / "clean").string() + synth).code, 0);
   const auto made =
       RunDevo("synth --out " + (dir / "faulty").string() + synth + " --faults " + faults);
@@ -49,9 +50,13 @@ TEST(FaultInjection, ARunSurvivesEveryFaultAndKeepsItsAccuracy) {
   const std::string mended = "black@8,freeze@12-14,exposure@22-24,blur@28,corrupt@33";
   ASSERT_EQ(
       RunDevo("synth --out " + (dir / "mended").string() + synth + " --faults " + mended).code, 0);
-  for (const char* camera : {"image_2", "image_0"}) {
-    fs::copy_file(dir / "mended" / "sequences/00" / camera / "000018.png",
-                  dir / "faulty" / "sequences/00" / camera / "000018.png",
+  const char* const cameras[] = {"image_2", "image_0"};
+  const auto frame18 = [&](const std::string& data, const char* camera) {
+    return dir / data / "sequences/00" / camera / "000018.png";
+  };
+  for (const char* camera : cameras) {
+    fs::copy_file(frame18("faulty", camera), dir / (std::string("cut_") + camera + ".png"));
+    fs::copy_file(frame18("mended", camera), frame18("faulty", camera),
                   fs::copy_options::overwrite_existing);
   }
   const auto resumed = run("faulty", " --on-bad-frame skip --resume");
@@ -63,10 +68,13 @@ TEST(FaultInjection, ARunSurvivesEveryFaultAndKeepsItsAccuracy) {
   };
   EXPECT_EQ(slurp(dir / "run_faulty" / "trajectory.txt"),
             slurp(dir / "run_mended" / "trajectory.txt"));
-  // Now with the file broken again, from the start, skipping what cannot be read.
+  // Now with the file broken again (its cut bytes put back: a synthesis costs most of this
+  // test under ASan), from the start, skipping what cannot be read.
   fs::remove_all(dir / "run_faulty");
-  ASSERT_EQ(
-      RunDevo("synth --out " + (dir / "faulty").string() + synth + " --faults " + faults).code, 0);
+  for (const char* camera : cameras) {
+    fs::copy_file(dir / (std::string("cut_") + camera + ".png"), frame18("faulty", camera),
+                  fs::copy_options::overwrite_existing);
+  }
   const auto skipped = run("faulty", " --on-bad-frame skip");
   ASSERT_EQ(skipped.code, 0) << skipped.output;
 
@@ -83,8 +91,9 @@ TEST(FaultInjection, ARunSurvivesEveryFaultAndKeepsItsAccuracy) {
   const double faulty_ate = f.at("eval").at("ate_rmse_m").at("refined").get<double>();
   std::printf("ATE (sim3): clean %.4f m, with faults %.4f m (%.2fx)\n", clean_ate, faulty_ate,
               faulty_ate / clean_ate);
-  // Measured 0.071 m clean, 0.058 m with the faults (seeds 105 / 106: 0.077 / 0.058 and
-  // 0.045 / 0.055 m); before blank and static frames were recognised, 0.69 m at 640x192.
+  // Measured 0.094 m clean, 0.064 m with the faults (seeds 105 / 106: 0.083 / 0.065 and
+  // 0.044 / 0.056 m; at --supersample 2, 0.071 / 0.058 m); before blank and static frames were
+  // recognised, 0.69 m at 640x192.
   EXPECT_LT(faulty_ate, 1.5 * clean_ate);
 }
 
