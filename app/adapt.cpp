@@ -1,16 +1,21 @@
 #include "app/adapt.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
 #include <vector>
 
+#include "app/depth_items.h"
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
 #include "core/common/log.h"
 #include "core/config/config_reader.h"
+#include "core/eval/depth_metrics.h"
 #include "core/net/depth_pose_model.h"
 #include "core/synth/synthetic_sequence.h"
 #include "core/train/trainer.h"
@@ -27,6 +32,14 @@ namespace {
 constexpr uint64_t kReplaySeed = 11;
 constexpr int kReplayFrames = 60;
 constexpr int kAnchorFrames = 20;
+// The forgetting check (forgetting_budget): every fourth frame of eight sequences of the same
+// world that the bundled model never saw (it trained on seeds 11-22; 101, 102 and 301-303 are
+// the figures' held-out seeds), 200 images. Eight, because the check must resolve a 3 % rise:
+// one street's rise varies by some 6 points from another's (measured on these seeds: -1.5 to
+// +17.5 % for one adapted model), so three seeds' mean is +-3.6 points and eight's +-2.2.
+const std::vector<uint64_t> kCheckSeeds = {23, 24, 25, 26, 27, 28, 29, 30};
+constexpr int kCheckFrames = 100;
+constexpr int kCheckEvery = 4;  // (the record's text says "fourth")
 
 TrainDataOptions TargetData(const AdaptRequest& r) {
   TrainDataOptions d;
@@ -46,24 +59,60 @@ TrainDataOptions TargetData(const AdaptRequest& r) {
   return d;
 }
 
-fs::path RenderReplay(const fs::path& work, const ModelSpec& spec) {
-  fs::path root = work / "replay";
-  if (fs::exists(root / "poses" / "11.txt")) return root;  // rendered before (--resume)
-  SynthOptions o;
-  o.frames = kReplayFrames;
-  o.seed = kReplaySeed;
-  o.sequence = "11";
-  o.width = spec.width;
-  o.height = spec.height;
-  log::Info(fmt::format("rendering {} replay frames (synthetic seed {}, {}x{}) into {}",
-                        kReplayFrames, kReplaySeed, spec.width, spec.height, root.string()));
-  const fs::path tmp = work / "replay.partial";
+// Synthetic sequences of the model's training world (default look), one a seed (named by it),
+// at the model's resolution, in work/name (kept from an earlier call: --resume).
+fs::path RenderSynthetic(const fs::path& work, const std::string& name,
+                         const std::vector<uint64_t>& seeds, int frames, const ModelSpec& spec) {
+  fs::path root = work / name;
+  if (fs::exists(root / "poses" / (std::to_string(seeds.back()) + ".txt"))) return root;
+  log::Info(fmt::format("rendering {} {} frames (synthetic seed{} {}, {}x{}) into {}",
+                        frames * static_cast<int>(seeds.size()), name, seeds.size() > 1 ? "s" : "",
+                        fmt::join(seeds, ", "), spec.width, spec.height, root.string()));
+  const fs::path tmp = work / (name + ".partial");
   fs::remove_all(tmp);
-  WriteKittiSequence(SyntheticSequence(o), tmp);
+  for (const uint64_t seed : seeds) {
+    SynthOptions o;
+    o.frames = frames;
+    o.seed = seed;
+    o.sequence = std::to_string(seed);
+    o.width = spec.width;
+    o.height = spec.height;
+    WriteKittiSequence(SyntheticSequence(o), tmp);
+  }
   fs::remove_all(root);
   fs::rename(tmp, root);
   return root;
 }
+
+// Abs Rel (eval-depth's protocol: median scaling, Garg crop, 80 m) of a model folder on the
+// forgetting check's frames.
+class ForgettingCheck {
+ public:
+  ForgettingCheck(const fs::path& root, const InferenceOptions& inference)
+      : items_(DepthItems(root, "", {}, kCheckEvery)), inference_(inference) {
+    for (const auto& item : items_) {
+      images_.push_back(item.image());
+      depths_.push_back(item.depth());
+    }
+  }
+  size_t frames() const { return items_.size(); }
+  double AbsRel(const fs::path& model_dir) const {
+    const DepthPoseModel model = DepthPoseModel::Load(model_dir, inference_);
+    std::vector<DepthErrors> per_image;
+    for (size_t i = 0; i < items_.size(); ++i) {
+      const cv::Mat pred = model.PredictDepth(images_[i], items_[i].camera).depth_m;
+      const DepthErrors e = ComputeDepthErrors(depths_[i], pred, DepthEvalOptions{});
+      if (e.images > 0) per_image.push_back(e);
+    }
+    if (per_image.empty()) throw DataError("adapt: the forgetting check has no valid depth");
+    return PoolDepthErrors(per_image).abs_rel;
+  }
+
+ private:
+  std::vector<DepthItem> items_;
+  std::vector<cv::Mat> images_, depths_;
+  InferenceOptions inference_;
+};
 
 double Median(std::vector<double> v) {
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -107,6 +156,22 @@ Anchor AnchorScale(const train::TripletDataset& target, const DepthPoseModel& or
   return anchor;
 }
 
+json ForgettingRecord(const TrainConfig& config, const train::TrainSummary& s, size_t frames) {
+  if (s.forgetting.empty()) return json{{"budget", 0}};
+  json tried = json::array();
+  for (const auto& [share, abs_rel] : s.forgetting) {
+    tried.push_back({{"init_blend", share}, {"abs_rel", abs_rel}});
+  }
+  return json{{"check", fmt::format("Abs Rel (median scaling) on {} frames of synthetic seeds "
+                                    "{} (every fourth frame), the original model's training "
+                                    "world, unseen by it",
+                                    frames, fmt::join(kCheckSeeds, ", "))},
+              {"budget", config.forgetting_budget},
+              {"original_abs_rel", s.forgetting_initial},
+              {"bound", s.forgetting_initial * (1 + config.forgetting_budget)},
+              {"tried", tried}};
+}
+
 }  // namespace
 
 TrainConfig AdaptDefaults() {
@@ -145,7 +210,13 @@ AdaptResult Adapt(const AdaptRequest& r) {
   const auto dataset = train::OpenTriplets(config.data);  // checks the sequence before work
   fs::create_directories(work);
   if (config.data.replay_fraction > 0 && config.data.replay_root.empty()) {
-    config.data.replay_root = RenderReplay(work, original.spec()).string();
+    config.data.replay_root =
+        RenderSynthetic(work, "replay", {kReplaySeed}, kReplayFrames, original.spec()).string();
+  }
+  std::optional<ForgettingCheck> check;
+  if (config.forgetting_budget > 0 && config.init_blend > 0) {
+    check.emplace(RenderSynthetic(work, "check", kCheckSeeds, kCheckFrames, original.spec()),
+                  inference);
   }
   log::Info(fmt::format(
       "adapting {} to {} ({}), at most {} steps{}", r.model.string(), r.sequence.string(),
@@ -153,6 +224,7 @@ AdaptResult Adapt(const AdaptRequest& r) {
       config.optim.max_minutes > 0 ? fmt::format(" or {} minutes", config.optim.max_minutes) : ""));
   train::TrainHooks hooks;
   hooks.stop_requested = r.stop_requested;
+  if (check) hooks.forgetting_error = [&](const fs::path& dir) { return check->AbsRel(dir); };
   const train::TrainSummary s = train::RunTraining(config, work, r.resume, hooks);
   AdaptResult result;
   result.steps = s.steps;
@@ -187,8 +259,9 @@ AdaptResult Adapt(const AdaptRequest& r) {
        {{"fraction", config.data.replay_fraction},
         {"root", config.data.replay_root},
         {"distillation", config.loss.distillation}}},
-      {"init_blend", config.init_blend},
+      {"init_blend", s.init_blend},
       {"optim", {{"lr", config.optim.lr}, {"batch_size", config.optim.batch_size}}},
+      {"forgetting", ForgettingRecord(config, s, check ? check->frames() : 0)},
       {"seconds", s.seconds},
       {"scale",
        {{"metres_per_unit", anchor.metres_per_unit},
@@ -208,7 +281,9 @@ AdaptResult Adapt(const AdaptRequest& r) {
   fs::remove_all(r.out);
   fs::rename(tmp, r.out);
   // The training folder keeps its log, config and summary; the weights are in OUT now.
-  for (const char* heavy : {"checkpoints", "best", "model", "replay"}) fs::remove_all(work / heavy);
+  for (const char* heavy : {"checkpoints", "best", "model", "replay", "check"}) {
+    fs::remove_all(work / heavy);
+  }
 
   result.model_dir = r.out;
   result.best_step = s.best_step;

@@ -9,6 +9,9 @@ loss:
                          # (learning without forgetting): |log D - log D_original|
 init_blend: 0.3          # the output is 0.3 x the original weights + 0.7 x the adapted ones
                          # (WiSE-FT): less forgetting for a little of the gain
+forgetting_budget: 0.03  # ... or more of the original's (steps of 0.1), until the Abs Rel on
+                         # 200 frames of its training world that it never saw (seeds 23-30)
+                         # is within 3 % of the original's (0: off)
 optim:
   batch_size: 4
   lr: 0.0001             # CoVIO / CL-SLAM's online adaptation rate; Adam

@@ -66,3 +66,6 @@ augment:
 init_model: ""           # start from this model folder
 init_forward_m: 0.0      # from scratch: pose head starts at this forward motion (m); 0: zero bias
 init_blend: 0.0          # share of init_model's weights in the final model (WiSE-FT); 0: none
+forgetting_budget: 0.0   # with init_blend: raise the share by 0.1 until a forgetting check's
+                         # error is within this relative rise over init_model's (devo adapt
+                         # gives the check); 0: off

@@ -15,10 +15,10 @@ cmake --build build-asan --parallel "$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS=suppressions=$PWD/tests/sanitizer/lsan.supp
-# Fourteen tests run LibTorch's training loop for tens of steps (minutes under ASan, little of it
+# Fifteen tests run LibTorch's training loop for tens of steps (minutes under ASan, little of it
 # devo's own code; the crash-resume one took 296 s here), three of them as groups of devo
 # processes (the data-parallel ones; ProcessGroup.* and DataParallelStep.* cover the same code
-# in one process and do run here), seven the early-stopping, frozen-statistics, distillation, weight-blend and adaptation loops
+# in one process and do run here), eight the early-stopping, frozen-statistics, distillation, weight-blend, forgetting-guard and adaptation loops
 # (EarlyStopping.TheTimeLimitEndsTrainingWithAModel, one step, covers their code here): they
 # run in the Release suite only,
 # which keeps CI inside its time; DEVO_SANITIZE_ALL=1 (scripts/nightly.sh) runs them here too.
@@ -33,6 +33,7 @@ heavy+='|EarlyStopping.AStoppedRunResumesToTheSameBestModel'
 heavy+='|EarlyStopping.FrozenBatchNormKeepsTheInitialModelsStatistics'
 heavy+='|EarlyStopping.DistillationKeepsTheReplayedFramesDepthNearTheInitialModels'
 heavy+='|EarlyStopping.InitBlendMixesTheInitialAndTheTrainedWeights'
+heavy+='|EarlyStopping.TheForgettingGuardRaisesTheShareUntilTheCheckIsWithinBudget'
 heavy+='|Adapt.FitsTheSequenceKeepsTheMetricScaleAndLeavesTheModelAlone'
 heavy+='|CrashResume.OnlineAdaptiveRunIsDeterministicAndResumesExactly'
 # Five more repeat under the sanitizers what shorter tests there cover, at minutes each on a

@@ -125,6 +125,10 @@ TrainConfig ReadTrainConfig(ConfigReader& r, const TrainConfig& base) {
   }
   r.Read("init_blend", &c.init_blend);
   if (!(c.init_blend >= 0 && c.init_blend < 1)) r.Fail("init_blend", "must be in [0, 1)");
+  r.Read("forgetting_budget", &c.forgetting_budget);
+  if (!(c.forgetting_budget >= 0 && c.forgetting_budget < 1)) {
+    r.Fail("forgetting_budget", "must be in [0, 1)");
+  }
   r.Finish();
   return c;
 }
@@ -193,6 +197,7 @@ void WriteTrainConfig(const TrainConfig& c, ConfigWriter* w) {
   w->Add("init_model", c.init_model);
   w->Add("init_forward_m", c.init_forward_m);
   w->Add("init_blend", c.init_blend);
+  w->Add("forgetting_budget", c.forgetting_budget);
 }
 
 }  // namespace devo

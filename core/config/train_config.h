@@ -104,6 +104,12 @@ struct TrainConfig {
   /// and BatchNorm statistics alike. It gives back part of what fine-tuning forgot of the
   /// initial model's domain for part of the gain. 0: the trained model as it is.
   double init_blend = 0.0;
+  /// A forgetting guard on the blend: the share starts at init_blend and rises by 0.1 (to at
+  /// most 0.9) until the blended model's error on a forgetting check (TrainHooks::
+  /// forgetting_error; devo adapt's: Abs Rel on held-out synthetic frames of the initial
+  /// model's training world) is within this relative rise over the initial model's error.
+  /// Needs init_blend > 0 and the hook; 0: off (the share is init_blend).
+  double forgetting_budget = 0.0;
   /// Storage of the final model/ folder: "float32" or "float16" (half the size; the demo
   /// model). Checkpoints always keep float32.
   std::string final_storage = "float32";

@@ -293,6 +293,12 @@ void SaveBest(const fs::path& out, net::DevNet& model, const ModelSpec& spec, in
 
 TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
                    const TrainHooks& hooks, ProcessGroup* group) {
+  if (config.forgetting_budget > 0 && (config.init_blend <= 0 || !hooks.forgetting_error)) {
+    throw ConfigError("forgetting_budget", 0,
+                      "guards init_blend with a forgetting check: it needs init_blend > 0 and "
+                      "the check (devo adapt gives one)");
+  }
+
   const int rank = group != nullptr ? group->rank() : 0;
   const int world = group != nullptr ? group->size() : 1;
   const bool writer = rank == 0;
@@ -568,15 +574,42 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   summary.validation_final = val.best;
   auto save_final = [&](net::DevNet& m) {
     m->eval();
-    if (config.init_blend > 0) {
-      // The distillation teacher is a copy of the initial weights already; otherwise read them.
-      net::DevNet initial = st.teacher ? st.teacher : net::LoadModel(config.init_model);
-      net::BlendModels(m, initial, config.init_blend);
-      final_spec.note += fmt::format("; weights {} x the initial model's + {} x the trained ones",
-                                     config.init_blend, 1 - config.init_blend);
-      if (validation_set) summary.validation_final = validation_set->Loss(m, config.loss);
+    if (config.init_blend <= 0) {
+      net::SaveModel(summary.model_dir, m, final_spec);
+      return;
     }
-    net::SaveModel(summary.model_dir, m, final_spec);
+    // The distillation teacher is a copy of the initial weights already; otherwise read them.
+    net::DevNet initial = st.teacher ? st.teacher : net::LoadModel(config.init_model);
+    const bool guarded = config.forgetting_budget > 0;
+    double bound = 0;
+    if (guarded) {
+      summary.forgetting_initial = hooks.forgetting_error(config.init_model);
+      bound = summary.forgetting_initial * (1 + config.forgetting_budget);
+    }
+    constexpr double kStep = 0.1, kMaxShare = 0.9;
+    for (double share = config.init_blend;; share = std::min(kMaxShare, share + kStep)) {
+      net::DevNet blend = guarded ? net::CopyModel(m) : m;
+      net::BlendModels(blend, initial, share);
+      ModelSpec spec = final_spec;
+      spec.note += fmt::format("; weights {:.2g} x the initial model's + {:.2g} x the trained ones",
+                               share, 1 - share);
+      net::SaveModel(summary.model_dir, blend, spec);
+      summary.init_blend = share;
+      bool done = !guarded;
+      if (guarded) {
+        const double error = hooks.forgetting_error(summary.model_dir);
+        summary.forgetting.emplace_back(share, error);
+        log::Info(
+            fmt::format("forgetting check: {:.4f} with {:.2g} of the initial weights "
+                        "(initial model {:.4f}, bound {:.4f})",
+                        error, share, summary.forgetting_initial, bound));
+        done = error <= bound || share >= kMaxShare - 1e-9;
+      }
+      if (done) {
+        if (validation_set) summary.validation_final = validation_set->Loss(blend, config.loss);
+        break;
+      }
+    }
   };
   if (validation_set && val.best_step >= 0 && fs::exists(out / "best" / "meta.json")) {
     // The best model evaluated, not the last one.
@@ -603,7 +636,14 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
                        {"samples", validation_set->samples()}};
   }
   if (world > 1) s["ranks"] = world;
-  if (config.init_blend > 0) s["init_blend"] = config.init_blend;
+  if (config.init_blend > 0) s["init_blend"] = summary.init_blend;
+  if (!summary.forgetting.empty()) {
+    json tried = json::array();
+    for (const auto& [share, error] : summary.forgetting) tried.push_back({share, error});
+    s["forgetting"] = {{"budget", config.forgetting_budget},
+                       {"initial", summary.forgetting_initial},
+                       {"tried", tried}};
+  }
   WriteFileAtomically(out / "summary.json", s.dump(2) + "\n");
   return summary;
 }

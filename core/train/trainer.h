@@ -16,6 +16,8 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/config/train_config.h"
 #include "core/train/distributed_options.h"
@@ -39,6 +41,12 @@ struct TrainSummary {
   /// The objective of the model written to model/: the best one's, or with init_blend the
   /// blended model's, evaluated on the same samples.
   double validation_final = 0;
+  /// The share of the initial model's weights in model/ (init_blend, or what the forgetting
+  /// guard raised it to), the initial model's forgetting error and (share, error) of each
+  /// blend the guard evaluated, in order (empty without the guard).
+  double init_blend = 0;
+  double forgetting_initial = 0;
+  std::vector<std::pair<double, double>> forgetting;
   int64_t best_step = -1;
   std::filesystem::path model_dir;
 };
@@ -50,6 +58,9 @@ struct TrainHooks {
   /// Asked after every step; true: a checkpoint of the steps so far is written and training
   /// returns with TrainSummary::stopped (no final model; --resume continues).
   std::function<bool()> stop_requested;
+  /// The forgetting check of forgetting_budget: an error of the model folder given (lower is
+  /// better), asked of init_model and of each candidate blend.
+  std::function<double(const std::filesystem::path& model_dir)> forgetting_error;
 };
 
 /// Trains as `config` says into `out`. With `resume`, continues from the newest checkpoint in

@@ -59,9 +59,25 @@ TEST(Adapt, FitsTheSequenceKeepsTheMetricScaleAndLeavesTheModelAlone) {
   EXPECT_EQ(record.at("from_model").get<std::string>(), model.string());
   EXPECT_GT(record.at("loss_before").get<double>(), 0.0);
   EXPECT_LT(record.at("loss_best_adapted").get<double>(), record.at("loss_before").get<double>());
-  // The output is the default blend of the original and the adapted weights, its objective
-  // evaluated again (not the adapted model's).
-  EXPECT_EQ(record.at("init_blend").get<double>(), 0.3);
+  // The output is a blend of the original and the adapted weights, its objective evaluated
+  // again (not the adapted model's): the default share 0.3, or as much more (steps of 0.1, at
+  // most 0.9) as the forgetting check needed, whose record says why.
+  const auto& forgetting = record.at("forgetting");
+  EXPECT_EQ(forgetting.at("budget").get<double>(), 0.03);
+  const double bound = forgetting.at("bound").get<double>();
+  EXPECT_NEAR(bound, 1.03 * forgetting.at("original_abs_rel").get<double>(), 1e-12);
+  EXPECT_GT(forgetting.at("original_abs_rel").get<double>(), 0.0);
+  const auto& tried = forgetting.at("tried");
+  ASSERT_FALSE(tried.empty());
+  EXPECT_EQ(tried.front().at("init_blend").get<double>(), 0.3);
+  for (size_t i = 0; i + 1 < tried.size(); ++i) {
+    EXPECT_GT(tried[i].at("abs_rel").get<double>(), bound) << i;  // failed, so raised
+    EXPECT_NEAR(tried[i + 1].at("init_blend").get<double>(),
+                tried[i].at("init_blend").get<double>() + 0.1, 1e-9);
+  }
+  const double share = tried.back().at("init_blend").get<double>();
+  EXPECT_TRUE(tried.back().at("abs_rel").get<double>() <= bound || share > 0.9 - 1e-9);
+  EXPECT_EQ(record.at("init_blend").get<double>(), share);
   EXPECT_TRUE(std::isfinite(record.at("loss_after").get<double>()));
   EXPECT_NE(record.at("loss_after").get<double>(), record.at("loss_best_adapted").get<double>());
   EXPECT_EQ(record.at("replay").at("fraction").get<double>(), 0.25);

@@ -84,6 +84,9 @@ TEST(TrainConfigReader, KeysOverABaseKeepTheBaseWhereAbsentAndRangesNameTheKey) 
     ConfigReader blend =
         ConfigReader::FromText(std::string("init_blend: ") + share + "\n", "a.yaml");
     EXPECT_INPUT_ERROR(ReadTrainConfig(blend), ConfigError, 1, "init_blend");
+    ConfigReader budget =
+        ConfigReader::FromText(std::string("forgetting_budget: ") + share + "\n", "a.yaml");
+    EXPECT_INPUT_ERROR(ReadTrainConfig(budget), ConfigError, 1, "forgetting_budget");
   }
 }
 
@@ -97,6 +100,7 @@ TEST(ConfigWriter, RoundTripsTrainAndRunConfigs) {
   t.validation.every = 25;
   t.optim.max_minutes = 12.5;
   t.init_blend = 0.3;
+  t.forgetting_budget = 0.03;
   ConfigWriter w;
   WriteTrainConfig(t, &w);
   ConfigReader r = ConfigReader::FromText(w.Yaml(), "dump.yaml");
@@ -109,6 +113,7 @@ TEST(ConfigWriter, RoundTripsTrainAndRunConfigs) {
   EXPECT_EQ(back.validation.every, 25);
   EXPECT_EQ(back.optim.max_minutes, 12.5);
   EXPECT_EQ(back.init_blend, 0.3);
+  EXPECT_EQ(back.forgetting_budget, 0.03);
 
   RunConfig c;
   c.window = 7;

@@ -272,6 +272,69 @@ TEST_F(EarlyStopping, InitBlendMixesTheInitialAndTheTrainedWeights) {
   EXPECT_DOUBLE_EQ(summary.at("init_blend").get<double>(), 0.25);
 }
 
+// forgetting_budget: the share of the initial weights rises from init_blend by 0.1 until the
+// forgetting check's error is within the budget over the initial model's. The check here is
+// exact: 1 + |w - w_init| / |w_trained - w_init| over the parameters, which is 2 - share for
+// a blend, so with a bound of 1.45 the shares 0.3, 0.4, 0.5 (1.7, 1.6, 1.5) fail and 0.6
+// (1.4) is the one written; a bound never met ends at 0.9.
+TEST_F(EarlyStopping, TheForgettingGuardRaisesTheShareUntilTheCheckIsWithinBudget) {
+  torch::manual_seed(7);
+  net::DevNet init(net::ConfigFromSpec(config_.model));
+  init->eval();
+  net::SaveModel(dir_ / "init", init, config_.model);
+  config_.validation.every = 0;
+  config_.optim.max_steps = 1;
+  config_.optim.checkpoint_every = 1;
+  config_.optim.lr = 1e-2;
+  config_.init_blend = 0.3;
+  config_.forgetting_budget = 0.45;
+  config_.init_model = (dir_ / "init").string();
+  // Without a check it is refused (before any training).
+  EXPECT_THROW(RunTraining(config_, dir_ / "no_check", false, quiet_), ConfigError);
+  EXPECT_FALSE(fs::exists(dir_ / "no_check" / "checkpoints"));
+  const auto flat = [](const fs::path& dir) {
+    std::vector<torch::Tensor> all;
+    for (const auto& p : net::LoadModel(dir)->parameters()) all.push_back(p.detach().flatten());
+    return torch::cat(all).to(torch::kDouble);
+  };
+  const torch::Tensor w_init = flat(dir_ / "init");
+  const auto run = [&](const std::string& name, double budget) {
+    config_.forgetting_budget = budget;
+    TrainHooks hooks = quiet_;
+    std::vector<fs::path> asked;
+    torch::Tensor w_trained;  // read once training is over, at the first question
+    hooks.forgetting_error = [&](const fs::path& dir) {
+      asked.push_back(dir);
+      if (!w_trained.defined()) w_trained = flat(dir_ / name / "checkpoints" / "step_00000001");
+      return 1 + (flat(dir) - w_init).norm().item<double>() /
+                     (w_trained - w_init).norm().item<double>();
+    };
+    const TrainSummary s = RunTraining(config_, dir_ / name, false, hooks);
+    EXPECT_EQ(asked.front(), dir_ / "init");  // the initial model's error first: 1
+    EXPECT_EQ(asked.size(), s.forgetting.size() + 1);
+    return s;
+  };
+  const TrainSummary s = run("out", 0.45);
+  ASSERT_EQ(s.forgetting.size(), 4u);
+  for (size_t i = 0; i < 4; ++i) {
+    EXPECT_NEAR(s.forgetting[i].first, 0.3 + 0.1 * static_cast<double>(i), 1e-9);
+    EXPECT_NEAR(s.forgetting[i].second, 1.7 - 0.1 * static_cast<double>(i), 1e-4);
+  }
+  EXPECT_NEAR(s.forgetting_initial, 1.0, 1e-9);
+  EXPECT_NEAR(s.init_blend, 0.6, 1e-9);
+  const torch::Tensor w_trained = flat(dir_ / "out" / "checkpoints" / "step_00000001");
+  EXPECT_TRUE(
+      torch::allclose(flat(dir_ / "out" / "model"), 0.6 * w_init + 0.4 * w_trained, 1e-5, 1e-6));
+  const auto summary = nlohmann::json::parse(ReadTextFile(dir_ / "out" / "summary.json"));
+  EXPECT_NEAR(summary.at("init_blend").get<double>(), 0.6, 1e-9);
+  EXPECT_EQ(summary.at("forgetting").at("tried").size(), 4u);
+  // A bound that no blend meets (1.05; 0.9 gives 1.1) ends at the largest share.
+  const TrainSummary never = run("never", 0.05);
+  EXPECT_EQ(never.forgetting.size(), 7u);
+  EXPECT_NEAR(never.init_blend, 0.9, 1e-9);
+  EXPECT_NEAR(never.forgetting.back().second, 1.1, 1e-4);
+}
+
 // Fine-tuning with optim.freeze_batch_norm: every BatchNorm's running statistics are the
 // initial model's, bit for bit, while the weights (BatchNorm's scale and shift among them)
 // learn; without it the same training moves the statistics.
