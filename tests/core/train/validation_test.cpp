@@ -139,6 +139,14 @@ class EarlyStopping : public ::testing::Test {
     }
     return out;
   }
+  // An untrained model of config_.model, saved as dir_/init: a fine-tuning test's start.
+  net::DevNet SaveInitialModel(uint64_t seed) {
+    torch::manual_seed(seed);
+    net::DevNet init(net::ConfigFromSpec(config_.model));
+    init->eval();
+    net::SaveModel(dir_ / "init", init, config_.model);
+    return init;
+  }
   testing::TempDir dir_;
   TrainConfig config_;
   TrainHooks quiet_;
@@ -232,10 +240,7 @@ TEST_F(EarlyStopping, TheTimeLimitEndsTrainingWithAModel) {
 // trained one (the last checkpoint, here), parameters and BatchNorm statistics alike, while
 // BatchNorm's step counts stay the trained model's; without init_model it is refused.
 TEST_F(EarlyStopping, InitBlendMixesTheInitialAndTheTrainedWeights) {
-  torch::manual_seed(7);
-  net::DevNet init(net::ConfigFromSpec(config_.model));
-  init->eval();
-  net::SaveModel(dir_ / "init", init, config_.model);
+  net::DevNet init = SaveInitialModel(7);
   config_.validation.every = 0;  // the last model, which the last checkpoint holds too
   config_.optim.max_steps = 1;
   config_.optim.checkpoint_every = 1;
@@ -278,10 +283,7 @@ TEST_F(EarlyStopping, InitBlendMixesTheInitialAndTheTrainedWeights) {
 // a blend, so with a bound of 1.45 the shares 0.3, 0.4, 0.5 (1.7, 1.6, 1.5) fail and 0.6
 // (1.4) is the one written; a bound never met ends at 0.9.
 TEST_F(EarlyStopping, TheForgettingGuardRaisesTheShareUntilTheCheckIsWithinBudget) {
-  torch::manual_seed(7);
-  net::DevNet init(net::ConfigFromSpec(config_.model));
-  init->eval();
-  net::SaveModel(dir_ / "init", init, config_.model);
+  SaveInitialModel(7);
   config_.validation.every = 0;
   config_.optim.max_steps = 1;
   config_.optim.checkpoint_every = 1;
@@ -339,10 +341,7 @@ TEST_F(EarlyStopping, TheForgettingGuardRaisesTheShareUntilTheCheckIsWithinBudge
 // initial model's, bit for bit, while the weights (BatchNorm's scale and shift among them)
 // learn; without it the same training moves the statistics.
 TEST_F(EarlyStopping, FrozenBatchNormKeepsTheInitialModelsStatistics) {
-  torch::manual_seed(5);
-  net::DevNet init(net::ConfigFromSpec(config_.model));
-  init->eval();
-  net::SaveModel(dir_ / "init", init, config_.model);
+  SaveInitialModel(5);
   config_.init_model = (dir_ / "init").string();
   config_.validation.every = 0;  // the last model, not the best evaluated
   config_.optim.max_steps = 3;
@@ -390,10 +389,7 @@ TEST_F(EarlyStopping, FrozenBatchNormKeepsTheInitialModelsStatistics) {
 // model's less with the term than without it, and logs the term; without an initial model or
 // a replay it is refused.
 TEST_F(EarlyStopping, DistillationKeepsTheReplayedFramesDepthNearTheInitialModels) {
-  torch::manual_seed(6);
-  net::DevNet init(net::ConfigFromSpec(config_.model));
-  init->eval();
-  net::SaveModel(dir_ / "init", init, config_.model);
+  SaveInitialModel(6);
   config_.validation.every = 0;
   config_.optim.max_steps = 12;
   config_.optim.lr = 1e-3;
