@@ -311,7 +311,7 @@ TEST_F(EarlyStopping, TheForgettingGuardRaisesTheShareUntilTheCheckIsWithinBudge
       return 1 + (flat(dir) - w_init).norm().item<double>() /
                      (w_trained - w_init).norm().item<double>();
     };
-    const TrainSummary s = RunTraining(config_, dir_ / name, false, hooks);
+    TrainSummary s = RunTraining(config_, dir_ / name, false, hooks);
     EXPECT_EQ(asked.front(), dir_ / "init");  // the initial model's error first: 1
     EXPECT_EQ(asked.size(), s.forgetting.size() + 1);
     return s;
