@@ -101,11 +101,11 @@ class ForgettingCheck {
     std::vector<DepthErrors> per_image;
     for (size_t i = 0; i < items_.size(); ++i) {
       const cv::Mat pred = model.PredictDepth(images_[i], items_[i].camera).depth_m;
-      const DepthErrors e = ComputeDepthErrors(depths_[i], pred, DepthEvalOptions{});
-      if (e.images > 0) per_image.push_back(e);
+      per_image.push_back(ComputeDepthErrors(depths_[i], pred, DepthEvalOptions{}));
     }
-    if (per_image.empty()) throw DataError("adapt: the forgetting check has no valid depth");
-    return PoolDepthErrors(per_image).abs_rel;
+    const DepthErrors pooled = PoolDepthErrors(per_image);  // images without valid depth skipped
+    if (pooled.images == 0) throw DataError("adapt: the forgetting check has no valid depth");
+    return pooled.abs_rel;
   }
 
  private:

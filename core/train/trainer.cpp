@@ -581,13 +581,9 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
     // The distillation teacher is a copy of the initial weights already; otherwise read them.
     net::DevNet initial = st.teacher ? st.teacher : net::LoadModel(config.init_model);
     const bool guarded = config.forgetting_budget > 0;
-    double bound = 0;
-    if (guarded) {
-      summary.forgetting_initial = hooks.forgetting_error(config.init_model);
-      bound = summary.forgetting_initial * (1 + config.forgetting_budget);
-    }
-    constexpr double kStep = 0.1, kMaxShare = 0.9;
-    for (double share = config.init_blend;; share = std::min(kMaxShare, share + kStep)) {
+    // Writes the blend with `share` of the initial weights to model/ (in place of m unless
+    // the guard may need m again for a larger share).
+    const auto write_blend = [&](double share) {
       net::DevNet blend = guarded ? net::CopyModel(m) : m;
       net::BlendModels(blend, initial, share);
       ModelSpec spec = final_spec;
@@ -595,21 +591,25 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
                                share, 1 - share);
       net::SaveModel(summary.model_dir, blend, spec);
       summary.init_blend = share;
-      bool done = !guarded;
-      if (guarded) {
+      return blend;
+    };
+    net::DevNet blend = write_blend(config.init_blend);
+    if (guarded) {
+      constexpr double kStep = 0.1, kMaxShare = 0.9;
+      summary.forgetting_initial = hooks.forgetting_error(config.init_model);
+      const double bound = summary.forgetting_initial * (1 + config.forgetting_budget);
+      for (;;) {
         const double error = hooks.forgetting_error(summary.model_dir);
-        summary.forgetting.emplace_back(share, error);
+        summary.forgetting.emplace_back(summary.init_blend, error);
         log::Info(
             fmt::format("forgetting check: {:.4f} with {:.2g} of the initial weights "
                         "(initial model {:.4f}, bound {:.4f})",
-                        error, share, summary.forgetting_initial, bound));
-        done = error <= bound || share >= kMaxShare - 1e-9;
-      }
-      if (done) {
-        if (validation_set) summary.validation_final = validation_set->Loss(blend, config.loss);
-        break;
+                        error, summary.init_blend, summary.forgetting_initial, bound));
+        if (error <= bound || summary.init_blend >= kMaxShare - 1e-9) break;
+        blend = write_blend(std::min(kMaxShare, summary.init_blend + kStep));
       }
     }
+    if (validation_set) summary.validation_final = validation_set->Loss(blend, config.loss);
   };
   if (validation_set && val.best_step >= 0 && fs::exists(out / "best" / "meta.json")) {
     // The best model evaluated, not the last one.
