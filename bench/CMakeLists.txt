@@ -35,3 +35,7 @@ target_link_libraries(inference_ops_bench PRIVATE devo_net_torch benchmark::benc
 if(TCMALLOC_BENCH_LIBRARY AND NOT DEVO_SANITIZE)
   target_link_libraries(inference_ops_bench PRIVATE ${TCMALLOC_BENCH_LIBRARY})
 endif()
+
+add_executable(refine_bench refine_bench.cpp)
+target_include_directories(refine_bench PRIVATE ${DEVO_ROOT_INCLUDE})
+target_link_libraries(refine_bench PRIVATE devo_refine devo_synth opencv_imgproc benchmark::benchmark)

@@ -1,0 +1,155 @@
+// The window solve alone (`WindowRefiner::Refine`, the pipeline's default keys): six keyframes
+// of a synthetic 640x192 street, their depth as a network gives it (a per-keyframe scale off
+// by a few percent and a smooth error of about 10 %, uncertainty 10 %), poses perturbed by 5 cm
+// and 0.3 deg, priors from the true relative motion, and the front keyframe marginalised as in
+// every full window of a run. Each iteration restores the same initial state, so variants of
+// the backend can be compared side by side on identical problems; the counters give the
+// points, residual blocks and the relative-pose error after the solve (the same problem must
+// give the same answer).
+//   build/bench/refine_bench [--benchmark_repetitions=N]
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <memory>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <vector>
+
+#include "core/refine/window_refiner.h"
+#include "core/synth/synthetic_sequence.h"
+
+namespace devo {
+namespace {
+
+constexpr int kFrames = 6;
+
+cv::Mat GreyF(const cv::Mat& bgr) {
+  cv::Mat g, f;
+  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
+  g.convertTo(f, CV_32F);
+  return f;
+}
+
+// Depth as a network's: exact depth times a per-keyframe scale and a smooth field (a few
+// cosines over the image), so that the solve has inverse depths to move.
+cv::Mat NetworkLike(const cv::Mat& depth, double scale, std::mt19937_64* rng) {
+  std::uniform_real_distribution<double> phase(0, 2 * M_PI);
+  const double p1 = phase(*rng), p2 = phase(*rng);
+  cv::Mat out = depth.clone();
+  for (int y = 0; y < out.rows; ++y) {
+    auto* row = out.ptr<float>(y);
+    for (int x = 0; x < out.cols; ++x) {
+      const double field = 0.07 * std::cos(6.0 * x / out.cols + p1) +
+                           0.05 * std::cos(4.0 * y / out.rows + p2);
+      row[x] = static_cast<float>(row[x] * scale * (1.0 + field));
+    }
+  }
+  return out;
+}
+
+struct Fixture {
+  RefineOptions options;
+  RefineProblem problem;
+  std::vector<Pose> truth, start;
+  std::vector<std::vector<double>> rho;  // each keyframe's initial inverse depths
+
+  Fixture() {
+    SynthOptions so;
+    so.frames = kFrames;
+    so.seed = 301;
+    so.width = 640;
+    so.height = 192;
+    so.supersample = 1;
+    so.moving_objects = 0;
+    const SyntheticSequence seq(so);
+    problem.camera = seq.camera();
+    std::mt19937_64 rng(7);
+    std::normal_distribution<double> n01(0.0, 1.0);
+    for (int i = 0; i < kFrames; ++i) {
+      const SynthFrame f = seq.Render(static_cast<size_t>(i));
+      RefineFrame r;
+      r.id = static_cast<size_t>(i);
+      r.grey = GreyF(f.image);
+      r.depth_m = NetworkLike(f.depth_m, 1.0 + 0.03 * n01(rng), &rng);
+      r.uncertainty_m = 0.1 * r.depth_m;
+      r.data = BuildKeyframeData(r.grey, r.depth_m, r.uncertainty_m, problem.camera,
+                                 options.pyramid_levels, options.points());
+      truth.push_back(f.world_from_cam);
+      Pose p = f.world_from_cam;
+      if (i > 0) {
+        const Eigen::Vector3d axis = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+        const Eigen::Vector3d dir = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+        Pose delta = Pose::Identity();
+        delta.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.3 * M_PI / 180.0, axis).toRotationMatrix();
+        delta.topRightCorner<3, 1>() = 0.05 * dir;
+        p = p * delta;
+        r.prior_prev_from_this = InverseRigid(truth[i - 1]) * truth[i];
+        r.has_prior = true;
+      }
+      start.push_back(p);
+      r.world_from_cam = p;
+      std::vector<double> rh;
+      for (const auto& pt : r.data->points) rh.push_back(pt.rho);
+      rho.push_back(rh);
+      problem.frames.push_back(r);
+    }
+    problem.marginalize_front = true;
+  }
+
+  void Reset() {
+    for (size_t i = 0; i < problem.frames.size(); ++i) {
+      auto& f = problem.frames[i];
+      f.world_from_cam = start[i];
+      f.a = 1;
+      f.b = 0;
+      for (size_t k = 0; k < rho[i].size(); ++k) f.data->points[k].rho = rho[i][k];
+    }
+    problem.prior = MarginalPrior();
+  }
+
+  // Mean relative-pose translation error of consecutive keyframes (m).
+  double Error() const {
+    double sum = 0;
+    for (size_t i = 1; i < truth.size(); ++i) {
+      const Pose rt = InverseRigid(truth[i - 1]) * truth[i];
+      const Pose re = InverseRigid(problem.frames[i - 1].world_from_cam) *
+                      problem.frames[i].world_from_cam;
+      sum += (InverseRigid(rt) * re).topRightCorner<3, 1>().norm();
+    }
+    return sum / static_cast<double>(truth.size() - 1);
+  }
+};
+
+Fixture& Shared() {
+  static Fixture f;
+  return f;
+}
+
+void BM_WindowSolve(benchmark::State& state) {
+  Fixture& f = Shared();
+  const auto refiner = MakeCeresRefiner(f.options);
+  RefineSummary s;
+  f.Reset();
+  const double before = f.Error();
+  for (auto _ : state) {
+    state.PauseTiming();
+    f.Reset();
+    state.ResumeTiming();
+    s = refiner->Refine(&f.problem);
+    benchmark::DoNotOptimize(s);
+  }
+  state.counters["points"] = s.points;
+  state.counters["residual_blocks"] = s.photometric_residuals;
+  state.counters["iterations"] = s.iterations;
+  state.counters["err_before_mm"] = 1000 * before;
+  state.counters["err_after_mm"] = 1000 * f.Error();
+  state.counters["prior_rows"] = static_cast<double>(f.problem.prior.jacobian.rows());
+  if (!s.usable) state.SkipWithError(s.message.c_str());
+}
+BENCHMARK(BM_WindowSolve)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+}  // namespace
+}  // namespace devo
+
+BENCHMARK_MAIN();
