@@ -49,20 +49,6 @@ std::vector<PyramidLevel> BuildPyramid(const cv::Mat& grey, const PinholeCamera&
   return out;
 }
 
-bool SampleBilinear3(const cv::Mat& igg, double u, double v, float out[3]) {
-  if (!(u >= 0 && v >= 0 && u <= igg.cols - 1 && v <= igg.rows - 1)) return false;
-  const int x = std::min(static_cast<int>(u), igg.cols - 2);
-  const int y = std::min(static_cast<int>(v), igg.rows - 2);
-  const float fx = static_cast<float>(u - x), fy = static_cast<float>(v - y);
-  const auto* r0 = igg.ptr<cv::Vec3f>(y) + x;
-  const auto* r1 = igg.ptr<cv::Vec3f>(y + 1) + x;
-  const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
-  for (int c = 0; c < 3; ++c) {
-    out[c] = w00 * r0[0][c] + w10 * r0[1][c] + w01 * r1[0][c] + w11 * r1[1][c];
-  }
-  return true;
-}
-
 std::array<double, 8> PatternAtLevel(const KeyframeData& keyframe, const DirectPoint& p,
                                      int level) {
   std::array<double, 8> v{};

@@ -4,11 +4,13 @@
 // window. Solver-free.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <memory>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
+#include <opencv2/core/matx.hpp>
 
 #include "core/geometry/pinhole_camera.h"
 
@@ -27,8 +29,21 @@ struct PyramidLevel {
 std::vector<PyramidLevel> BuildPyramid(const cv::Mat& grey, const PinholeCamera& camera,
                                        int levels);
 
-/// Bilinear sample of a CV_32FC3 image at (u, v); false outside [0, w-1] x [0, h-1].
-bool SampleBilinear3(const cv::Mat& igg, double u, double v, float out[3]);
+/// Bilinear sample of a CV_32FC3 image at (u, v); false outside [0, w-1] x [0, h-1]. Inline:
+/// the photometric residuals call it 8 times a block, in every solver iteration.
+inline bool SampleBilinear3(const cv::Mat& igg, double u, double v, float out[3]) {
+  if (!(u >= 0 && v >= 0 && u <= igg.cols - 1 && v <= igg.rows - 1)) return false;
+  const int x = std::min(static_cast<int>(u), igg.cols - 2);
+  const int y = std::min(static_cast<int>(v), igg.rows - 2);
+  const float fx = static_cast<float>(u - x), fy = static_cast<float>(v - y);
+  const auto* r0 = igg.ptr<cv::Vec3f>(y) + x;
+  const auto* r1 = igg.ptr<cv::Vec3f>(y + 1) + x;
+  const float w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+  for (int c = 0; c < 3; ++c) {
+    out[c] = w00 * r0[0][c] + w10 * r0[1][c] + w01 * r1[0][c] + w11 * r1[1][c];
+  }
+  return true;
+}
 
 struct PointOptions {
   int cell_px = 24;                     ///< one point per cell x cell block (highest gradient)

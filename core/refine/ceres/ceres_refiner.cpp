@@ -1,7 +1,7 @@
 // The Ceres implementation of WindowRefiner (see core/refine/window_refiner.h for the model).
-// Poses are 7-number blocks on PoseManifold (pose_block.h), exposures (log a, b), inverse
-// depths one scalar per point; the photometric residuals have analytic Jacobians
-// (photometric_cost.h), the inverse depths are eliminated by Ceres' Schur solver, and the
+// Each keyframe is one frame block (pose and exposure (log a, b), FrameManifold in
+// pose_block.h), inverse depths one scalar per point; the photometric residuals have analytic
+// Jacobians (photometric_cost.h), the inverse depths are eliminated by Ceres' Schur solver, and the
 // keyframe leaving the window is marginalised into a prior (marginalization.h).
 #include <ceres/ceres.h>
 #include <ceres/cubic_interpolation.h>
@@ -142,16 +142,14 @@ struct InverseDepths {
   double& at(size_t h, size_t k) { return values[offset[h] + k]; }
 };
 
-struct FrameState {
-  PoseBlock pose{};
-  std::array<double, 2> ab{};  // log a, b
-};
+// A keyframe's pose and exposure in one block (pose_block.h).
+using FrameState = FrameBlock;
 
 std::vector<FrameState> StatesOf(const std::vector<RefineFrame>& frames) {
   std::vector<FrameState> states(frames.size());
   for (size_t i = 0; i < frames.size(); ++i) {
-    states[i].pose = ToBlock(frames[i].world_from_cam);
-    states[i].ab = {std::log(std::max(frames[i].a, 1e-6)), frames[i].b};
+    states[i] =
+        ToFrameBlock(frames[i].world_from_cam, std::log(std::max(frames[i].a, 1e-6)), frames[i].b);
   }
   return states;
 }
@@ -172,17 +170,14 @@ struct DepthMaps {
   std::vector<std::unique_ptr<Interpolator>> maps;
 };
 
-// A problem over the keyframes' pose and exposure blocks that owns its cost functions only.
+// A problem over the keyframes' frame blocks that owns its cost functions only.
 std::unique_ptr<ceres::Problem> NewProblem(std::vector<FrameState>* states,
                                            ceres::Manifold* manifold) {
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   auto pb = std::make_unique<ceres::Problem>(po);
-  for (auto& f : *states) {
-    pb->AddParameterBlock(f.pose.data(), kPoseSize, manifold);
-    pb->AddParameterBlock(f.ab.data(), 2);
-  }
+  for (auto& f : *states) pb->AddParameterBlock(f.data(), kFrameSize, manifold);
   return pb;
 }
 
@@ -237,9 +232,9 @@ class CeresRefiner final : public WindowRefiner {
     summary.usable = ok;
     if (summary.usable) {
       for (size_t i = 0; i < n; ++i) {
-        frames[i].world_from_cam = FromBlock(states[i].pose.data());
-        frames[i].a = std::exp(states[i].ab[0]);
-        frames[i].b = states[i].ab[1];
+        frames[i].world_from_cam = FromBlock(states[i].data());
+        frames[i].a = std::exp(states[i][7]);
+        frames[i].b = states[i][8];
         auto& pts = frames[i].data->points;
         for (size_t k = 0; k < pts.size(); ++k) pts[k].rho = rho.at(i, k);
       }
@@ -264,8 +259,7 @@ class CeresRefiner final : public WindowRefiner {
                double u0, double v0, double rho, int level) const {
     const PinholeCamera& cam = problem.camera;
     const Eigen::Vector3d ray((u0 - cam.cx) / cam.fx, (v0 - cam.cy) / cam.fy, 1.0);
-    const Eigen::Vector3d x =
-        HostToTarget(s[h].pose.data(), s[t].pose.data(), Eigen::Vector3d(ray / rho));
+    const Eigen::Vector3d x = HostToTarget(s[h].data(), s[t].data(), Eigen::Vector3d(ray / rho));
     if (x.z() < 0.1) return false;
     const double pu = cam.fx * x.x() / x.z() + cam.cx, pv = cam.fy * x.y() / x.z() + cam.cy;
     const double margin = 4.0 * (1 << level);
@@ -299,19 +293,18 @@ class CeresRefiner final : public WindowRefiner {
       if (t == h || !Visible(problem, *s, h, t, p.u, p.v, *r, level)) continue;
       auto* cost = new PhotometricCost(
           &problem.frames[t].data->pyramid[static_cast<size_t>(level)].igg, cam, u, v, host);
-      std::vector<double*> params{(*s)[h].pose.data(), (*s)[t].pose.data(), (*s)[h].ab.data(),
-                                  (*s)[t].ab.data(), r};
+      std::vector<double*> params{(*s)[h].data(), (*s)[t].data(), r};
       pb->AddResidualBlock(cost, const_cast<ceres::LossFunction*>(huber), params);
       terms->push_back({cost, huber, params});
       ++summary->photometric_residuals;
       any = true;
       if (o_.depth_weight > 0) {
         auto* depth =
-            new TangentCost(new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 7, 7, 1>(
+            new TangentCost(new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 9, 9, 1>(
                                 new DepthConsistencyCost(depths->maps[t].get(), problem.camera, p.u,
                                                          p.v, o_.depth_weight)),
                             {true, true, false});
-        std::vector<double*> dp{(*s)[h].pose.data(), (*s)[t].pose.data(), r};
+        std::vector<double*> dp{(*s)[h].data(), (*s)[t].data(), r};
         pb->AddResidualBlock(depth, nullptr, dp);
         terms->push_back({depth, nullptr, dp});
         ++summary->depth_residuals;
@@ -337,7 +330,7 @@ class CeresRefiner final : public WindowRefiner {
     InverseDepths rho = *rho_io;
     const auto depths = o_.depth_weight > 0 ? std::make_unique<DepthMaps>(frames) : nullptr;
     NormalisedHuber huber(o_.huber);  // outlives the problem
-    PoseManifold manifold;
+    FrameManifold manifold;
     const auto problem_ptr = NewProblem(&s, &manifold);
     ceres::Problem& pb = *problem_ptr;
     std::vector<Term> terms;
@@ -349,8 +342,8 @@ class CeresRefiner final : public WindowRefiner {
     int priors = 0;
     for (size_t i = 1; i < n; ++i) {
       if (!frames[i].has_prior) continue;
-      pb.AddResidualBlock(RelativePrior(frames[i].prior_prev_from_this), nullptr,
-                          s[i - 1].pose.data(), s[i].pose.data());
+      pb.AddResidualBlock(RelativePrior(frames[i].prior_prev_from_this), nullptr, s[i - 1].data(),
+                          s[i].data());
       ++priors;
     }
     if (!problem.prior.empty()) {
@@ -358,8 +351,7 @@ class CeresRefiner final : public WindowRefiner {
       ++priors;
     } else {
       // The gauge: the oldest keyframe's pose and exposure stay as they are.
-      pb.SetParameterBlockConstant(s[0].pose.data());
-      pb.SetParameterBlockConstant(s[0].ab.data());
+      pb.SetParameterBlockConstant(s[0].data());
     }
     // Photometric noise: given, or robust (1.4826 MAD about 0) from the initial residuals.
     double sigma = o_.photometric_sigma;
@@ -395,10 +387,7 @@ class CeresRefiner final : public WindowRefiner {
       for (auto& v : rho.values) {
         if (pb.HasParameterBlock(&v)) ordering->AddElementToGroup(&v, 0);
       }
-      for (auto& f : s) {
-        ordering->AddElementToGroup(f.pose.data(), 1);
-        ordering->AddElementToGroup(f.ab.data(), 1);
-      }
+      for (auto& f : s) ordering->AddElementToGroup(f.data(), 1);
       options.linear_solver_type = ceres::DENSE_SCHUR;
       options.linear_solver_ordering = ordering;
     } else {
@@ -422,7 +411,7 @@ class CeresRefiner final : public WindowRefiner {
 
   ceres::CostFunction* RelativePrior(const Pose& prev_from_this) const {
     return new TangentCost(
-        new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 7, 7>(new RelativePosePrior(
+        new ceres::AutoDiffCostFunction<RelativePosePrior, 6, 9, 9>(new RelativePosePrior(
             prev_from_this, o_.prior_rotation_deg * M_PI / 180.0, o_.prior_translation_m)),
         {true, true});
   }
@@ -437,8 +426,7 @@ class CeresRefiner final : public WindowRefiner {
       DEVO_CHECK(i < problem.frames.size(),
                  "the marginalisation prior names a keyframe that is "
                  "not in the window");
-      blocks.push_back((*s)[i].pose.data());
-      blocks.push_back((*s)[i].ab.data());
+      blocks.push_back((*s)[i].data());
     }
     return blocks;
   }
@@ -463,20 +451,15 @@ class CeresRefiner final : public WindowRefiner {
     const int np = o_.optimize_depth ? static_cast<int>(rho.size(0)) : 0;
     const int m = front_dim + np;
     const int dim = m + kFrameStateDim * static_cast<int>(n - 1);
-    std::map<const double*, std::pair<int, int>> column;  // block -> (offset, tangent size)
-    if (front_free) {
-      column[(*s)[0].pose.data()] = {0, 6};
-      column[(*s)[0].ab.data()] = {6, 2};
-    }
-    for (int k = 0; k < np; ++k) column[&rho.at(0, static_cast<size_t>(k))] = {front_dim + k, 1};
+    std::map<const double*, int> column;  // block -> offset
+    if (front_free) column[(*s)[0].data()] = 0;
+    for (int k = 0; k < np; ++k) column[&rho.at(0, static_cast<size_t>(k))] = front_dim + k;
     for (size_t i = 1; i < n; ++i) {
-      const int c = m + kFrameStateDim * static_cast<int>(i - 1);
-      column[(*s)[i].pose.data()] = {c, 6};
-      column[(*s)[i].ab.data()] = {c + 6, 2};
+      column[(*s)[i].data()] = m + kFrameStateDim * static_cast<int>(i - 1);
     }
     NormalisedHuber huber(o_.huber);
     huber.set_sigma(sigma);
-    PoseManifold manifold;
+    FrameManifold manifold;
     const auto problem_ptr = NewProblem(s, &manifold);  // owns the cost functions of the terms
     ceres::Problem& pb = *problem_ptr;
     const auto depths = o_.depth_weight > 0 ? std::make_unique<DepthMaps>(frames) : nullptr;
@@ -486,7 +469,7 @@ class CeresRefiner final : public WindowRefiner {
       AddPoint(problem, 0, k, 0, s, &rho, depths.get(), &huber, &pb, &terms, &unused);
     }
     if (frames[1].has_prior) {
-      std::vector<double*> params{(*s)[0].pose.data(), (*s)[1].pose.data()};
+      std::vector<double*> params{(*s)[0].data(), (*s)[1].data()};
       ceres::CostFunction* c = RelativePrior(frames[1].prior_prev_from_this);
       pb.AddResidualBlock(c, nullptr, params);
       terms.push_back({c, nullptr, params});
@@ -503,11 +486,7 @@ class CeresRefiner final : public WindowRefiner {
     MarginalPrior out;
     for (size_t i = 1; i < n; ++i) {
       out.frames.push_back(frames[i].id);
-      std::array<double, 9> x0{};
-      std::copy((*s)[i].pose.begin(), (*s)[i].pose.end(), x0.begin());
-      x0[7] = (*s)[i].ab[0];
-      x0[8] = (*s)[i].ab[1];
-      out.x0.push_back(x0);
+      out.x0.push_back((*s)[i]);
     }
     MarginalizeLinear(hessian, g, m, &out.jacobian, &out.r0);
     return out;
@@ -515,8 +494,9 @@ class CeresRefiner final : public WindowRefiner {
 
   // Adds a term's J^T J and J^T r (robustified: residual and Jacobian scaled by sqrt(rho'),
   // the iteratively-reweighted form) at the columns of its blocks; constant blocks (absent
-  // from `column`) are conditioned on.
-  static void Accumulate(const Term& t, const std::map<const double*, std::pair<int, int>>& column,
+  // from `column`) are conditioned on. A frame block's tangent Jacobian is its columns 0-5
+  // and 7-8 (pose_block.h), an inverse depth's its one column.
+  static void Accumulate(const Term& t, const std::map<const double*, int>& column,
                          Eigen::MatrixXd* hessian, Eigen::VectorXd* g) {
     const int rows = t.cost->num_residuals();
     const auto& sizes = t.cost->parameter_block_sizes();
@@ -539,10 +519,15 @@ class CeresRefiner final : public WindowRefiner {
     for (size_t b = 0; b < sizes.size(); ++b) {
       const auto it = column.find(t.params[b]);
       if (it == column.end()) continue;
-      const int tangent = it->second.second;
       const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
           j(jac[b].data(), rows, sizes[b]);
-      blocks.emplace_back(it->second.first, w * j.leftCols(tangent));
+      Eigen::MatrixXd tangent(rows, sizes[b] == kFrameSize ? kFrameTangent : sizes[b]);
+      if (sizes[b] == kFrameSize) {
+        tangent << j.leftCols<6>(), j.rightCols<2>();
+      } else {
+        tangent = j;
+      }
+      blocks.emplace_back(it->second, w * tangent);
     }
     for (const auto& [ca, ja] : blocks) {
       g->segment(ca, ja.cols()) += ja.transpose() * r;

@@ -1,6 +1,6 @@
 // The Ceres implementation of FrameTracker: per pyramid level one small problem (the frame's
-// pose block and exposure; the keyframe, its exposure and the points' inverse depths
-// constant) of analytic photometric residuals (photometric_cost.h).
+// frame block, pose and exposure; the keyframe's and the points' inverse depths constant) of
+// analytic photometric residuals (photometric_cost.h).
 #include <ceres/ceres.h>
 
 #include <Eigen/Geometry>
@@ -34,17 +34,16 @@ class CeresTracker final : public FrameTracker {
     const int levels =
         std::min({o_.levels, static_cast<int>(frame.size()), static_cast<int>(kf.pyramid.size())});
     DEVO_CHECK(levels >= 1, "the tracker needs a pyramid");
-    PoseBlock host = ToBlock(Pose::Identity());
-    std::array<double, 2> ab_host{std::log(std::max(kf_a, 1e-6)), kf_b};
-    std::array<double, 2> ab{std::log(std::max(a, 1e-6)), b};
+    const FrameBlock host = ToFrameBlock(Pose::Identity(), std::log(std::max(kf_a, 1e-6)), kf_b);
+    const double log_a = std::log(std::max(a, 1e-6));
+    const auto at = [&](const Pose& p) { return ToFrameBlock(p, log_a, b); };
     const int coarsest = levels - 1;
     Pose start = keyframe_from_frame;
     if (!alternatives.empty()) {
       const auto pts = LevelPoints(kf, coarsest);
-      auto [best, seen0] = Cost(pts, frame[coarsest], host, ab_host, ToBlock(start), ab);
+      auto [best, seen0] = Cost(pts, frame[coarsest], host, at(start));
       for (size_t i = 0; i < alternatives.size(); ++i) {
-        const auto [c, seen] =
-            Cost(pts, frame[coarsest], host, ab_host, ToBlock(alternatives[i]), ab);
+        const auto [c, seen] = Cost(pts, frame[coarsest], host, at(alternatives[i]));
         if (2 * seen >= seen0 && c < best) {
           best = c;
           start = alternatives[i];
@@ -52,14 +51,14 @@ class CeresTracker final : public FrameTracker {
         }
       }
     }
-    PoseBlock pose = ToBlock(start);
+    FrameBlock pose = at(start);
     const auto finest = LevelPoints(kf, 0);
-    const double guess_cost = Cost(finest, frame[0], host, ab_host, pose, ab).first;
+    const double guess_cost = Cost(finest, frame[0], host, pose).first;
     if (o_.search_deg > 0) {
       const auto pts = LevelPoints(kf, coarsest);
-      const auto [c0, seen0] = Cost(pts, frame[coarsest], host, ab_host, pose, ab);
+      const auto [c0, seen0] = Cost(pts, frame[coarsest], host, pose);
       double best = c0;
-      PoseBlock best_pose = pose;
+      FrameBlock best_pose = pose;
       const Pose& guess = start;
       const int steps = static_cast<int>(std::floor(o_.search_deg));
       for (int yaw = -steps; yaw <= steps; ++yaw) {
@@ -73,8 +72,8 @@ class CeresTracker final : public FrameTracker {
                   .toRotationMatrix();
           Pose hyp = guess;
           hyp.topLeftCorner<3, 3>() = off.topLeftCorner<3, 3>() * guess.topLeftCorner<3, 3>();
-          const PoseBlock hb = ToBlock(hyp);
-          const auto [c, seen] = Cost(pts, frame[coarsest], host, ab_host, hb, ab);
+          const FrameBlock hb = at(hyp);
+          const auto [c, seen] = Cost(pts, frame[coarsest], host, hb);
           if (2 * seen >= seen0 && c < best) {
             best = c;
             best_pose = hb;
@@ -91,7 +90,7 @@ class CeresTracker final : public FrameTracker {
     }
     for (int level = coarsest; level >= 0; --level) {
       const auto pts = LevelPoints(kf, level);
-      if (!Solve(pts, frame[level], &host, &ab_host, &pose, &ab)) {
+      if (!Solve(pts, frame[level], host, &pose)) {
         out.message = "the solve failed at level " + std::to_string(level);
         return out;
       }
@@ -101,7 +100,7 @@ class CeresTracker final : public FrameTracker {
     double sum = 0;
     for (const auto& p : finest) {
       double r[8];
-      if (!Residuals(p, frame[0], host, ab_host, pose, ab, r)) continue;
+      if (!Residuals(p, frame[0], host, pose, r)) continue;
       ++seen;
       for (double v : r) {
         ++residuals;
@@ -113,14 +112,14 @@ class CeresTracker final : public FrameTracker {
     out.rmse = residuals > 0 ? std::sqrt(sum / residuals) : 0;
     out.inlier_share = residuals > 0 ? static_cast<double>(inliers) / residuals : 0;
     out.keyframe_from_frame = FromBlock(pose.data());
-    out.a = std::exp(ab[0]);
-    out.b = ab[1];
+    out.a = std::exp(pose[7]);
+    out.b = pose[8];
     // The affine model can explain any frame by a gain near 0 (a black or flat frame): an
     // exposure far from the guess's is a failure too.
-    const double exposure_jump = std::abs(ab[0] - std::log(std::max(a, 1e-6)));
+    const double exposure_jump = std::abs(pose[7] - log_a);
     // A solve that ends costlier than its start at full resolution went astray (the mean
     // Huber cost per residual, over the points each sees).
-    const double final_cost = Cost(finest, frame[0], host, ab_host, pose, ab).first;
+    const double final_cost = Cost(finest, frame[0], host, pose).first;
     out.ok = seen >= o_.min_points && out.inlier_share >= o_.min_inlier_share &&
              exposure_jump <= o_.max_exposure_log && final_cost <= guess_cost;
     if (!out.ok) {
@@ -144,26 +143,24 @@ class CeresTracker final : public FrameTracker {
 
   // The 8 residuals of point p at the given states; false where it is not seen (the cost
   // gives zeros there: behind the camera or outside the image).
-  static bool Residuals(const LevelPoint& p, const PyramidLevel& level, const PoseBlock& host,
-                        const std::array<double, 2>& ab_host, const PoseBlock& pose,
-                        const std::array<double, 2>& ab, double r[8]) {
+  static bool Residuals(const LevelPoint& p, const PyramidLevel& level, const FrameBlock& host,
+                        const FrameBlock& frame, double r[8]) {
     const PhotometricCost cost(&level.igg, level.camera, p.u, p.v, p.host);
     double rho = p.rho;
-    const double* params[5] = {host.data(), pose.data(), ab_host.data(), ab.data(), &rho};
+    const double* params[3] = {host.data(), frame.data(), &rho};
     cost.Evaluate(params, r, nullptr);
     return !std::all_of(r, r + 8, [](double v) { return v == 0; });
   }
 
   // Mean Huber cost per residual and the number of points seen.
   std::pair<double, int> Cost(const std::vector<LevelPoint>& pts, const PyramidLevel& level,
-                              const PoseBlock& host, const std::array<double, 2>& ab_host,
-                              const PoseBlock& pose, const std::array<double, 2>& ab) const {
+                              const FrameBlock& host, const FrameBlock& frame) const {
     const ceres::HuberLoss huber(o_.huber);
     double sum = 0;
     int seen = 0;
     for (const auto& p : pts) {
       double r[8];
-      if (!Residuals(p, level, host, ab_host, pose, ab, r)) continue;
+      if (!Residuals(p, level, host, frame, r)) continue;
       ++seen;
       for (double v : r) {
         double h[3];
@@ -174,20 +171,17 @@ class CeresTracker final : public FrameTracker {
     return {seen > 0 ? sum / (8.0 * seen) : HUGE_VAL, seen};
   }
 
-  bool Solve(const std::vector<LevelPoint>& pts, const PyramidLevel& level, PoseBlock* host,
-             std::array<double, 2>* ab_host, PoseBlock* pose, std::array<double, 2>* ab) const {
+  bool Solve(const std::vector<LevelPoint>& pts, const PyramidLevel& level, FrameBlock host,
+             FrameBlock* frame) const {
     ceres::Problem::Options po;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::HuberLoss huber(o_.huber);
-    PoseManifold manifold;
+    FrameManifold manifold;
     ceres::Problem pb(po);
-    pb.AddParameterBlock(host->data(), kPoseSize, &manifold);
-    pb.AddParameterBlock(pose->data(), kPoseSize, &manifold);
-    pb.AddParameterBlock(ab_host->data(), 2);
-    pb.AddParameterBlock(ab->data(), 2);
-    pb.SetParameterBlockConstant(host->data());
-    pb.SetParameterBlockConstant(ab_host->data());
+    pb.AddParameterBlock(host.data(), kFrameSize, &manifold);
+    pb.AddParameterBlock(frame->data(), kFrameSize, &manifold);
+    pb.SetParameterBlockConstant(host.data());
     std::vector<double> rho(pts.size());
     int added = 0;
     for (size_t k = 0; k < pts.size(); ++k) {
@@ -195,9 +189,9 @@ class CeresTracker final : public FrameTracker {
       rho[k] = p.rho;
       // Only points seen at the start (the cost is 0 elsewhere).
       double r[8];
-      if (!Residuals(p, level, *host, *ab_host, *pose, *ab, r)) continue;
+      if (!Residuals(p, level, host, *frame, r)) continue;
       pb.AddResidualBlock(new PhotometricCost(&level.igg, level.camera, p.u, p.v, p.host), &huber,
-                          host->data(), pose->data(), ab_host->data(), ab->data(), &rho[k]);
+                          host.data(), frame->data(), &rho[k]);
       pb.SetParameterBlockConstant(&rho[k]);
       ++added;
     }

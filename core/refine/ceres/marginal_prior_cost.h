@@ -1,5 +1,5 @@
 // The marginalisation prior (marginalization.h) as a Ceres cost: r = r0 + J (x [-] x0) over
-// each keyframe's pose block (7) and exposure block (2), Jacobians in the tangent layout of
+// each keyframe's frame block (pose and exposure, 9), Jacobians in the layout of
 // pose_block.h. J is held at the linearisation point x0 (VINS-Mono's factor); d(x [-] x0)/d
 // delta is taken as the identity, exact at x0 and to first order in the rotation away from it.
 #pragma once
@@ -16,9 +16,8 @@ class MarginalPriorCost final : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
-  /// x [-] x0 of one keyframe (8 numbers) from its pose and exposure blocks.
-  static void Delta(const double* pose, const double* ab, const std::array<double, 9>& x0,
-                    double* out);
+  /// x [-] x0 of one keyframe (8 numbers) from its frame block.
+  static void Delta(const double* frame, const std::array<double, 9>& x0, double* out);
 
  private:
   const MarginalPrior prior_;

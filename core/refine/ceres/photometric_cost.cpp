@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/refine/ceres/pose_block.h"
 #include "core/refine/keyframe_data.h"
 
 namespace devo {
@@ -32,9 +33,9 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
                                double** jacobians) const {
   const double* ph = parameters[0];
   const double* pt = parameters[1];
-  const double* abh = parameters[2];
-  const double* abt = parameters[3];
-  const double rho = parameters[4][0];
+  const double* abh = ph + kPoseSize;  // (log a, b) follow the pose in a frame block
+  const double* abt = pt + kPoseSize;
+  const double rho = parameters[2][0];
   const Eigen::Quaterniond qh(ph[6], ph[3], ph[4], ph[5]), qt(pt[6], pt[3], pt[4], pt[5]);
   const Eigen::Matrix3d rh = qh.normalized().toRotationMatrix();
   const Eigen::Matrix3d rt_t = qt.normalized().toRotationMatrix().transpose();  // R_t^T
@@ -46,8 +47,8 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
   auto zero = [&] {
     for (int i = 0; i < 8; ++i) residuals[i] = 0;
     if (jacobians == nullptr) return;
-    const std::ptrdiff_t sizes[5] = {7, 7, 2, 2, 1};
-    for (int b = 0; b < 5; ++b) {
+    const std::ptrdiff_t sizes[3] = {kFrameSize, kFrameSize, 1};
+    for (int b = 0; b < 3; ++b) {
       if (jacobians[b] != nullptr) std::fill(jacobians[b], jacobians[b] + 8 * sizes[b], 0.0);
     }
   };
@@ -56,23 +57,27 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
     return true;
   }
   const Eigen::Vector3d ray0((u_ - cx_) / fx_, (v_ - cy_) / fy_, 1.0);
-  const Eigen::Vector3d xh = ray0 / rho;  // the centre in host coordinates
+  const double inv_rho = 1.0 / rho;
+  const Eigen::Vector3d xh = ray0 * inv_rho;  // the centre in host coordinates
   const Eigen::Vector3d xt = r_th * xh + t_th;
   if (xt.z() < 1e-2) {
     zero();
     return true;
   }
+  // A pattern pixel (du, dv) off the centre is at x_t + (du R_th e_u / fx + dv R_th e_v / fy) /
+  // rho in the target: the same exact projection as from its own ray, with one division.
+  const Eigen::Vector3d step_u = r_th.col(0) * (inv_rho / fx_);
+  const Eigen::Vector3d step_v = r_th.col(1) * (inv_rho / fy_);
   const int w = target_->cols, h = target_->rows;
   std::array<float, 3> sample[8];
   for (size_t i = 0; i < kPattern.size(); ++i) {
-    const Eigen::Vector3d ray((u_ + kPattern[i][0] - cx_) / fx_, (v_ + kPattern[i][1] - cy_) / fy_,
-                              1.0);
-    const Eigen::Vector3d x = r_th * (ray / rho) + t_th;
+    const Eigen::Vector3d x = xt + kPattern[i][0] * step_u + kPattern[i][1] * step_v;
     if (x.z() < 1e-2) {
       zero();
       return true;
     }
-    const double pu = fx_ * x.x() / x.z() + cx_, pv = fy_ * x.y() / x.z() + cy_;
+    const double iz = 1.0 / x.z();
+    const double pu = fx_ * x.x() * iz + cx_, pv = fy_ * x.y() * iz + cy_;
     if (!(pu >= 1 && pv >= 1 && pu <= w - 2 && pv <= h - 2) ||
         !SampleBilinear3(*target_, pu, pv, sample[i].data())) {
       zero();
@@ -94,28 +99,25 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
   g_target.leftCols<3>() = -dpix * rt_t;
   g_target.rightCols<3>() = dpix * Hat(xt);
   const Eigen::Vector2d g_rho = -dpix * r_th * ray0 / (rho * rho);
+  using FrameJacobian = Eigen::Matrix<double, 8, kFrameSize, Eigen::RowMajor>;
   for (std::ptrdiff_t i = 0; i < 8; ++i) {
     const Eigen::RowVector2d grad(sample[i][1], sample[i][2]);
-    if (jacobians[0] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, 8, 7, Eigen::RowMajor>> j(jacobians[0]);
+    const double hv = ratio * (host_[i] - abh[1]);
+    if (jacobians[0] != nullptr) {  // host: pose, (la, b)
+      Eigen::Map<FrameJacobian> j(jacobians[0]);
       j.row(i).head<6>() = grad * g_host;
       j(i, 6) = 0;
+      j(i, 7) = hv;
+      j(i, 8) = ratio;
     }
-    if (jacobians[1] != nullptr) {
-      Eigen::Map<Eigen::Matrix<double, 8, 7, Eigen::RowMajor>> j(jacobians[1]);
+    if (jacobians[1] != nullptr) {  // target: pose, (la, b)
+      Eigen::Map<FrameJacobian> j(jacobians[1]);
       j.row(i).head<6>() = grad * g_target;
       j(i, 6) = 0;
+      j(i, 7) = -hv;
+      j(i, 8) = -1.0;
     }
-    const double hv = ratio * (host_[i] - abh[1]);
-    if (jacobians[2] != nullptr) {  // host (la, b)
-      jacobians[2][2 * i] = hv;
-      jacobians[2][2 * i + 1] = ratio;
-    }
-    if (jacobians[3] != nullptr) {  // target (la, b)
-      jacobians[3][2 * i] = -hv;
-      jacobians[3][2 * i + 1] = -1.0;
-    }
-    if (jacobians[4] != nullptr) jacobians[4][i] = grad * g_rho;
+    if (jacobians[2] != nullptr) jacobians[2][i] = grad * g_rho;
   }
   return true;
 }

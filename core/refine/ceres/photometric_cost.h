@@ -4,8 +4,8 @@
 // Every pattern pixel is projected exactly; the geometric Jacobian d(pixel)/d(poses, rho) is
 // computed once at the point's centre and shared by the 8 pixels, each multiplying it by its
 // own image gradient (DSO: "the geometric Jacobian computed once per point"). Parameter
-// blocks: host pose (7), target pose (7), host (la, b), target (la, b), rho; pose Jacobians
-// in the tangent layout of pose_block.h.
+// blocks: the host frame (pose and (la, b), 9), the target frame (9), rho; frame Jacobians
+// in the layout of pose_block.h (tangent columns 0-5 and 7-8).
 #pragma once
 
 #include <ceres/ceres.h>
@@ -18,7 +18,7 @@
 
 namespace devo {
 
-class PhotometricCost final : public ceres::SizedCostFunction<8, 7, 7, 2, 2, 1> {
+class PhotometricCost final : public ceres::SizedCostFunction<8, 9, 9, 1> {
  public:
   /// `target` is a pyramid level's CV_32FC3 (grey, d/du, d/dv) and `camera` its intrinsics;
   /// (u, v) the host pixel and `host_values` its pattern's grey levels at that level.

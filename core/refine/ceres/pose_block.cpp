@@ -39,6 +39,36 @@ bool PoseManifold::MinusJacobian(const double* /*x*/, double* jacobian) const {
   return true;
 }
 
+bool FrameManifold::Plus(const double* x, const double* delta, double* out) const {
+  PoseManifold().Plus(x, delta, out);
+  out[7] = x[7] + delta[6];
+  out[8] = x[8] + delta[7];
+  return true;
+}
+
+bool FrameManifold::PlusJacobian(const double* /*x*/, double* jacobian) const {
+  Eigen::Map<Eigen::Matrix<double, kFrameSize, kFrameTangent, Eigen::RowMajor>> j(jacobian);
+  j.setZero();
+  j.topLeftCorner<6, 6>().setIdentity();
+  j.bottomRightCorner<2, 2>().setIdentity();
+  return true;
+}
+
+bool FrameManifold::Minus(const double* y, const double* x, double* out) const {
+  PoseManifold().Minus(y, x, out);
+  out[6] = y[7] - x[7];
+  out[7] = y[8] - x[8];
+  return true;
+}
+
+bool FrameManifold::MinusJacobian(const double* /*x*/, double* jacobian) const {
+  Eigen::Map<Eigen::Matrix<double, kFrameTangent, kFrameSize, Eigen::RowMajor>> j(jacobian);
+  j.setZero();
+  j.topLeftCorner<6, 6>().setIdentity();
+  j.bottomRightCorner<2, 2>().setIdentity();
+  return true;
+}
+
 void TruePlusJacobian(const double* x, double* jacobian) {
   Eigen::Map<Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> j(jacobian);
   j.setZero();
@@ -73,7 +103,8 @@ bool TangentCost::Evaluate(double const* const* parameters, double* residuals,
   for (size_t i = 0; i < n; ++i) {
     if (jacobians[i] == nullptr) continue;
     if (is_pose_[i]) {
-      ambient[i].assign(static_cast<size_t>(m) * kPoseSize, 0.0);
+      ambient[i].assign(static_cast<size_t>(m) * static_cast<size_t>(parameter_block_sizes()[i]),
+                        0.0);
       ptrs[i] = ambient[i].data();
     } else {
       ptrs[i] = jacobians[i];
@@ -82,14 +113,16 @@ bool TangentCost::Evaluate(double const* const* parameters, double* residuals,
   if (!inner_->Evaluate(parameters, residuals, ptrs.data())) return false;
   for (size_t i = 0; i < n; ++i) {
     if (jacobians[i] == nullptr || !is_pose_[i]) continue;
+    const int size = parameter_block_sizes()[i];  // 7: a pose; 9: a frame (pose, exposure)
     double p[kPoseSize * kPoseTangent];
     TruePlusJacobian(parameters[i], p);
-    const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>> a(
-        ambient[i].data(), m, 7);
+    using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    const Eigen::Map<const Rows> a(ambient[i].data(), m, size);
     const Eigen::Map<const Eigen::Matrix<double, 7, 6, Eigen::RowMajor>> pj(p);
-    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>> out(jacobians[i], m, 7);
-    out.leftCols<6>() = a * pj;
+    Eigen::Map<Rows> out(jacobians[i], m, size);
+    out.leftCols<6>() = a.leftCols<7>() * pj;
     out.col(6).setZero();
+    if (size > kPoseSize) out.rightCols(size - kPoseSize) = a.rightCols(size - kPoseSize);
   }
   return true;
 }

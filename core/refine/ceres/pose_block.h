@@ -1,12 +1,17 @@
-// Pose parameter blocks of the Ceres backend: world_from_cam as 7 numbers
+// Parameter blocks of the Ceres backend. A pose is world_from_cam as 7 numbers
 // [tx ty tz qx qy qz qw] (Eigen's quaternion storage), perturbed in the tangent space
-// delta = [v, w]: t' = t + v, q' = q * Exp(w) (rotation in the camera's own axes).
+// delta = [v, w]: t' = t + v, q' = q * Exp(w) (rotation in the camera's own axes). A frame
+// block is a keyframe's whole state in one block: its pose, then its affine exposure
+// [log a, b] (9 numbers, tangent [v, w, log a, b]): one block per keyframe instead of two
+// halves the blocks each photometric residual touches, and so the block pairs the Schur
+// elimination and the Jacobian evaluation go through.
 //
 // Cost functions of this backend give their Jacobians directly with respect to delta, in
-// the first 6 of the 7 columns (the 7th is zero), and the manifold's PlusJacobian is [I6; 0]:
-// Ceres multiplies the two and obtains the tangent Jacobian (the scheme VINS-Mono uses). Costs
-// written for automatic differentiation over the 7 ambient numbers go through TangentCost,
-// which applies the true PlusJacobian.
+// the ambient layout with the quaternion's w column zero: a pose's tangent in the first 6 of
+// its 7 columns, a frame's in columns 0-5 and 7-8 of 9. The manifolds' PlusJacobian is the
+// matching selection ([I6; 0] for a pose): Ceres multiplies the two and obtains the tangent
+// Jacobian (the scheme VINS-Mono uses). Costs written for automatic differentiation over the
+// ambient numbers go through TangentCost, which applies the true PlusJacobian.
 #pragma once
 
 #include <ceres/ceres.h>
@@ -23,6 +28,9 @@ namespace devo {
 constexpr int kPoseSize = 7;
 constexpr int kPoseTangent = 6;
 using PoseBlock = std::array<double, kPoseSize>;
+constexpr int kFrameSize = 9;
+constexpr int kFrameTangent = 8;
+using FrameBlock = std::array<double, kFrameSize>;
 
 inline PoseBlock ToBlock(const Pose& p) {
   Eigen::Quaterniond q(Eigen::Matrix3d(p.topLeftCorner<3, 3>()));
@@ -36,6 +44,16 @@ inline Pose FromBlock(const double* b) {
   p.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix();
   p.topRightCorner<3, 1>() = Eigen::Vector3d(b[0], b[1], b[2]);
   return p;
+}
+
+/// A frame block of a pose and its exposure (log a, b).
+inline FrameBlock ToFrameBlock(const Pose& p, double log_a, double b) {
+  const PoseBlock pose = ToBlock(p);
+  FrameBlock f{};
+  std::copy(pose.begin(), pose.end(), f.begin());
+  f[7] = log_a;
+  f[8] = b;
+  return f;
 }
 
 /// Exp of a rotation vector as a unit quaternion.
@@ -66,11 +84,23 @@ class PoseManifold final : public ceres::Manifold {
   bool MinusJacobian(const double* x, double* jacobian) const override;
 };
 
+/// A frame block: the pose as PoseManifold, the exposure Euclidean.
+class FrameManifold final : public ceres::Manifold {
+ public:
+  int AmbientSize() const override { return kFrameSize; }
+  int TangentSize() const override { return kFrameTangent; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
+  bool PlusJacobian(const double* x, double* jacobian) const override;
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
+  bool MinusJacobian(const double* x, double* jacobian) const override;
+};
+
 /// d(ambient)/d(tangent) at x, 7x6 row-major: the true derivative of Plus at delta = 0.
 void TruePlusJacobian(const double* x, double* jacobian);
 
-/// Wraps a cost function over ambient pose blocks (automatic differentiation) so that its
-/// Jacobians of the blocks marked as poses are given in this backend's tangent layout.
+/// Wraps a cost function over ambient pose or frame blocks (automatic differentiation) so
+/// that its Jacobians of the blocks marked as poses (7 numbers) or frames (9) are given in this
+/// backend's layout.
 class TangentCost final : public ceres::CostFunction {
  public:
   TangentCost(ceres::CostFunction* inner, std::vector<bool> is_pose);

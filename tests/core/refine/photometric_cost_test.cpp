@@ -1,7 +1,7 @@
 // The analytic photometric Jacobians against automatic differentiation of an independent
-// model (the same residual written over the 7 ambient pose numbers, on an image given in
-// closed form, so its derivatives are exact) and against finite differences through the pose
-// manifold; the pose manifold itself against numeric derivatives.
+// model (the same residual written over the 9 ambient numbers of each frame block, on an
+// image given in closed form, so its derivatives are exact) and against finite differences
+// through the frame manifold; the manifolds themselves against numeric derivatives.
 #include <gtest/gtest.h>
 
 #include <ceres/ceres.h>
@@ -33,12 +33,15 @@ cv::Mat ImageWithGradients() {
   return BuildPyramid(grey, kCam, 1)[0].igg;
 }
 
-// The residual of one pattern pixel, every pixel projected on its own, over ambient blocks.
+// The residual of one pattern pixel, every pixel projected on its own, over ambient frame
+// blocks [t, q, log a, b].
 struct Reference {
   double u, v;
   std::array<double, 8> host;
   template <typename T>
-  bool operator()(const T* ph, const T* pt, const T* abh, const T* abt, const T* rho, T* r) const {
+  bool operator()(const T* ph, const T* pt, const T* rho, T* r) const {
+    const T* abh = ph + 7;
+    const T* abt = pt + 7;
     const Eigen::Quaternion<T> qh(ph[6], ph[3], ph[4], ph[5]), qt(pt[6], pt[3], pt[4], pt[5]);
     const Eigen::Matrix<T, 3, 1> th(ph[0], ph[1], ph[2]), tt(pt[0], pt[1], pt[2]);
     for (size_t i = 0; i < 8; ++i) {
@@ -54,8 +57,7 @@ struct Reference {
 };
 
 struct CostSetup {
-  PoseBlock host, target;
-  std::array<double, 2> abh{0.1, 3.0}, abt{-0.05, -2.0};
+  FrameBlock host, target;  // exposures (log a, b): (0.1, 3) and (-0.05, -2)
   double rho = 1.0 / 7.0;
   double u = 140, v = 70;
   std::array<double, 8> values{};
@@ -73,8 +75,8 @@ CostSetup MakeSetup() {
       Eigen::AngleAxisd(0.03, Eigen::Vector3d(0.1, 1, -0.2).normalized()).toRotationMatrix();
   rel.topRightCorner<3, 1>() = Eigen::Vector3d(0.2, 0.05, 0.9);
   t = h * rel;
-  s.host = ToBlock(h);
-  s.target = ToBlock(t);
+  s.host = ToFrameBlock(h, 0.1, 3.0);
+  s.target = ToFrameBlock(t, -0.05, -2.0);
   for (size_t i = 0; i < 8; ++i) s.values[i] = 90 + 7.0 * static_cast<double>(i);
   return s;
 }
@@ -87,6 +89,16 @@ TEST(PoseManifold, PlusMinusRoundTripAndTheTruePlusJacobian) {
   ASSERT_TRUE(m.Plus(s.host.data(), delta, y));
   ASSERT_TRUE(m.Minus(y, s.host.data(), back));
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(back[i], delta[i], 1e-12);
+  // The frame manifold: the pose as above, the exposure added.
+  FrameManifold fm;
+  const double fdelta[8] = {0.01, -0.02, 0.03, 0.004, -0.002, 0.003, 0.05, -1.5};
+  double fy[9], fback[8];
+  ASSERT_TRUE(fm.Plus(s.host.data(), fdelta, fy));
+  for (int i = 0; i < 7; ++i) EXPECT_NEAR(fy[i], y[i], 1e-15);
+  EXPECT_NEAR(fy[7], s.host[7] + 0.05, 1e-15);
+  EXPECT_NEAR(fy[8], s.host[8] - 1.5, 1e-15);
+  ASSERT_TRUE(fm.Minus(fy, s.host.data(), fback));
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(fback[i], fdelta[i], 1e-12);
   double j[42];
   TruePlusJacobian(s.host.data(), j);
   const double h = 1e-7;
@@ -104,16 +116,16 @@ TEST(PhotometricCost, AnalyticJacobiansAgreeWithAutodiffAndFiniteDifferences) {
   const cv::Mat igg = ImageWithGradients();
   CostSetup s = MakeSetup();
   const PhotometricCost cost(&igg, kCam, s.u, s.v, s.values);
-  TangentCost reference(new ceres::AutoDiffCostFunction<Reference, 8, 7, 7, 2, 2, 1>(
-                            new Reference{s.u, s.v, s.values}),
-                        {true, true, false, false, false});
-  const double* params[5] = {s.host.data(), s.target.data(), s.abh.data(), s.abt.data(), &s.rho};
-  const int sizes[5] = {7, 7, 2, 2, 1};
+  TangentCost reference(
+      new ceres::AutoDiffCostFunction<Reference, 8, 9, 9, 1>(new Reference{s.u, s.v, s.values}),
+      {true, true, false});
+  const double* params[3] = {s.host.data(), s.target.data(), &s.rho};
+  const int sizes[3] = {9, 9, 1};
   double r[8], rr[8];
-  std::vector<std::vector<double>> ja(5), jr(5);
-  double* pa[5];
-  double* pr[5];
-  for (int b = 0; b < 5; ++b) {
+  std::vector<std::vector<double>> ja(3), jr(3);
+  double* pa[3];
+  double* pr[3];
+  for (int b = 0; b < 3; ++b) {
     ja[b].assign(8 * static_cast<size_t>(sizes[b]), 0);
     jr[b].assign(8 * static_cast<size_t>(sizes[b]), 0);
     pa[b] = ja[b].data();
@@ -125,38 +137,49 @@ TEST(PhotometricCost, AnalyticJacobiansAgreeWithAutodiffAndFiniteDifferences) {
   for (int i = 0; i < 8; ++i) EXPECT_NEAR(r[i], rr[i], 0.05) << "pixel " << i;
   // Jacobians. The centre pixel (pattern index 4) has its own geometric Jacobian: equal to the
   // exact one up to the central-difference image gradient (~0.2 %); the other pixels share
-  // the centre's geometric Jacobian (DSO), a few per cent off for a +-2 px pattern.
-  for (int b = 0; b < 5; ++b) {
-    const int cols = b < 2 ? 6 : sizes[b];
+  // the centre's geometric Jacobian (DSO), a few per cent off for a +-2 px pattern. Pose
+  // columns (0-5) and exposure columns (7-8) are compared on their own scales; the exposure's
+  // do not depend on the geometry and agree to rounding. Column 6 (the quaternion's w) is 0.
+  for (int b = 0; b < 3; ++b) {
     for (int i = 0; i < 8; ++i) {
+      const auto at = [&](const std::vector<double>& j, int c) { return j[i * sizes[b] + c]; };
       double scale = 0;
-      for (int c = 0; c < cols; ++c) scale = std::max(scale, std::abs(jr[b][i * sizes[b] + c]));
+      for (int c = 0; c < std::min(6, sizes[b]); ++c)
+        scale = std::max(scale, std::abs(at(jr[b], c)));
       const double tol = (i == 4 ? 0.005 : 0.06) * scale + 1e-9;
-      for (int c = 0; c < cols; ++c) {
-        EXPECT_NEAR(ja[b][i * sizes[b] + c], jr[b][i * sizes[b] + c], tol)
+      for (int c = 0; c < std::min(6, sizes[b]); ++c) {
+        EXPECT_NEAR(at(ja[b], c), at(jr[b], c), tol)
             << "block " << b << " pixel " << i << " column " << c;
+      }
+      if (sizes[b] == 9) {
+        EXPECT_EQ(at(ja[b], 6), 0.0);
+        for (int c = 7; c < 9; ++c) {
+          EXPECT_NEAR(at(ja[b], c), at(jr[b], c), 1e-9 * (1 + std::abs(at(jr[b], c))))
+              << "block " << b << " pixel " << i << " column " << c;
+        }
       }
     }
   }
-  // Finite differences of the analytic residual through the manifold (target pose), with
-  // steps that move the pixel by ~2 px, so that the secant of the bilinear interpolation
-  // compares with the central-difference gradient.
-  PoseManifold m;
-  for (int k = 0; k < 6; ++k) {
-    const double h = k < 3 ? 0.05 : 0.007;
-    double d[6] = {0, 0, 0, 0, 0, 0};
-    PoseBlock plus{}, minus{};
+  // Finite differences of the analytic residual through the manifold (the target's frame
+  // block, its 8 tangent directions), with pose steps that move the pixel by ~2 px, so that
+  // the secant of the bilinear interpolation compares with the central-difference gradient.
+  FrameManifold m;
+  for (int k = 0; k < 8; ++k) {
+    const double h = k < 3 ? 0.05 : k < 6 ? 0.007 : 0.01;
+    double d[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    FrameBlock plus{}, minus{};
     d[k] = h;
     m.Plus(s.target.data(), d, plus.data());
     d[k] = -h;
     m.Plus(s.target.data(), d, minus.data());
     double rp[8], rm[8];
-    const double* pp[5] = {s.host.data(), plus.data(), s.abh.data(), s.abt.data(), &s.rho};
-    const double* pm[5] = {s.host.data(), minus.data(), s.abh.data(), s.abt.data(), &s.rho};
+    const double* pp[3] = {s.host.data(), plus.data(), &s.rho};
+    const double* pm[3] = {s.host.data(), minus.data(), &s.rho};
     cost.Evaluate(pp, rp, nullptr);
     cost.Evaluate(pm, rm, nullptr);
     const double fd = (rp[4] - rm[4]) / (2 * h);
-    EXPECT_NEAR(ja[1][4 * 7 + k], fd, 0.03 * std::abs(fd) + 0.3) << "column " << k;
+    const int column = k < 6 ? k : k + 1;  // the tangent's column in the ambient layout
+    EXPECT_NEAR(ja[1][4 * 9 + column], fd, 0.03 * std::abs(fd) + 0.3) << "tangent " << k;
   }
 }
 
