@@ -40,8 +40,8 @@ cv::Mat NetworkLike(const cv::Mat& depth, double scale, std::mt19937_64* rng) {
   for (int y = 0; y < out.rows; ++y) {
     auto* row = out.ptr<float>(y);
     for (int x = 0; x < out.cols; ++x) {
-      const double field = 0.07 * std::cos(6.0 * x / out.cols + p1) +
-                           0.05 * std::cos(4.0 * y / out.rows + p2);
+      const double field =
+          0.07 * std::cos(6.0 * x / out.cols + p1) + 0.05 * std::cos(4.0 * y / out.rows + p2);
       row[x] = static_cast<float>(row[x] * scale * (1.0 + field));
     }
   }
@@ -81,7 +81,8 @@ struct Fixture {
         const Eigen::Vector3d axis = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
         const Eigen::Vector3d dir = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
         Pose delta = Pose::Identity();
-        delta.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.3 * M_PI / 180.0, axis).toRotationMatrix();
+        delta.topLeftCorner<3, 3>() =
+            Eigen::AngleAxisd(0.3 * M_PI / 180.0, axis).toRotationMatrix();
         delta.topRightCorner<3, 1>() = 0.05 * dir;
         p = p * delta;
         r.prior_prev_from_this = InverseRigid(truth[i - 1]) * truth[i];
@@ -113,8 +114,8 @@ struct Fixture {
     double sum = 0;
     for (size_t i = 1; i < truth.size(); ++i) {
       const Pose rt = InverseRigid(truth[i - 1]) * truth[i];
-      const Pose re = InverseRigid(problem.frames[i - 1].world_from_cam) *
-                      problem.frames[i].world_from_cam;
+      const Pose re =
+          InverseRigid(problem.frames[i - 1].world_from_cam) * problem.frames[i].world_from_cam;
       sum += (InverseRigid(rt) * re).topRightCorner<3, 1>().norm();
     }
     return sum / static_cast<double>(truth.size() - 1);
