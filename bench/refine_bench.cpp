@@ -18,18 +18,12 @@
 
 #include "core/refine/window_refiner.h"
 #include "core/synth/synthetic_sequence.h"
+#include "tests/support/synth_frames.h"
 
 namespace devo {
 namespace {
 
 constexpr int kFrames = 6;
-
-cv::Mat GreyF(const cv::Mat& bgr) {
-  cv::Mat g, f;
-  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
-  g.convertTo(f, CV_32F);
-  return f;
-}
 
 // Depth as a network's: exact depth times a per-keyframe scale and a smooth field (a few
 // cosines over the image), so that the solve has inverse depths to move.
@@ -55,13 +49,8 @@ struct Fixture {
   std::vector<std::vector<double>> rho;  // each keyframe's initial inverse depths
 
   Fixture() {
-    SynthOptions so;
-    so.frames = kFrames;
-    so.seed = 301;
-    so.width = 640;
-    so.height = 192;
+    SynthOptions so = testing::StaticStreet(301, kFrames);
     so.supersample = 1;
-    so.moving_objects = 0;
     const SyntheticSequence seq(so);
     problem.camera = seq.camera();
     std::mt19937_64 rng(7);
@@ -70,7 +59,7 @@ struct Fixture {
       const SynthFrame f = seq.Render(static_cast<size_t>(i));
       RefineFrame r;
       r.id = static_cast<size_t>(i);
-      r.grey = GreyF(f.image);
+      r.grey = testing::GreyF(f.image);
       r.depth_m = NetworkLike(f.depth_m, 1.0 + 0.03 * n01(rng), &rng);
       r.uncertainty_m = 0.1 * r.depth_m;
       r.data = BuildKeyframeData(r.grey, r.depth_m, r.uncertainty_m, problem.camera,
@@ -78,13 +67,7 @@ struct Fixture {
       truth.push_back(f.world_from_cam);
       Pose p = f.world_from_cam;
       if (i > 0) {
-        const Eigen::Vector3d axis = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
-        const Eigen::Vector3d dir = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
-        Pose delta = Pose::Identity();
-        delta.topLeftCorner<3, 3>() =
-            Eigen::AngleAxisd(0.3 * M_PI / 180.0, axis).toRotationMatrix();
-        delta.topRightCorner<3, 1>() = 0.05 * dir;
-        p = p * delta;
+        p = testing::Perturbed(p, 0.05, 0.3, &rng);
         r.prior_prev_from_this = InverseRigid(truth[i - 1]) * truth[i];
         r.has_prior = true;
       }

@@ -1,11 +1,16 @@
-// Small exact synthetic frames for the backend's tests: a 640x192 street without moving
-// objects, and its images as the float grey the backend reads.
+// Small exact synthetic frames for the backend's tests (and bench/refine_bench): a 640x192
+// street without moving objects, its images as the float grey the backend reads, and poses
+// perturbed at random.
 #pragma once
 
+#include <Eigen/Geometry>
+#include <cmath>
 #include <cstdint>
+#include <random>
 
 #include <opencv2/imgproc.hpp>
 
+#include "core/geometry/se3.h"
 #include "core/synth/synthetic_sequence.h"
 
 namespace devo::testing {
@@ -27,6 +32,18 @@ inline cv::Mat GreyF(const cv::Mat& bgr) {
   cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
   g.convertTo(f, CV_32F);
   return f;
+}
+
+/// p turned by `degrees` about a random axis and moved by `metres` in a random direction, both
+/// in its own axes (the axis drawn first, then the direction, from N(0, 1) draws of `rng`).
+inline Pose Perturbed(const Pose& p, double metres, double degrees, std::mt19937_64* rng) {
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const Eigen::Vector3d axis = Eigen::Vector3d(n01(*rng), n01(*rng), n01(*rng)).normalized();
+  const Eigen::Vector3d dir = Eigen::Vector3d(n01(*rng), n01(*rng), n01(*rng)).normalized();
+  Pose delta = Pose::Identity();
+  delta.topLeftCorner<3, 3>() = Eigen::AngleAxisd(degrees * M_PI / 180.0, axis).toRotationMatrix();
+  delta.topRightCorner<3, 1>() = metres * dir;
+  return p * delta;
 }
 
 }  // namespace devo::testing

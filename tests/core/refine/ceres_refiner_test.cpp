@@ -29,7 +29,6 @@ Window MakeWindow(int frames, uint64_t seed, double perturb_m, double perturb_de
   Window w;
   w.problem.camera = seq.camera();
   std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n01(0.0, 1.0);
   for (int i = 0; i < frames; ++i) {
     const SynthFrame f = seq.Render(static_cast<size_t>(i));
     RefineFrame r;
@@ -38,15 +37,7 @@ Window MakeWindow(int frames, uint64_t seed, double perturb_m, double perturb_de
     r.uncertainty_m = 0.01 * f.depth_m;  // exact depth: trusted to 1 %
     w.truth.push_back(f.world_from_cam);
     Pose p = f.world_from_cam;
-    if (i > 0) {
-      const Eigen::Vector3d axis = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
-      const Eigen::Vector3d dir = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
-      Pose delta = Pose::Identity();
-      delta.topLeftCorner<3, 3>() =
-          Eigen::AngleAxisd(perturb_deg * M_PI / 180.0, axis).toRotationMatrix();
-      delta.topRightCorner<3, 1>() = perturb_m * dir;
-      p = p * delta;
-    }
+    if (i > 0) p = testing::Perturbed(p, perturb_m, perturb_deg, &rng);
     r.world_from_cam = p;
     w.problem.frames.push_back(r);
   }
