@@ -482,7 +482,7 @@ class CeresRefiner final : public WindowRefiner {
     }
     Eigen::MatrixXd hessian = Eigen::MatrixXd::Zero(dim, dim);
     Eigen::VectorXd g = Eigen::VectorXd::Zero(dim);
-    for (const auto& t : terms) Accumulate(t, column, &hessian, &g);
+    for (const auto& t : terms) Accumulate(t, column, pb, &hessian, &g);
     MarginalPrior out;
     for (size_t i = 1; i < n; ++i) {
       out.frames.push_back(frames[i].id);
@@ -494,10 +494,10 @@ class CeresRefiner final : public WindowRefiner {
 
   // Adds a term's J^T J and J^T r (robustified: residual and Jacobian scaled by sqrt(rho'),
   // the iteratively-reweighted form) at the columns of its blocks; constant blocks (absent
-  // from `column`) are conditioned on. A frame block's tangent Jacobian is its columns 0-5
-  // and 7-8 (pose_block.h), an inverse depth's its one column.
+  // from `column`) are conditioned on. Each block's tangent Jacobian is its ambient one times
+  // its manifold's PlusJacobian in `pb` (the identity without one).
   static void Accumulate(const Term& t, const std::map<const double*, int>& column,
-                         Eigen::MatrixXd* hessian, Eigen::VectorXd* g) {
+                         const ceres::Problem& pb, Eigen::MatrixXd* hessian, Eigen::VectorXd* g) {
     const int rows = t.cost->num_residuals();
     const auto& sizes = t.cost->parameter_block_sizes();
     std::vector<std::vector<double>> jac(sizes.size());
@@ -519,14 +519,14 @@ class CeresRefiner final : public WindowRefiner {
     for (size_t b = 0; b < sizes.size(); ++b) {
       const auto it = column.find(t.params[b]);
       if (it == column.end()) continue;
-      const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>
-          j(jac[b].data(), rows, sizes[b]);
-      Eigen::MatrixXd tangent(rows, sizes[b] == kFrameSize ? kFrameTangent : sizes[b]);
-      if (sizes[b] == kFrameSize) {
-        tangent << j.leftCols<6>(), j.rightCols<2>();
-      } else {
-        tangent = j;
+      using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+      const ceres::Manifold* manifold = pb.GetManifold(t.params[b]);
+      if (manifold == nullptr) {
+        blocks.emplace_back(it->second, w * Eigen::Map<const Rows>(jac[b].data(), rows, sizes[b]));
+        continue;
       }
+      Rows tangent(rows, manifold->TangentSize());
+      manifold->RightMultiplyByPlusJacobian(t.params[b], rows, jac[b].data(), tangent.data());
       blocks.emplace_back(it->second, w * tangent);
     }
     for (const auto& [ca, ja] : blocks) {

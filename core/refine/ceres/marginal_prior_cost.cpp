@@ -11,16 +11,13 @@ MarginalPriorCost::MarginalPriorCost(const MarginalPrior& prior) : prior_(prior)
   }
 }
 
-void MarginalPriorCost::Delta(const double* frame, const std::array<double, 9>& x0, double* out) {
-  FrameManifold().Minus(frame, x0.data(), out);
-}
-
 bool MarginalPriorCost::Evaluate(double const* const* parameters, double* residuals,
                                  double** jacobians) const {
   const size_t n = prior_.frames.size();
   Eigen::VectorXd d(static_cast<Eigen::Index>(kFrameStateDim * n));
+  const FrameManifold manifold;
   for (size_t i = 0; i < n; ++i) {
-    Delta(parameters[i], prior_.x0[i], d.data() + kFrameStateDim * i);
+    manifold.Minus(parameters[i], prior_.x0[i].data(), d.data() + kFrameStateDim * i);  // x [-] x0
   }
   const Eigen::Index rows = prior_.jacobian.rows();
   Eigen::Map<Eigen::VectorXd>(residuals, rows) = prior_.r0 + prior_.jacobian * d;

@@ -16,9 +16,6 @@ class MarginalPriorCost final : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
-  /// x [-] x0 of one keyframe (8 numbers) from its frame block.
-  static void Delta(const double* frame, const std::array<double, 9>& x0, double* out);
-
  private:
   const MarginalPrior prior_;
 };
