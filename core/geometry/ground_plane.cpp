@@ -45,7 +45,7 @@ double Score(const std::vector<Eigen::Vector3d>& pts, const std::vector<double>&
 // Weighted total least squares on the inliers of `p`: the normal is the eigenvector of the
 // weighted scatter with the smallest eigenvalue, the plane passes through the weighted mean.
 bool Refit(const std::vector<Eigen::Vector3d>& pts, const std::vector<double>& w, double share,
-           Plane* p) {
+           bool level, Plane* p) {
   const double band = share * p->h;
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   double sw = 0;
@@ -56,6 +56,10 @@ bool Refit(const std::vector<Eigen::Vector3d>& pts, const std::vector<double>& w
   }
   if (!(sw > 0)) return false;
   mean /= sw;
+  if (level) {
+    p->h = p->n.dot(mean);
+    return true;
+  }
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
   for (size_t i = 0; i < pts.size(); ++i) {
     if (std::abs(p->n.dot(pts[i]) - p->h) > band) continue;
@@ -89,15 +93,21 @@ GroundPlane FitGroundPlane(const std::vector<Eigen::Vector3d>& points,
   Plane best;
   double best_score = -1;
   for (int it = 0; it < options.iterations; ++it) {
-    const size_t i = pick(rng), j = pick(rng), k = pick(rng);
-    if (i == j || j == k || i == k) continue;
     Plane p;
-    p.n = (points[j] - points[i]).cross(points[k] - points[i]);
-    const double len = p.n.norm();
-    if (!(len > 1e-12)) continue;
-    p.n /= len;
-    p.h = p.n.dot(points[i]);
-    if (!Orient(options, &p)) continue;
+    if (options.level) {
+      p.n = Eigen::Vector3d::UnitY();
+      p.h = points[pick(rng)].y();
+      if (!(p.h > 0)) continue;
+    } else {
+      const size_t i = pick(rng), j = pick(rng), k = pick(rng);
+      if (i == j || j == k || i == k) continue;
+      p.n = (points[j] - points[i]).cross(points[k] - points[i]);
+      const double len = p.n.norm();
+      if (!(len > 1e-12)) continue;
+      p.n /= len;
+      p.h = p.n.dot(points[i]);
+      if (!Orient(options, &p)) continue;
+    }
     int count = 0;
     const double s = Score(points, w, p, options.inlier_share_of_height, &count);
     if (s > best_score) {
@@ -112,7 +122,7 @@ GroundPlane FitGroundPlane(const std::vector<Eigen::Vector3d>& points,
   // Two refits, each on the inliers of the plane before (the band follows the refined height).
   for (int round = 0; round < 2; ++round) {
     Plane refined = best;
-    if (!Refit(points, w, options.inlier_share_of_height, &refined) || !Orient(options, &refined)) {
+    if (!Refit(points, w, options.inlier_share_of_height, options.level, &refined) || !Orient(options, &refined)) {
       break;
     }
     best = refined;

@@ -15,6 +15,10 @@ namespace devo {
 
 struct GroundPlaneOptions {
   double max_tilt_deg = 5.0;  ///< the normal within this of the camera's down axis (0, 1, 0)
+  /// The normal held at the camera's down axis (a level camera): only the height is fitted,
+  /// RANSAC over single points and a weighted mean of the inliers' heights. For depth whose
+  /// shape cannot be trusted to give the road's tilt (a network's, on one image).
+  bool level = false;
   /// A point is an inlier within this share of the plane's height (scale-free: 0.08 is 13 cm
   /// at KITTI's 1.65 m).
   double inlier_share_of_height = 0.08;

@@ -59,7 +59,12 @@ GroundPlane FitGroundPlaneToDepth(const cv::Mat& depth_m, const cv::Mat& sigma_m
       weights.push_back(w);
     }
   }
-  return FitWithRelativeWeights(points, std::move(weights), GroundPlaneOptions{});
+  // A level camera: one network depth map's road tilt is not to be trusted (its depth range
+  // is compressed, near road too far and far road too near, which tilts the fit, and the
+  // height, extrapolated to the camera, follows; docs/results.md "Metric scale").
+  GroundPlaneOptions o;
+  o.level = true;
+  return FitWithRelativeWeights(points, std::move(weights), o);
 }
 
 GroundPlane FitGroundPlaneToPoints(const KeyframeData& keyframe, const PinholeCamera& camera) {

@@ -22,6 +22,8 @@ namespace devo {
 /// the principal point plus 30 % of the rest down to the bottom, the central 60 % of the
 /// columns, every 4th pixel), weighted by (depth / sigma)^2 where `sigma_m` is given (the
 /// inverse relative variance: near points, whose sigma is small in metres, do not dominate).
+/// The normal is held at the camera's down axis (`GroundPlaneOptions::level`): a single
+/// network depth map's road tilt is an artefact of its depth's shape, not the camera's pitch.
 GroundPlane FitGroundPlaneToDepth(const cv::Mat& depth_m, const cv::Mat& sigma_m,
                                   const PinholeCamera& camera);
 

@@ -89,5 +89,58 @@ TEST(GroundPlane, WeightsDecideBetweenTwoPlanes) {
   EXPECT_NEAR(b.height, 1.45, 0.01);
 }
 
+TEST(GroundPlane, LevelFitKeepsTheNormalAndFitsTheHeightAlone) {
+  Eigen::Vector3d n;
+  const auto pts = Road(1.65, 0.0, 600, 0.02, 300, &n);
+  GroundPlaneOptions o;
+  o.level = true;
+  const GroundPlane p = FitGroundPlane(pts, {}, o);
+  ASSERT_TRUE(p.found) << p.reason;
+  EXPECT_NEAR(p.height, 1.65, 0.005);
+  EXPECT_EQ(p.normal, Eigen::Vector3d::UnitY());
+  EXPECT_EQ(p.tilt_deg, 0.0);
+  EXPECT_GE(p.inliers, 560);
+  EXPECT_LE(p.inliers, 650);
+  // A tilted road is not level: the level fit takes the heights where the points are
+  // (z 4..20 m, 1 deg: y = (1.65 - sin(1 deg) z) / cos(1 deg), mean over z ~1.45 m), the
+  // free fit the plane's distance to the camera.
+  const auto tilted = Road(1.65, 1.0, 600, 0.005, 0, &n);
+  const GroundPlane free_fit = FitGroundPlane(tilted, {}, GroundPlaneOptions{});
+  const GroundPlane level_fit = FitGroundPlane(tilted, {}, o);
+  ASSERT_TRUE(free_fit.found && level_fit.found);
+  EXPECT_NEAR(free_fit.height, 1.65, 0.005);
+  double mean_y = 0;
+  for (const auto& q : tilted) mean_y += q.y() / static_cast<double>(tilted.size());
+  EXPECT_NEAR(level_fit.height, mean_y, 0.03);  // the mean of its inliers' heights
+  EXPECT_LT(level_fit.height, 1.55);
+}
+
+TEST(GroundPlane, LevelFitResistsACompressedDepthThatFakesATilt) {
+  // A level road 1.65 m below a KITTI-like camera (f 720 px, principal row 173, 1242 x 375),
+  // sampled every 4th pixel of the lower image as FitGroundPlaneToDepth does (rows from 234),
+  // seen through a depth whose range is compressed about 8 m (z' = 8 (z / 8)^0.7, as a
+  // network's on real frames: near road too far, far road too near). The compressed road
+  // rises with distance, so the free fit tilts and its height, extrapolated to the camera, is
+  // far off; the level fit stays near the heights the points have.
+  const double f = 720, cy = 173, h = 1.65;
+  std::vector<Eigen::Vector3d> pts;
+  for (int v = 234; v < 375; v += 4) {
+    for (int u = -372; u < 372; u += 4) {
+      const double z = f * h / (v - cy);
+      const Eigen::Vector3d x(u * z / f, h, z);
+      pts.push_back(x * (8.0 * std::pow(z / 8.0, 0.7) / z));
+    }
+  }
+  GroundPlaneOptions o;
+  o.max_tilt_deg = 15;
+  const GroundPlane free_fit = FitGroundPlane(pts, {}, o);
+  o.level = true;
+  const GroundPlane level_fit = FitGroundPlane(pts, {}, o);
+  ASSERT_TRUE(free_fit.found && level_fit.found);
+  EXPECT_GT(free_fit.tilt_deg, 2.0);
+  EXPECT_GT(std::abs(free_fit.height / h - 1), 2 * std::abs(level_fit.height / h - 1))
+      << free_fit.height << " " << level_fit.height;
+}
+
 }  // namespace
 }  // namespace devo
