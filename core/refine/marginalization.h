@@ -33,4 +33,11 @@ struct MarginalPrior {
 void MarginalizeLinear(const Eigen::MatrixXd& hessian, const Eigen::VectorXd& g, int m,
                        Eigen::MatrixXd* jacobian, Eigen::VectorXd* r0, double eps = 1e-10);
 
+/// The same Schur complement where the leaving variables [d, m) are coupled to no other
+/// leaving variable (H_mm is diagonal there: a point's inverse depth touches frames only).
+/// They are eliminated first, each by its scalar (zero ones skipped), and only the first d
+/// go through the eigen-decomposition: O(m) instead of O(m^3) for a keyframe's points.
+void MarginalizeLinear(const Eigen::MatrixXd& hessian, const Eigen::VectorXd& g, int m, int d,
+                       Eigen::MatrixXd* jacobian, Eigen::VectorXd* r0, double eps = 1e-10);
+
 }  // namespace devo

@@ -488,7 +488,8 @@ class CeresRefiner final : public WindowRefiner {
       out.frames.push_back(frames[i].id);
       out.x0.push_back((*s)[i]);
     }
-    MarginalizeLinear(hessian, g, m, &out.jacobian, &out.r0);
+    // The front's points couple only to frames: eliminated one by one, then its frame.
+    MarginalizeLinear(hessian, g, m, front_dim, &out.jacobian, &out.r0);
     return out;
   }
 

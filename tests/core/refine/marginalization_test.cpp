@@ -131,6 +131,48 @@ TEST(Marginalization, SlidingWindowEqualsTheBatchSolution) {
   }
 }
 
+TEST(Marginalization, DiagonalPointsGiveTheDenseSchurComplement) {
+  // A window's shape: one leaving frame (8), its 40 points (diagonal among themselves, each
+  // coupled to the leaving frame and to some of 3 staying frames), 24 staying variables; one
+  // point without any residual (a zero row and column). The structured elimination must give
+  // the dense one's information H* = J^T J and gradient g* = J^T r0.
+  const int frame = 8, points = 40, stay = 24, n = frame + points + stay;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> e(0, 1);
+  Eigen::MatrixXd hessian = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+  for (int p = 0; p < points; ++p) {
+    if (p == 7) continue;  // seen by nothing
+    for (int target = 0; target < 3; ++target) {
+      if ((p + target) % 4 == 0) continue;
+      // An 8-row residual on (leaving frame, the point, one staying frame).
+      Eigen::MatrixXd a = Eigen::MatrixXd::Zero(8, n);
+      for (int r = 0; r < 8; ++r) {
+        for (int c = 0; c < frame; ++c) a(r, c) = e(rng);
+        a(r, frame + p) = e(rng);
+        for (int c = 0; c < 8; ++c) a(r, frame + points + 8 * target + c) = e(rng);
+      }
+      Eigen::VectorXd r(8);
+      for (int i = 0; i < 8; ++i) r[i] = e(rng);
+      hessian += a.transpose() * a;
+      g += a.transpose() * r;
+    }
+    if (p != 7) hessian(frame + p, frame + p) += 0.5;  // the point's prior
+  }
+  Eigen::MatrixXd jd, js;
+  Eigen::VectorXd rd, rs;
+  MarginalizeLinear(hessian, g, frame + points, &jd, &rd);
+  MarginalizeLinear(hessian, g, frame + points, frame, &js, &rs);
+  const Eigen::MatrixXd hd = jd.transpose() * jd, hs = js.transpose() * js;
+  ASSERT_EQ(hs.rows(), stay);
+  EXPECT_LT((hd - hs).cwiseAbs().maxCoeff(), 1e-9 * hd.cwiseAbs().maxCoeff());
+  const Eigen::VectorXd gd = jd.transpose() * rd, gs = js.transpose() * rs;
+  EXPECT_LT((gd - gs).cwiseAbs().maxCoeff(), 1e-9 * gd.cwiseAbs().maxCoeff());
+  // Coupled "diagonal" variables are a programming error, not a silent wrong answer.
+  hessian(frame + 1, frame + 2) = hessian(frame + 2, frame + 1) = 0.1;
+  EXPECT_THROW(MarginalizeLinear(hessian, g, frame + points, frame, &js, &rs), std::exception);
+}
+
 TEST(Marginalization, SchurComplementOfAKnownSystem) {
   // hessian = [[4, 2], [2, 3]], g = [2, 1]: hessian* = 3 - 2 * 2 / 4 = 2, g* = 1 - 2 * 2 / 4 = 0.
   Eigen::MatrixXd hessian(2, 2);
