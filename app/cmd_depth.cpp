@@ -58,7 +58,8 @@ void RegisterDepth(CLI::App& app) {
                   "scaled to the image, principal point at the centre");
   cmd->add_option("--camera-height", *camera_height,
                   "Scale each image by the camera's height above the road (m, KITTI 1.65): the "
-                  "road plane fitted to its lower-image depth, the camera taken as level; an image without one is an error");
+                  "road plane fitted to its lower-image depth, the camera taken as level; an image "
+                  "without one is an error");
   cmd->callback([=] {
     if (*camera_height < 0) throw ConfigError("--camera-height", 0, "must be positive");
     const DepthPoseModel model = DepthPoseModel::Load(*model_dir, {*threads});

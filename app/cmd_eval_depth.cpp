@@ -49,7 +49,8 @@ void RegisterEvalDepth(CLI::App& app) {
                 "(meta.json metres_per_unit), or --camera-height's");
   cmd->add_option("--camera-height", a->camera_height,
                   "Scale each image by the camera's height above the road (m, KITTI 1.65): the "
-                  "road plane fitted to its lower-image depth, the camera taken as level; implies --no-median-scaling");
+                  "road plane fitted to its lower-image depth, the camera taken as level; implies "
+                  "--no-median-scaling");
   cmd->add_flag("--no-crop", a->no_crop, "Evaluate the whole image (no Garg crop)");
   cmd->add_option("--threads", a->threads, "LibTorch threads")->capture_default_str();
   cmd->add_option("--json", a->json, "Write the errors as JSON");

@@ -122,7 +122,8 @@ GroundPlane FitGroundPlane(const std::vector<Eigen::Vector3d>& points,
   // Two refits, each on the inliers of the plane before (the band follows the refined height).
   for (int round = 0; round < 2; ++round) {
     Plane refined = best;
-    if (!Refit(points, w, options.inlier_share_of_height, options.level, &refined) || !Orient(options, &refined)) {
+    if (!Refit(points, w, options.inlier_share_of_height, options.level, &refined) ||
+        !Orient(options, &refined)) {
       break;
     }
     best = refined;
