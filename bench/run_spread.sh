@@ -21,10 +21,8 @@ out=runs/spread
 mkdir -p "$out"
 ates=()
 for ((k = 0; k <= n; ++k)); do
-  # k = 0: the default; odd k: 1 + ((k + 1) / 2) 1e-5, even k: 1 - (k / 2) 1e-5.
-  if ((k == 0)); then f=1; elif ((k % 2)); then f=$(awk "BEGIN{print 1 + ($k + 1) / 2 * 1e-5}");
-  else f=$(awk "BEGIN{print 1 - $k / 2 * 1e-5}"); fi
-  huber=$(awk "BEGIN{printf \"%.8f\", 9 * $f}")
+  # k = 0: the default 9; odd k: 9 (1 + ceil(k / 2) 1e-5), even k: 9 (1 - k / 2 1e-5).
+  huber=$(awk -v k=$k 'BEGIN{printf "%.8f", 9 * (1 + (k % 2 ? 1 : -1) * int((k + 1) / 2) * 1e-5)}')
   printf 'refine:\n  huber: %s\nmap:\n  enabled: false\n' "$huber" > "$out/run_$k.yaml"
   rm -rf "$out/run_$k"
   "$devo" run --sequence "$seq" --gt "$gt" --model "$model" --config "$out/run_$k.yaml" \
