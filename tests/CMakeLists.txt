@@ -51,6 +51,7 @@ devo_test(train_test
   LIBS devo_train_torch devo_synth devo_common nlohmann_json::nlohmann_json opencv_imgproc)
 devo_test(refine_test
   SOURCES core/refine/ceres_refiner_test.cpp core/refine/photometric_cost_test.cpp
+          core/refine/delta_frame_test.cpp
           core/refine/marginalization_test.cpp core/refine/frame_tracker_test.cpp
           core/refine/tracking_reference_test.cpp core/refine/epipolar_search_test.cpp
   LIBS devo_refine devo_synth opencv_imgproc Ceres::ceres)

@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "core/common/error.h"
+#include "core/refine/ceres/delta_frame.h"
 #include "core/refine/ceres/marginal_prior_cost.h"
 #include "core/refine/ceres/photometric_cost.h"
 #include "core/refine/ceres/pose_block.h"
@@ -181,6 +182,40 @@ std::unique_ptr<ceres::Problem> NewProblem(std::vector<FrameState>* states,
   return pb;
 }
 
+// A problem over the keyframes' increments (delta_frame.h), kept current by `callback`.
+std::unique_ptr<ceres::Problem> NewDeltaProblem(std::vector<DeltaFrame>* deltas,
+                                                DeltaCallback* callback) {
+  ceres::Problem::Options po;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.evaluation_callback = callback;
+  auto pb = std::make_unique<ceres::Problem>(po);
+  for (auto& f : *deltas) pb->AddParameterBlock(f.delta.data(), kFrameTangent);
+  return pb;
+}
+
+constexpr size_t kNotAFrame = static_cast<size_t>(-1);
+
+// `cost` over ambient frame blocks as it is, or, with `deltas`, wrapped to take the keyframes'
+// increments; `frames` names the keyframe of each parameter block (kNotAFrame: not a frame).
+ceres::CostFunction* Framed(ceres::CostFunction* cost, const std::vector<size_t>& frames,
+                            std::vector<DeltaFrame>* deltas) {
+  if (deltas == nullptr) return cost;
+  std::vector<const DeltaFrame*> f;
+  for (size_t i : frames) f.push_back(i == kNotAFrame ? nullptr : &(*deltas)[i]);
+  return new DeltaCost(cost, std::move(f));
+}
+
+// The parameter blocks of keyframes `frames`: their increments with `deltas`, else their
+// ambient states in `s`.
+std::vector<double*> Blocks(const std::vector<size_t>& frames, std::vector<FrameState>* s,
+                            std::vector<DeltaFrame>* deltas) {
+  std::vector<double*> out;
+  for (size_t i : frames) {
+    out.push_back(deltas != nullptr ? (*deltas)[i].delta.data() : (*s)[i].data());
+  }
+  return out;
+}
+
 class CeresRefiner final : public WindowRefiner {
  public:
   explicit CeresRefiner(const RefineOptions& options) : o_(options) {}
@@ -278,10 +313,12 @@ class CeresRefiner final : public WindowRefiner {
 
   // The residuals of one point of host h (photometric and depth to every other keyframe that
   // sees it, its inverse-depth prior), added to `pb` and appended to `terms`.
+  // With `deltas`, the frame blocks are their increments (delta_frame.h) and every cost is
+  // wrapped in a DeltaCost; without, the ambient blocks of `s` (under FrameManifold).
   void AddPoint(const RefineProblem& problem, size_t h, size_t k, int level,
-                std::vector<FrameState>* s, InverseDepths* rho, const DepthMaps* depths,
-                const ceres::LossFunction* huber, ceres::Problem* pb, std::vector<Term>* terms,
-                RefineSummary* summary) const {
+                std::vector<FrameState>* s, std::vector<DeltaFrame>* deltas, InverseDepths* rho,
+                const DepthMaps* depths, const ceres::LossFunction* huber, ceres::Problem* pb,
+                std::vector<Term>* terms, RefineSummary* summary) const {
     const KeyframeData& kf = *problem.frames[h].data;
     const DirectPoint& p = kf.points[k];
     double* r = &rho->at(h, k);
@@ -291,20 +328,26 @@ class CeresRefiner final : public WindowRefiner {
     bool any = false;
     for (size_t t = 0; t < problem.frames.size(); ++t) {
       if (t == h || !Visible(problem, *s, h, t, p.u, p.v, *r, level)) continue;
-      auto* cost = new PhotometricCost(
-          &problem.frames[t].data->pyramid[static_cast<size_t>(level)].igg, cam, u, v, host);
-      std::vector<double*> params{(*s)[h].data(), (*s)[t].data(), r};
+      const cv::Mat* image = &problem.frames[t].data->pyramid[static_cast<size_t>(level)].igg;
+      ceres::CostFunction* cost =
+          deltas != nullptr
+              ? static_cast<ceres::CostFunction*>(new DeltaPhotometricCost(
+                    image, cam, u, v, host, &(*deltas)[h], &(*deltas)[t]))
+              : new PhotometricCost(image, cam, u, v, host);
+      std::vector<double*> params = Blocks({h, t}, s, deltas);
+      params.push_back(r);
       pb->AddResidualBlock(cost, const_cast<ceres::LossFunction*>(huber), params);
       terms->push_back({cost, huber, params});
       ++summary->photometric_residuals;
       any = true;
       if (o_.depth_weight > 0) {
-        auto* depth =
+        ceres::CostFunction* depth = Framed(
             new TangentCost(new ceres::AutoDiffCostFunction<DepthConsistencyCost, 1, 9, 9, 1>(
                                 new DepthConsistencyCost(depths->maps[t].get(), problem.camera, p.u,
                                                          p.v, o_.depth_weight)),
-                            {true, true, false});
-        std::vector<double*> dp{(*s)[h].data(), (*s)[t].data(), r};
+                            {true, true, false}),
+            {h, t, kNotAFrame}, deltas);
+        std::vector<double*> dp = params;
         pb->AddResidualBlock(depth, nullptr, dp);
         terms->push_back({depth, nullptr, dp});
         ++summary->depth_residuals;
@@ -326,32 +369,35 @@ class CeresRefiner final : public WindowRefiner {
     RefineSummary& summary = *summary_out;
     const auto& frames = problem.frames;
     const size_t n = frames.size();
-    std::vector<FrameState> s = *states_io;
+    std::vector<FrameState> s = *states_io;  // the states Visible() tests at: delta = 0
     InverseDepths rho = *rho_io;
     const auto depths = o_.depth_weight > 0 ? std::make_unique<DepthMaps>(frames) : nullptr;
     NormalisedHuber huber(o_.huber);  // outlives the problem
-    FrameManifold manifold;
-    const auto problem_ptr = NewProblem(&s, &manifold);
+    std::vector<DeltaFrame> d(s.begin(), s.end());  // each keyframe about its state now
+    DeltaCallback callback(&d);
+    const auto problem_ptr = NewDeltaProblem(&d, &callback);
     ceres::Problem& pb = *problem_ptr;
     std::vector<Term> terms;
     for (size_t h = 0; h < n; ++h) {
       for (size_t k = 0; k < rho.size(h); ++k) {
-        AddPoint(problem, h, k, level, &s, &rho, depths.get(), &huber, &pb, &terms, &summary);
+        AddPoint(problem, h, k, level, &s, &d, &rho, depths.get(), &huber, &pb, &terms, &summary);
       }
     }
     int priors = 0;
     for (size_t i = 1; i < n; ++i) {
       if (!frames[i].has_prior) continue;
-      pb.AddResidualBlock(RelativePrior(frames[i].prior_prev_from_this), nullptr, s[i - 1].data(),
-                          s[i].data());
+      pb.AddResidualBlock(Framed(RelativePrior(frames[i].prior_prev_from_this), {i - 1, i}, &d),
+                          nullptr, Blocks({i - 1, i}, &s, &d));
       ++priors;
     }
     if (!problem.prior.empty()) {
-      pb.AddResidualBlock(new MarginalPriorCost(problem.prior), nullptr, PriorBlocks(problem, &s));
+      const std::vector<size_t> pf = PriorFrames(problem);
+      pb.AddResidualBlock(Framed(new MarginalPriorCost(problem.prior), pf, &d), nullptr,
+                          Blocks(pf, &s, &d));
       ++priors;
     } else {
       // The gauge: the oldest keyframe's pose and exposure stay as they are.
-      pb.SetParameterBlockConstant(s[0].data());
+      pb.SetParameterBlockConstant(d[0].delta.data());
     }
     // Photometric noise: given, or robust (1.4826 MAD about 0) from the initial residuals.
     double sigma = o_.photometric_sigma;
@@ -381,13 +427,17 @@ class CeresRefiner final : public WindowRefiner {
     options.num_threads = o_.threads;
     options.minimizer_progress_to_stdout = false;
     options.logging_type = ceres::SILENT;
+    // Levenberg-Marquardt damps with diag(J^T J) either way; Jacobi scaling of the columns
+    // gives the same steps (up to its +1 and the damping's clamps: the bench's solution agrees
+    // to 0.1 um) and costs a pass over the Jacobian every evaluation (5 % of the solve).
+    options.jacobi_scaling = false;
     if (o_.optimize_depth && summary.points > 0) {
       // Inverse depths first: the Schur complement eliminates them (one scalar per point).
       auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
       for (auto& v : rho.values) {
         if (pb.HasParameterBlock(&v)) ordering->AddElementToGroup(&v, 0);
       }
-      for (auto& f : s) ordering->AddElementToGroup(f.data(), 1);
+      for (auto& f : d) ordering->AddElementToGroup(f.delta.data(), 1);
       options.linear_solver_type = ceres::DENSE_SCHUR;
       options.linear_solver_ordering = ordering;
     } else {
@@ -402,6 +452,10 @@ class CeresRefiner final : public WindowRefiner {
         cs.IsSolutionUsable() && std::isfinite(cs.final_cost) && cs.final_cost <= cs.initial_cost;
     summary.message = cs.BriefReport();
     *sigma_out = sigma;
+    for (size_t i = 0; i < n; ++i) {
+      d[i].Update();  // at the solution (the last evaluation may have been a rejected step)
+      s[i] = d[i].x;
+    }
     if (summary.usable) {
       *states_io = s;
       *rho_io = rho;
@@ -416,19 +470,18 @@ class CeresRefiner final : public WindowRefiner {
         {true, true});
   }
 
-  // The parameter blocks of the marginalisation prior, in its frames' order.
-  static std::vector<double*> PriorBlocks(const RefineProblem& problem,
-                                          std::vector<FrameState>* s) {
-    std::vector<double*> blocks;
+  // The window's keyframes the marginalisation prior is over, in its order.
+  static std::vector<size_t> PriorFrames(const RefineProblem& problem) {
+    std::vector<size_t> out;
     for (size_t id : problem.prior.frames) {
       size_t i = 0;
       while (i < problem.frames.size() && problem.frames[i].id != id) ++i;
       DEVO_CHECK(i < problem.frames.size(),
                  "the marginalisation prior names a keyframe that is "
                  "not in the window");
-      blocks.push_back((*s)[i].data());
+      out.push_back(i);
     }
-    return blocks;
+    return out;
   }
 
   // The prior that frames[0] and its points leave on frames[1..] (at the states `s`): the
@@ -466,7 +519,7 @@ class CeresRefiner final : public WindowRefiner {
     std::vector<Term> terms;
     RefineSummary unused;
     for (size_t k = 0; k < rho.size(0); ++k) {
-      AddPoint(problem, 0, k, 0, s, &rho, depths.get(), &huber, &pb, &terms, &unused);
+      AddPoint(problem, 0, k, 0, s, nullptr, &rho, depths.get(), &huber, &pb, &terms, &unused);
     }
     if (frames[1].has_prior) {
       std::vector<double*> params{(*s)[0].data(), (*s)[1].data()};
@@ -475,7 +528,7 @@ class CeresRefiner final : public WindowRefiner {
       terms.push_back({c, nullptr, params});
     }
     if (!problem.prior.empty()) {
-      std::vector<double*> params = PriorBlocks(problem, s);
+      std::vector<double*> params = Blocks(PriorFrames(problem), s, nullptr);
       ceres::CostFunction* c = new MarginalPriorCost(problem.prior);
       pb.AddResidualBlock(c, nullptr, params);
       terms.push_back({c, nullptr, params});

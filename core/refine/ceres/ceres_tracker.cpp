@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "core/common/error.h"
+#include "core/refine/ceres/delta_frame.h"
 #include "core/refine/ceres/photometric_cost.h"
 #include "core/refine/ceres/pose_block.h"
 #include "core/refine/frame_tracker.h"
@@ -171,17 +172,19 @@ class CeresTracker final : public FrameTracker {
     return {seen > 0 ? sum / (8.0 * seen) : HUGE_VAL, seen};
   }
 
+  // The frame's increment about its state (delta_frame.h), the keyframe's constant.
   bool Solve(const std::vector<LevelPoint>& pts, const PyramidLevel& level, FrameBlock host,
              FrameBlock* frame) const {
+    std::vector<DeltaFrame> d{DeltaFrame(host), DeltaFrame(*frame)};
+    DeltaCallback callback(&d);
     ceres::Problem::Options po;
-    po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.evaluation_callback = &callback;
     ceres::HuberLoss huber(o_.huber);
-    FrameManifold manifold;
     ceres::Problem pb(po);
-    pb.AddParameterBlock(host.data(), kFrameSize, &manifold);
-    pb.AddParameterBlock(frame->data(), kFrameSize, &manifold);
-    pb.SetParameterBlockConstant(host.data());
+    pb.AddParameterBlock(d[0].delta.data(), kFrameTangent);
+    pb.AddParameterBlock(d[1].delta.data(), kFrameTangent);
+    pb.SetParameterBlockConstant(d[0].delta.data());
     std::vector<double> rho(pts.size());
     int added = 0;
     for (size_t k = 0; k < pts.size(); ++k) {
@@ -190,8 +193,9 @@ class CeresTracker final : public FrameTracker {
       // Only points seen at the start (the cost is 0 elsewhere).
       double r[8];
       if (!Residuals(p, level, host, *frame, r)) continue;
-      pb.AddResidualBlock(new PhotometricCost(&level.igg, level.camera, p.u, p.v, p.host), &huber,
-                          host.data(), frame->data(), &rho[k]);
+      pb.AddResidualBlock(
+          new DeltaPhotometricCost(&level.igg, level.camera, p.u, p.v, p.host, &d[0], &d[1]),
+          &huber, d[0].delta.data(), d[1].delta.data(), &rho[k]);
       pb.SetParameterBlockConstant(&rho[k]);
       ++added;
     }
@@ -199,10 +203,13 @@ class CeresTracker final : public FrameTracker {
     ceres::Solver::Options options;
     options.max_num_iterations = o_.max_iterations;
     options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    options.jacobi_scaling = false;  // the same steps under Levenberg-Marquardt's damping
     options.num_threads = 1;
     options.logging_type = ceres::SILENT;
     ceres::Solver::Summary s;
     ceres::Solve(options, &pb, &s);
+    d[1].Update();  // at the solution
+    *frame = d[1].x;
     return s.IsSolutionUsable() && std::isfinite(s.final_cost);
   }
 

@@ -1,0 +1,91 @@
+// Frame blocks of the window solve as increments about a fixed linearisation point (DSO's
+// scheme): Ceres optimises delta (8 numbers, Euclidean to it: no manifold), the state is
+// x = x0 [+] delta (FrameManifold::Plus of pose_block.h). Without a manifold Ceres multiplies
+// no Jacobian by a PlusJacobian (that dynamic-size product was a tenth of the window solve),
+// and the states x and the right Jacobians of the rotations are computed once per evaluation
+// point and frame (DeltaCallback) instead of once per residual block.
+//
+// DeltaCost wraps a cost over ambient frame blocks whose Jacobians are in pose_block.h's layout
+// (PhotometricCost, TangentCost, MarginalPriorCost) and gives them with respect to delta:
+// d x / d delta is the tangent at x times blockdiag(I3, Jr(delta_w), I2), with Jr the right
+// Jacobian of SO(3) (q0 Exp(w + e) = q0 Exp(w) Exp(Jr(w) e) to first order), exact.
+#pragma once
+
+#include <ceres/ceres.h>
+#include <ceres/evaluation_callback.h>
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <vector>
+
+#include "core/refine/ceres/photometric_cost.h"
+#include "core/refine/ceres/pose_block.h"
+
+namespace devo {
+
+using FrameDelta = std::array<double, kFrameTangent>;
+
+/// Right Jacobian of SO(3) at the rotation vector w.
+Eigen::Matrix3d RightJacobianSO3(const Eigen::Vector3d& w);
+
+/// One keyframe of the window: the linearisation point, the increment Ceres optimises, and
+/// the state and right Jacobian at the increment they were computed for.
+struct DeltaFrame {
+  FrameBlock x0{};
+  FrameDelta delta{};  ///< the parameter block
+  FrameDelta at{};     ///< the increment `x` and `jr` belong to
+  FrameBlock x{};
+  Eigen::Matrix3d jr = Eigen::Matrix3d::Identity();
+
+  explicit DeltaFrame(const FrameBlock& linearisation_point = {});
+  /// x and jr at the current delta.
+  void Update();
+};
+
+/// Keeps every frame's x and jr at Ceres' evaluation point (Problem::Options::
+/// evaluation_callback). The frames must not move while the problem lives.
+class DeltaCallback final : public ceres::EvaluationCallback {
+ public:
+  explicit DeltaCallback(std::vector<DeltaFrame>* frames) : frames_(frames) {}
+  void PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) override;
+
+ private:
+  std::vector<DeltaFrame>* frames_;
+};
+
+/// `inner` (owned) over ambient blocks, with the blocks named in `frames` (nullptr: not a
+/// frame, passed through) replaced by their increments. Where the increment given differs
+/// from the one the frame's cache holds (an evaluation outside Ceres' callback), x and jr
+/// are computed on the spot, so that the cache only ever saves time.
+class DeltaCost final : public ceres::CostFunction {
+ public:
+  DeltaCost(ceres::CostFunction* inner, std::vector<const DeltaFrame*> frames);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  std::unique_ptr<ceres::CostFunction> inner_;
+  std::vector<const DeltaFrame*> frames_;
+};
+
+/// PhotometricCost over the increments of its host and target frames: the residual of the
+/// window's hot loop, with the cost held by value and its two frames by pointer (a generic
+/// DeltaCost reaches its inner cost and its frame list through two more allocations).
+class DeltaPhotometricCost final
+    : public ceres::SizedCostFunction<8, kFrameTangent, kFrameTangent, 1> {
+ public:
+  /// The arguments of PhotometricCost, then the host's and the target's frames.
+  DeltaPhotometricCost(const cv::Mat* target_image, const PinholeCamera& camera, double u,
+                       double v, const std::array<double, 8>& host_values, const DeltaFrame* host,
+                       const DeltaFrame* target);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  PhotometricCost cost_;
+  const DeltaFrame* host_;
+  const DeltaFrame* target_;
+};
+
+}  // namespace devo

@@ -1,0 +1,156 @@
+// Frame blocks as increments (delta_frame.h): the right Jacobian of SO(3) and the Jacobians
+// with respect to the increment against central differences of the residual at a nonzero
+// increment (where the right Jacobian differs from the identity), the cached and the
+// computed-on-the-spot states against each other, and the photometric cost of the hot path
+// against the generic wrapper.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <vector>
+
+#include "core/refine/ceres/delta_frame.h"
+#include "core/refine/keyframe_data.h"
+
+namespace devo {
+namespace {
+
+constexpr int kW = 320, kH = 160;
+const PinholeCamera kCam{300, 300, 160, 80, kW, kH};
+
+cv::Mat SmoothImage() {
+  cv::Mat grey(kH, kW, CV_32F);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < kW; ++x) {
+      grey.at<float>(y, x) =
+          static_cast<float>(120 + 60 * std::sin(0.045 * x + 0.3) * std::cos(0.06 * y) + 0.05 * x);
+    }
+  }
+  return BuildPyramid(grey, kCam, 1)[0].igg;
+}
+
+Eigen::Vector3d LogSO3(const Eigen::Matrix3d& r) {
+  const Eigen::AngleAxisd aa(r);
+  return aa.angle() * aa.axis();
+}
+
+Eigen::Matrix3d ExpSO3(const Eigen::Vector3d& w) {
+  return QuatExp(w).toRotationMatrix();
+}
+
+TEST(DeltaFrame, RightJacobianMatchesFiniteDifferences) {
+  for (const Eigen::Vector3d w : {Eigen::Vector3d(0.3, -0.2, 0.5), Eigen::Vector3d(1e-6, 0, 2e-6),
+                                  Eigen::Vector3d(0, 0, 0)}) {
+    const Eigen::Matrix3d jr = RightJacobianSO3(w);
+    const double h = 1e-6;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d e = Eigen::Vector3d::Unit(k) * h;
+      // Exp(w)^-1 Exp(w + e) = Exp(Jr e) to first order.
+      const Eigen::Vector3d plus = LogSO3(ExpSO3(w).transpose() * ExpSO3(w + e));
+      const Eigen::Vector3d minus = LogSO3(ExpSO3(w).transpose() * ExpSO3(w - e));
+      const Eigen::Vector3d fd = (plus - minus) / (2 * h);
+      for (int r = 0; r < 3; ++r) EXPECT_NEAR(jr(r, k), fd[r], 1e-7) << "w " << w.transpose();
+    }
+  }
+  // Far from the identity the right Jacobian is not the identity (the case the wrapper exists
+  // for): at |w| = 0.62 it is off by ~0.3 in its skew part.
+  EXPECT_GT((RightJacobianSO3(Eigen::Vector3d(0.3, -0.2, 0.5)) - Eigen::Matrix3d::Identity())
+                .cwiseAbs()
+                .maxCoeff(),
+            0.1);
+}
+
+struct TwoFrames {
+  cv::Mat igg = SmoothImage();
+  std::vector<DeltaFrame> frames;
+  double rho = 1.0 / 7.0;
+  std::array<double, 8> values{};
+  TwoFrames() {
+    Pose h = Pose::Identity();
+    h.topLeftCorner<3, 3>() =
+        Eigen::AngleAxisd(0.1, Eigen::Vector3d(0.2, 1, 0.1).normalized()).toRotationMatrix();
+    h.topRightCorner<3, 1>() = Eigen::Vector3d(0.3, -0.1, 2.0);
+    Pose rel = Pose::Identity();
+    rel.topLeftCorner<3, 3>() =
+        Eigen::AngleAxisd(0.03, Eigen::Vector3d(0.1, 1, -0.2).normalized()).toRotationMatrix();
+    rel.topRightCorner<3, 1>() = Eigen::Vector3d(0.2, 0.05, 0.9);
+    frames.emplace_back(ToFrameBlock(h, 0.1, 3.0));
+    frames.emplace_back(ToFrameBlock(h * rel, -0.05, -2.0));
+    // Nonzero increments: the rotation's large enough that Jr matters, small enough that the
+    // point stays inside the image.
+    frames[0].delta = {0.02, -0.01, 0.03, 0.04, -0.03, 0.02, 0.05, 1.0};
+    frames[1].delta = {-0.03, 0.02, 0.01, -0.035, 0.045, -0.02, -0.04, -0.5};
+    for (auto& f : frames) f.Update();
+    for (size_t i = 0; i < 8; ++i) values[i] = 90 + 7.0 * static_cast<double>(i);
+  }
+};
+
+TEST(DeltaFrame, PhotometricJacobiansAreThoseOfTheIncrement) {
+  TwoFrames s;
+  const DeltaPhotometricCost cost(&s.igg, kCam, 140, 70, s.values, &s.frames[0], &s.frames[1]);
+  const double* params[3] = {s.frames[0].delta.data(), s.frames[1].delta.data(), &s.rho};
+  double r[8], j0[64], j1[64], jr[8];
+  double* jac[3] = {j0, j1, jr};
+  ASSERT_TRUE(cost.Evaluate(params, r, jac));
+  ASSERT_FALSE(std::all_of(r, r + 8, [](double v) { return v == 0; })) << "the point is not seen";
+  // Central differences over each increment coordinate of the target, at the centre pixel
+  // (index 4: its geometric Jacobian is its own), with steps that move it by ~1-2 px so the
+  // secant of the bilinear interpolation compares with the image gradient. The increments
+  // passed differ from the frames' cached ones: the states are computed on the spot.
+  for (int b = 0; b < 2; ++b) {
+    for (int k = 0; k < 8; ++k) {
+      const double h = k < 3 ? 0.05 : k < 6 ? 0.007 : 0.01;
+      FrameDelta plus = s.frames[static_cast<size_t>(b)].delta, minus = plus;
+      plus[static_cast<size_t>(k)] += h;
+      minus[static_cast<size_t>(k)] -= h;
+      const double* pp[3] = {params[0], params[1], &s.rho};
+      const double* pm[3] = {params[0], params[1], &s.rho};
+      pp[b] = plus.data();
+      pm[b] = minus.data();
+      double rp[8], rm[8];
+      ASSERT_TRUE(cost.Evaluate(pp, rp, nullptr));
+      ASSERT_TRUE(cost.Evaluate(pm, rm, nullptr));
+      const double fd = (rp[4] - rm[4]) / (2 * h);
+      const double analytic = (b == 0 ? j0 : j1)[4 * 8 + k];
+      EXPECT_NEAR(analytic, fd, 0.03 * std::abs(fd) + 0.3) << "frame " << b << " coordinate " << k;
+    }
+  }
+}
+
+TEST(DeltaFrame, CachedAndComputedStatesAgreeAndTheWrapperMatchesTheHotPath) {
+  TwoFrames s;
+  const DeltaPhotometricCost hot(&s.igg, kCam, 140, 70, s.values, &s.frames[0], &s.frames[1]);
+  const DeltaCost wrapped(new PhotometricCost(&s.igg, kCam, 140, 70, s.values),
+                          {&s.frames[0], &s.frames[1], nullptr});
+  ASSERT_EQ(wrapped.parameter_block_sizes(), hot.parameter_block_sizes());
+  // The cache's increments, and copies of them at other addresses with the cache made stale
+  // (the states computed from x0 on the spot): all give the same numbers.
+  FrameDelta c0 = s.frames[0].delta, c1 = s.frames[1].delta;
+  const double* cached[3] = {s.frames[0].delta.data(), s.frames[1].delta.data(), &s.rho};
+  double out[4][8 + 64 + 64 + 8];
+  auto eval = [&](const ceres::CostFunction& c, const double* const* p, double* o) {
+    double* jac[3] = {o + 8, o + 72, o + 136};
+    ASSERT_TRUE(c.Evaluate(p, o, jac));
+  };
+  eval(hot, cached, out[0]);
+  eval(wrapped, cached, out[1]);
+  for (auto& f : s.frames) f.at[0] += 1.0;  // stale: every evaluation recomputes
+  const double* copies[3] = {c0.data(), c1.data(), &s.rho};
+  eval(hot, copies, out[2]);
+  eval(wrapped, copies, out[3]);
+  for (int v = 1; v < 4; ++v) {
+    for (int i = 0; i < 144; ++i) EXPECT_EQ(out[v][i], out[0][i]) << "variant " << v << " " << i;
+  }
+  // And the residual is the one of the ambient cost at x0 [+] delta.
+  FrameBlock x0, x1;
+  FrameManifold().Plus(s.frames[0].x0.data(), c0.data(), x0.data());
+  FrameManifold().Plus(s.frames[1].x0.data(), c1.data(), x1.data());
+  const PhotometricCost ambient(&s.igg, kCam, 140, 70, s.values);
+  const double* pa[3] = {x0.data(), x1.data(), &s.rho};
+  double ra[8];
+  ASSERT_TRUE(ambient.Evaluate(pa, ra, nullptr));
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(out[0][i], ra[i]);
+}
+
+}  // namespace
+}  // namespace devo
