@@ -133,11 +133,24 @@ bool DeltaPhotometricCost::Evaluate(double const* const* parameters, double* res
   Resolve(*host_, parameters[0], &params[0], &jr[0], &own_x[0], &own_jr[0]);
   Resolve(*target_, parameters[1], &params[1], &jr[1], &own_x[1], &own_jr[1]);
   params[2] = parameters[2];
-  if (jacobians == nullptr) return cost_.Evaluate(params, residuals, nullptr);
+  const bool reuse = have_samples_ &&
+                     std::equal(parameters[0], parameters[0] + kFrameTangent, sampled_at_.data()) &&
+                     std::equal(parameters[1], parameters[1] + kFrameTangent,
+                                sampled_at_.data() + kFrameTangent) &&
+                     parameters[2][0] == sampled_at_[2 * kFrameTangent];
+  if (!reuse) {
+    std::copy(parameters[0], parameters[0] + kFrameTangent, sampled_at_.data());
+    std::copy(parameters[1], parameters[1] + kFrameTangent, sampled_at_.data() + kFrameTangent);
+    sampled_at_[2 * kFrameTangent] = parameters[2][0];
+    have_samples_ = true;
+  }
+  if (jacobians == nullptr) {
+    return cost_.EvaluateWithSamples(params, residuals, nullptr, &samples_, reuse);
+  }
   double ambient[2][8 * kFrameSize];
   double* inner[3] = {jacobians[0] != nullptr ? ambient[0] : nullptr,
                       jacobians[1] != nullptr ? ambient[1] : nullptr, jacobians[2]};
-  if (!cost_.Evaluate(params, residuals, inner)) return false;
+  if (!cost_.EvaluateWithSamples(params, residuals, inner, &samples_, reuse)) return false;
   for (size_t b = 0; b < 2; ++b) {
     if (jacobians[b] != nullptr) ToDeltaJacobian(ambient[b], 8, *jr[b], jacobians[b]);
   }

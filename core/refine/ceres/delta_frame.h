@@ -71,7 +71,13 @@ class DeltaCost final : public ceres::CostFunction {
 
 /// PhotometricCost over the increments of its host and target frames: the residual of the
 /// window's hot loop, with the cost held by value and its two frames by pointer (a generic
-/// DeltaCost reaches its inner cost and its frame list through two more allocations).
+/// DeltaCost reaches its inner cost and its frame list through two more allocations). It
+/// keeps the image samples of its last evaluation with the parameters they were taken at:
+/// Levenberg-Marquardt evaluates the Jacobian at the point whose residuals it has just
+/// evaluated (an accepted step; the first point after the window's noise estimate), and
+/// then the samples, the costliest part (cache misses in the target image), are reused. So
+/// one object must not be evaluated by two threads at once (Ceres evaluates a residual block
+/// on one thread).
 class DeltaPhotometricCost final
     : public ceres::SizedCostFunction<8, kFrameTangent, kFrameTangent, 1> {
  public:
@@ -86,6 +92,10 @@ class DeltaPhotometricCost final
   PhotometricCost cost_;
   const DeltaFrame* host_;
   const DeltaFrame* target_;
+  // The last evaluation's samples and its parameters (host and target increments, rho).
+  mutable PhotometricCost::Samples samples_;
+  mutable std::array<double, 2 * kFrameTangent + 1> sampled_at_;
+  mutable bool have_samples_ = false;
 };
 
 }  // namespace devo

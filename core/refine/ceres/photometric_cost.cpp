@@ -31,6 +31,13 @@ PhotometricCost::PhotometricCost(const cv::Mat* target, const PinholeCamera& cam
 
 bool PhotometricCost::Evaluate(double const* const* parameters, double* residuals,
                                double** jacobians) const {
+  Samples samples;
+  return EvaluateWithSamples(parameters, residuals, jacobians, &samples, false);
+}
+
+bool PhotometricCost::EvaluateWithSamples(double const* const* parameters, double* residuals,
+                                          double** jacobians, Samples* samples,
+                                          bool reuse) const {
   const double* ph = parameters[0];
   const double* pt = parameters[1];
   const double* abh = ph + kPoseSize;  // (log a, b) follow the pose in a frame block
@@ -43,46 +50,22 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
   const Eigen::Matrix3d r_th = rt_t * rh;
   const Eigen::Vector3d t_th = rt_t * (th - tt);
   const double ratio = std::exp(abt[0] - abh[0]);
-
-  auto zero = [&] {
-    for (int i = 0; i < 8; ++i) residuals[i] = 0;
-    if (jacobians == nullptr) return;
-    const std::ptrdiff_t sizes[3] = {kFrameSize, kFrameSize, 1};
-    for (int b = 0; b < 3; ++b) {
-      if (jacobians[b] != nullptr) std::fill(jacobians[b], jacobians[b] + 8 * sizes[b], 0.0);
-    }
-  };
-  if (!(rho > 0) || !std::isfinite(rho)) {
-    zero();
-    return true;
-  }
   const Eigen::Vector3d ray0((u_ - cx_) / fx_, (v_ - cy_) / fy_, 1.0);
   const double inv_rho = 1.0 / rho;
   const Eigen::Vector3d xh = ray0 * inv_rho;  // the centre in host coordinates
   const Eigen::Vector3d xt = r_th * xh + t_th;
-  if (xt.z() < 1e-2) {
-    zero();
+  if (!reuse) samples->seen = Sample(r_th, xt, rho, inv_rho, &samples->values);
+  if (!samples->seen) {
+    for (int i = 0; i < 8; ++i) residuals[i] = 0;
+    if (jacobians == nullptr) return true;
+    const std::ptrdiff_t sizes[3] = {kFrameSize, kFrameSize, 1};
+    for (int b = 0; b < 3; ++b) {
+      if (jacobians[b] != nullptr) std::fill(jacobians[b], jacobians[b] + 8 * sizes[b], 0.0);
+    }
     return true;
   }
-  // A pattern pixel (du, dv) off the centre is at x_t + (du R_th e_u / fx + dv R_th e_v / fy) /
-  // rho in the target: the same exact projection as from its own ray, with one division.
-  const Eigen::Vector3d step_u = r_th.col(0) * (inv_rho / fx_);
-  const Eigen::Vector3d step_v = r_th.col(1) * (inv_rho / fy_);
-  const int w = target_->cols, h = target_->rows;
-  std::array<float, 3> sample[8];
+  const auto& sample = samples->values;
   for (size_t i = 0; i < kPattern.size(); ++i) {
-    const Eigen::Vector3d x = xt + kPattern[i][0] * step_u + kPattern[i][1] * step_v;
-    if (x.z() < 1e-2) {
-      zero();
-      return true;
-    }
-    const double iz = 1.0 / x.z();
-    const double pu = fx_ * x.x() * iz + cx_, pv = fy_ * x.y() * iz + cy_;
-    if (!(pu >= 1 && pv >= 1 && pu <= w - 2 && pv <= h - 2) ||
-        !SampleBilinear3(*target_, pu, pv, sample[i].data())) {
-      zero();
-      return true;
-    }
     residuals[i] = sample[i][0] - ratio * (host_[i] - abh[1]) - abt[1];
   }
   if (jacobians == nullptr) return true;
@@ -101,8 +84,9 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
   const Eigen::Vector2d g_rho = -dpix * r_th * ray0 / (rho * rho);
   using FrameJacobian = Eigen::Matrix<double, 8, kFrameSize, Eigen::RowMajor>;
   for (std::ptrdiff_t i = 0; i < 8; ++i) {
-    const Eigen::RowVector2d grad(sample[i][1], sample[i][2]);
-    const double hv = ratio * (host_[i] - abh[1]);
+    const auto& si = sample[static_cast<size_t>(i)];
+    const Eigen::RowVector2d grad(si[1], si[2]);
+    const double hv = ratio * (host_[static_cast<size_t>(i)] - abh[1]);
     if (jacobians[0] != nullptr) {  // host: pose, (la, b)
       Eigen::Map<FrameJacobian> j(jacobians[0]);
       j.row(i).head<6>() = grad * g_host;
@@ -118,6 +102,27 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
       j(i, 8) = -1.0;
     }
     if (jacobians[2] != nullptr) jacobians[2][i] = grad * g_rho;
+  }
+  return true;
+}
+
+bool PhotometricCost::Sample(const Eigen::Matrix3d& r_th, const Eigen::Vector3d& xt, double rho,
+                             double inv_rho, std::array<std::array<float, 3>, 8>* out) const {
+  if (!(rho > 0) || !std::isfinite(rho) || xt.z() < 1e-2) return false;
+  // A pattern pixel (du, dv) off the centre is at x_t + (du R_th e_u / fx + dv R_th e_v / fy) /
+  // rho in the target: the same exact projection as from its own ray, with one division.
+  const Eigen::Vector3d step_u = r_th.col(0) * (inv_rho / fx_);
+  const Eigen::Vector3d step_v = r_th.col(1) * (inv_rho / fy_);
+  const int w = target_->cols, h = target_->rows;
+  for (size_t i = 0; i < kPattern.size(); ++i) {
+    const Eigen::Vector3d x = xt + kPattern[i][0] * step_u + kPattern[i][1] * step_v;
+    if (x.z() < 1e-2) return false;
+    const double iz = 1.0 / x.z();
+    const double pu = fx_ * x.x() * iz + cx_, pv = fy_ * x.y() * iz + cy_;
+    if (!(pu >= 1 && pv >= 1 && pu <= w - 2 && pv <= h - 2) ||
+        !SampleBilinear3(*target_, pu, pv, (*out)[i].data())) {
+      return false;
+    }
   }
   return true;
 }

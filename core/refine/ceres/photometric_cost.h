@@ -10,6 +10,7 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Core>
 #include <array>
 
 #include <opencv2/core/mat.hpp>
@@ -28,7 +29,24 @@ class PhotometricCost final : public ceres::SizedCostFunction<8, 9, 9, 1> {
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
+  /// The target's (grey, d/du, d/dv) at the 8 pattern pixels; `seen` false where the point is
+  /// not seen at those parameters (behind the camera, outside the image: all zeros then).
+  struct Samples {
+    std::array<std::array<float, 3>, 8> values;
+    bool seen = false;
+  };
+  /// Evaluate, with the image samples in `samples`: where `reuse`, they are the ones taken at
+  /// these same parameters before (no image access: the Jacobian evaluation at a point whose
+  /// residuals were just evaluated), else they are taken and stored there. Bit-identical to
+  /// Evaluate either way.
+  bool EvaluateWithSamples(double const* const* parameters, double* residuals, double** jacobians,
+                           Samples* samples, bool reuse) const;
+
  private:
+  // The 8 pattern pixels' samples of the target at the centre x_t (false: not seen).
+  bool Sample(const Eigen::Matrix3d& r_th, const Eigen::Vector3d& xt, double rho, double inv_rho,
+              std::array<std::array<float, 3>, 8>* out) const;
+
   const cv::Mat* target_;
   double fx_, fy_, cx_, cy_;
   double u_, v_;

@@ -39,7 +39,7 @@ Eigen::Matrix3d ExpSO3(const Eigen::Vector3d& w) {
 }
 
 TEST(DeltaFrame, RightJacobianMatchesFiniteDifferences) {
-  for (const Eigen::Vector3d w : {Eigen::Vector3d(0.3, -0.2, 0.5), Eigen::Vector3d(1e-6, 0, 2e-6),
+  for (const Eigen::Vector3d& w : {Eigen::Vector3d(0.3, -0.2, 0.5), Eigen::Vector3d(1e-6, 0, 2e-6),
                                   Eigen::Vector3d(0, 0, 0)}) {
     const Eigen::Matrix3d jr = RightJacobianSO3(w);
     const double h = 1e-6;
@@ -150,6 +150,53 @@ TEST(DeltaFrame, CachedAndComputedStatesAgreeAndTheWrapperMatchesTheHotPath) {
   double ra[8];
   ASSERT_TRUE(ambient.Evaluate(pa, ra, nullptr));
   for (int i = 0; i < 8; ++i) EXPECT_EQ(out[0][i], ra[i]);
+}
+
+TEST(DeltaFrame, TheJacobianAtTheLastResidualsPointReusesTheirSamples) {
+  TwoFrames s;
+  cv::Mat image = s.igg.clone();
+  const DeltaPhotometricCost cost(&image, kCam, 140, 70, s.values, &s.frames[0], &s.frames[1]);
+  const PhotometricCost reference(&s.igg, kCam, 140, 70, s.values);
+  FrameDelta d1 = s.frames[1].delta;
+  const double* params[3] = {s.frames[0].delta.data(), d1.data(), &s.rho};
+  FrameBlock x1;
+  auto expected = [&](double* r, double* j1) {  // the ambient cost on the unchanged image
+    FrameManifold().Plus(s.frames[1].x0.data(), d1.data(), x1.data());
+    const double* pa[3] = {s.frames[0].x.data(), x1.data(), &s.rho};
+    double j0[72], jt[72], jr[8];
+    double* jac[3] = {j0, jt, jr};
+    ASSERT_TRUE(reference.Evaluate(pa, r, jac));
+    const Eigen::Matrix3d m = RightJacobianSO3(Eigen::Vector3d(d1[3], d1[4], d1[5]));
+    for (int i = 0; i < 8; ++i) {
+      for (int c = 0; c < 3; ++c) j1[i * 8 + c] = jt[i * 9 + c];
+      for (int c = 0; c < 3; ++c) {
+        j1[i * 8 + 3 + c] =
+            jt[i * 9 + 3] * m(0, c) + jt[i * 9 + 4] * m(1, c) + jt[i * 9 + 5] * m(2, c);
+      }
+      j1[i * 8 + 6] = jt[i * 9 + 7];
+      j1[i * 8 + 7] = jt[i * 9 + 8];
+    }
+  };
+  double r[8], j0[64], j1[64], jr[8];
+  double* jac[3] = {j0, j1, jr};
+  ASSERT_TRUE(cost.Evaluate(params, r, nullptr));  // the residuals: sampled here
+  // The image changes under the cost: an evaluation at the same point must not look at it
+  // (the samples are reused), one at another point must.
+  image.setTo(cv::Scalar::all(0));
+  ASSERT_TRUE(cost.Evaluate(params, r, jac));
+  double er[8], ej1[64];
+  expected(er, ej1);
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(r[i], er[i]) << "residual " << i;
+  for (int i = 0; i < 64; ++i) EXPECT_EQ(j1[i], ej1[i]) << "target Jacobian " << i;
+  d1[0] += 0.01;  // another point: sampled again, from the (now black) image
+  ASSERT_TRUE(cost.Evaluate(params, r, jac));
+  // On a black image r_i = 0 - exp(la_t - la_h) (I_h,i - b_h) - b_t.
+  FrameManifold().Plus(s.frames[1].x0.data(), d1.data(), x1.data());
+  const FrameBlock& xh = s.frames[0].x;
+  for (size_t i = 0; i < 8; ++i) {
+    EXPECT_NEAR(r[i], -std::exp(x1[7] - xh[7]) * (s.values[i] - xh[8]) - x1[8], 1e-9)
+        << "residual " << i << " came from stale samples";
+  }
 }
 
 }  // namespace
