@@ -329,11 +329,10 @@ class CeresRefiner final : public WindowRefiner {
     for (size_t t = 0; t < problem.frames.size(); ++t) {
       if (t == h || !Visible(problem, *s, h, t, p.u, p.v, *r, level)) continue;
       const cv::Mat* image = &problem.frames[t].data->pyramid[static_cast<size_t>(level)].igg;
-      ceres::CostFunction* cost =
-          deltas != nullptr
-              ? static_cast<ceres::CostFunction*>(new DeltaPhotometricCost(
-                    image, cam, u, v, host, &(*deltas)[h], &(*deltas)[t]))
-              : new PhotometricCost(image, cam, u, v, host);
+      ceres::CostFunction* cost = deltas != nullptr
+                                      ? static_cast<ceres::CostFunction*>(new DeltaPhotometricCost(
+                                            image, cam, u, v, host, &(*deltas)[h], &(*deltas)[t]))
+                                      : new PhotometricCost(image, cam, u, v, host);
       std::vector<double*> params = Blocks({h, t}, s, deltas);
       params.push_back(r);
       pb->AddResidualBlock(cost, const_cast<ceres::LossFunction*>(huber), params);
@@ -372,7 +371,7 @@ class CeresRefiner final : public WindowRefiner {
     std::vector<FrameState> s = *states_io;  // the states Visible() tests at: delta = 0
     InverseDepths rho = *rho_io;
     const auto depths = o_.depth_weight > 0 ? std::make_unique<DepthMaps>(frames) : nullptr;
-    NormalisedHuber huber(o_.huber);  // outlives the problem
+    NormalisedHuber huber(o_.huber);                // outlives the problem
     std::vector<DeltaFrame> d(s.begin(), s.end());  // each keyframe about its state now
     DeltaCallback callback(&d);
     const auto problem_ptr = NewDeltaProblem(&d, &callback);

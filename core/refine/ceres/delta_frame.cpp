@@ -13,9 +13,7 @@ Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
   return m;
 }
 
-bool SameDelta(const double* a, const FrameDelta& b) {
-  return std::equal(b.begin(), b.end(), a);
-}
+bool SameDelta(const double* a, const FrameDelta& b) { return std::equal(b.begin(), b.end(), a); }
 
 void StateAt(const FrameBlock& x0, const double* delta, FrameBlock* x, Eigen::Matrix3d* jr) {
   FrameManifold().Plus(x0.data(), delta, x->data());
@@ -118,8 +116,8 @@ bool DeltaCost::Evaluate(double const* const* parameters, double* residuals,
   return true;
 }
 
-DeltaPhotometricCost::DeltaPhotometricCost(const cv::Mat* target_image,
-                                           const PinholeCamera& camera, double u, double v,
+DeltaPhotometricCost::DeltaPhotometricCost(const cv::Mat* target_image, const PinholeCamera& camera,
+                                           double u, double v,
                                            const std::array<double, 8>& host_values,
                                            const DeltaFrame* host, const DeltaFrame* target)
     : cost_(target_image, camera, u, v, host_values), host_(host), target_(target) {}

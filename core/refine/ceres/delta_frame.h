@@ -82,8 +82,8 @@ class DeltaPhotometricCost final
     : public ceres::SizedCostFunction<8, kFrameTangent, kFrameTangent, 1> {
  public:
   /// The arguments of PhotometricCost, then the host's and the target's frames.
-  DeltaPhotometricCost(const cv::Mat* target_image, const PinholeCamera& camera, double u,
-                       double v, const std::array<double, 8>& host_values, const DeltaFrame* host,
+  DeltaPhotometricCost(const cv::Mat* target_image, const PinholeCamera& camera, double u, double v,
+                       const std::array<double, 8>& host_values, const DeltaFrame* host,
                        const DeltaFrame* target);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;

@@ -36,8 +36,7 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
 }
 
 bool PhotometricCost::EvaluateWithSamples(double const* const* parameters, double* residuals,
-                                          double** jacobians, Samples* samples,
-                                          bool reuse) const {
+                                          double** jacobians, Samples* samples, bool reuse) const {
   const double* ph = parameters[0];
   const double* pt = parameters[1];
   const double* abh = ph + kPoseSize;  // (log a, b) follow the pose in a frame block

@@ -34,13 +34,11 @@ Eigen::Vector3d LogSO3(const Eigen::Matrix3d& r) {
   return aa.angle() * aa.axis();
 }
 
-Eigen::Matrix3d ExpSO3(const Eigen::Vector3d& w) {
-  return QuatExp(w).toRotationMatrix();
-}
+Eigen::Matrix3d ExpSO3(const Eigen::Vector3d& w) { return QuatExp(w).toRotationMatrix(); }
 
 TEST(DeltaFrame, RightJacobianMatchesFiniteDifferences) {
   for (const Eigen::Vector3d& w : {Eigen::Vector3d(0.3, -0.2, 0.5), Eigen::Vector3d(1e-6, 0, 2e-6),
-                                  Eigen::Vector3d(0, 0, 0)}) {
+                                   Eigen::Vector3d(0, 0, 0)}) {
     const Eigen::Matrix3d jr = RightJacobianSO3(w);
     const double h = 1e-6;
     for (int k = 0; k < 3; ++k) {
