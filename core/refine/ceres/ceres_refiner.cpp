@@ -201,6 +201,7 @@ ceres::CostFunction* Framed(ceres::CostFunction* cost, const std::vector<size_t>
                             std::vector<DeltaFrame>* deltas) {
   if (deltas == nullptr) return cost;
   std::vector<const DeltaFrame*> f;
+  f.reserve(frames.size());
   for (size_t i : frames) f.push_back(i == kNotAFrame ? nullptr : &(*deltas)[i]);
   return new DeltaCost(cost, std::move(f));
 }
@@ -210,6 +211,7 @@ ceres::CostFunction* Framed(ceres::CostFunction* cost, const std::vector<size_t>
 std::vector<double*> Blocks(const std::vector<size_t>& frames, std::vector<FrameState>* s,
                             std::vector<DeltaFrame>* deltas) {
   std::vector<double*> out;
+  out.reserve(frames.size());
   for (size_t i : frames) {
     out.push_back(deltas != nullptr ? (*deltas)[i].delta.data() : (*s)[i].data());
   }
@@ -346,9 +348,8 @@ class CeresRefiner final : public WindowRefiner {
                                                          p.v, o_.depth_weight)),
                             {true, true, false}),
             {h, t, kNotAFrame}, deltas);
-        std::vector<double*> dp = params;
-        pb->AddResidualBlock(depth, nullptr, dp);
-        terms->push_back({depth, nullptr, dp});
+        pb->AddResidualBlock(depth, nullptr, params);
+        terms->push_back({depth, nullptr, params});
         ++summary->depth_residuals;
       }
     }

@@ -131,15 +131,16 @@ bool DeltaPhotometricCost::Evaluate(double const* const* parameters, double* res
   Resolve(*host_, parameters[0], &params[0], &jr[0], &own_x[0], &own_jr[0]);
   Resolve(*target_, parameters[1], &params[1], &jr[1], &own_x[1], &own_jr[1]);
   params[2] = parameters[2];
+  constexpr size_t kRhoAt = 2 * static_cast<size_t>(kFrameTangent);  // rho's place in sampled_at_
   const bool reuse = have_samples_ &&
                      std::equal(parameters[0], parameters[0] + kFrameTangent, sampled_at_.data()) &&
                      std::equal(parameters[1], parameters[1] + kFrameTangent,
                                 sampled_at_.data() + kFrameTangent) &&
-                     parameters[2][0] == sampled_at_[2 * kFrameTangent];
+                     parameters[2][0] == sampled_at_[kRhoAt];
   if (!reuse) {
     std::copy(parameters[0], parameters[0] + kFrameTangent, sampled_at_.data());
     std::copy(parameters[1], parameters[1] + kFrameTangent, sampled_at_.data() + kFrameTangent);
-    sampled_at_[2 * kFrameTangent] = parameters[2][0];
+    sampled_at_[kRhoAt] = parameters[2][0];
     have_samples_ = true;
   }
   if (jacobians == nullptr) {
