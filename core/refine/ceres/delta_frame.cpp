@@ -7,12 +7,6 @@
 namespace devo {
 namespace {
 
-Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
-
 bool SameDelta(const double* a, const FrameDelta& b) { return std::equal(b.begin(), b.end(), a); }
 
 void StateAt(const FrameBlock& x0, const double* delta, FrameBlock* x, Eigen::Matrix3d* jr) {

@@ -8,15 +8,6 @@
 #include "core/refine/keyframe_data.h"
 
 namespace devo {
-namespace {
-
-Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
-
-}  // namespace
 
 PhotometricCost::PhotometricCost(const cv::Mat* target, const PinholeCamera& camera, double u,
                                  double v, const std::array<double, 8>& host_values)

@@ -56,6 +56,13 @@ inline FrameBlock ToFrameBlock(const Pose& p, double log_a, double b) {
   return f;
 }
 
+/// The cross-product matrix [v]x (Hat(v) w = v x w).
+inline Eigen::Matrix3d Hat(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
 /// Exp of a rotation vector as a unit quaternion.
 inline Eigen::Quaterniond QuatExp(const Eigen::Vector3d& w) {
   const double theta = w.norm();
