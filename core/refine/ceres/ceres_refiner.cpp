@@ -206,15 +206,17 @@ ceres::CostFunction* Framed(ceres::CostFunction* cost, const std::vector<size_t>
   return new DeltaCost(cost, std::move(f));
 }
 
-// The parameter blocks of keyframes `frames`: their increments with `deltas`, else their
-// ambient states in `s`.
+// Keyframe i's parameter block: its increment with `deltas`, else its ambient state in `s`.
+double* Block(size_t i, std::vector<FrameState>* s, std::vector<DeltaFrame>* deltas) {
+  return deltas != nullptr ? (*deltas)[i].delta.data() : (*s)[i].data();
+}
+
+// The parameter blocks of keyframes `frames` (Block of each).
 std::vector<double*> Blocks(const std::vector<size_t>& frames, std::vector<FrameState>* s,
                             std::vector<DeltaFrame>* deltas) {
   std::vector<double*> out;
   out.reserve(frames.size());
-  for (size_t i : frames) {
-    out.push_back(deltas != nullptr ? (*deltas)[i].delta.data() : (*s)[i].data());
-  }
+  for (size_t i : frames) out.push_back(Block(i, s, deltas));
   return out;
 }
 
@@ -315,8 +317,9 @@ class CeresRefiner final : public WindowRefiner {
 
   // The residuals of one point of host h (photometric and depth to every other keyframe that
   // sees it, its inverse-depth prior), added to `pb` and appended to `terms`.
-  // With `deltas`, the frame blocks are their increments (delta_frame.h) and every cost is
-  // wrapped in a DeltaCost; without, the ambient blocks of `s` (under FrameManifold).
+  // With `deltas`, the frame blocks are their increments (delta_frame.h): the photometric
+  // residual is a DeltaPhotometricCost, the depth residual wrapped in a DeltaCost; without,
+  // the ambient blocks of `s` (under FrameManifold).
   void AddPoint(const RefineProblem& problem, size_t h, size_t k, int level,
                 std::vector<FrameState>* s, std::vector<DeltaFrame>* deltas, InverseDepths* rho,
                 const DepthMaps* depths, const ceres::LossFunction* huber, ceres::Problem* pb,
@@ -335,8 +338,7 @@ class CeresRefiner final : public WindowRefiner {
                                       ? static_cast<ceres::CostFunction*>(new DeltaPhotometricCost(
                                             image, cam, u, v, host, &(*deltas)[h], &(*deltas)[t]))
                                       : new PhotometricCost(image, cam, u, v, host);
-      std::vector<double*> params = Blocks({h, t}, s, deltas);
-      params.push_back(r);
+      std::vector<double*> params{Block(h, s, deltas), Block(t, s, deltas), r};
       pb->AddResidualBlock(cost, const_cast<ceres::LossFunction*>(huber), params);
       terms->push_back({cost, huber, params});
       ++summary->photometric_residuals;

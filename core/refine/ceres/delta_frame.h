@@ -1,7 +1,8 @@
 // Frame blocks of the window solve as increments about a fixed linearisation point (DSO's
 // scheme): Ceres optimises delta (8 numbers, Euclidean to it: no manifold), the state is
 // x = x0 [+] delta (FrameManifold::Plus of pose_block.h). Without a manifold Ceres multiplies
-// no Jacobian by a PlusJacobian (that dynamic-size product was a tenth of the window solve),
+// no Jacobian by a PlusJacobian (with that dynamic-size product, its residual-block evaluation
+// was a tenth of the window solve),
 // and the states x and the right Jacobians of the rotations are computed once per evaluation
 // point and frame (DeltaCallback) instead of once per residual block.
 //
