@@ -43,6 +43,23 @@ void ToDeltaJacobian(const double* ambient, size_t rows, const Eigen::Matrix3d& 
   }
 }
 
+// Whether the solver will not use this evaluation's Jacobians (DeltaCallback marks every
+// frame alike).
+bool AnyUnused(const std::vector<const DeltaFrame*>& frames) {
+  return std::any_of(frames.begin(), frames.end(),
+                     [](const DeltaFrame* f) { return f != nullptr && f->jacobians_unused; });
+}
+
+// Zeros in every Jacobian asked for (an evaluation whose Jacobians go unused).
+void ZeroJacobians(const ceres::CostFunction& cost, double** jacobians) {
+  const auto& sizes = cost.parameter_block_sizes();
+  for (size_t i = 0; i < sizes.size(); ++i) {
+    if (jacobians[i] != nullptr) {
+      std::fill_n(jacobians[i], static_cast<size_t>(cost.num_residuals() * sizes[i]), 0.0);
+    }
+  }
+}
+
 }  // namespace
 
 Eigen::Matrix3d RightJacobianSO3(const Eigen::Vector3d& w) {
@@ -63,9 +80,20 @@ void DeltaFrame::Update() {
   at = delta;
 }
 
-void DeltaCallback::PrepareForEvaluation(bool /*evaluate_jacobians*/, bool new_evaluation_point) {
-  if (!new_evaluation_point) return;
-  for (auto& f : *frames_) f.Update();
+void DeltaCallback::PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) {
+  // Iteration k's Jacobian evaluation (after its accepted step) comes before its callback, so
+  // k = completed_ there; in the last iteration (k = max_iterations) it is never used.
+  const bool unused = evaluate_jacobians && max_iterations_ > 0 && completed_ >= max_iterations_;
+  skipped_ += unused ? 1 : 0;
+  for (auto& f : *frames_) {
+    if (new_evaluation_point) f.Update();
+    f.jacobians_unused = unused;
+  }
+}
+
+ceres::CallbackReturnType DeltaCallback::operator()(const ceres::IterationSummary& /*summary*/) {
+  ++completed_;
+  return ceres::SOLVER_CONTINUE;
 }
 
 DeltaCost::DeltaCost(ceres::CostFunction* inner, std::vector<const DeltaFrame*> frames)
@@ -91,8 +119,12 @@ bool DeltaCost::Evaluate(double const* const* parameters, double* residuals,
       Resolve(*frames_[i], parameters[i], &params[i], &jr[i], &own[i].first, &own[i].second);
     }
   }
-  if (jacobians == nullptr) return inner_->Evaluate(params.data(), residuals, nullptr);
   const auto rows = static_cast<size_t>(num_residuals());
+  if (jacobians != nullptr && AnyUnused(frames_)) {
+    ZeroJacobians(*this, jacobians);
+    jacobians = nullptr;
+  }
+  if (jacobians == nullptr) return inner_->Evaluate(params.data(), residuals, nullptr);
   std::vector<std::vector<double>> ambient(n);
   std::vector<double*> inner(n);
   for (size_t i = 0; i < n; ++i) {
@@ -136,6 +168,10 @@ bool DeltaPhotometricCost::Evaluate(double const* const* parameters, double* res
     std::copy(parameters[1], parameters[1] + kFrameTangent, sampled_at_.data() + kFrameTangent);
     sampled_at_[kRhoAt] = parameters[2][0];
     have_samples_ = true;
+  }
+  if (jacobians != nullptr && host_->jacobians_unused) {
+    ZeroJacobians(*this, jacobians);
+    jacobians = nullptr;
   }
   if (jacobians == nullptr) {
     return cost_.EvaluateWithSamples(params, residuals, nullptr, &samples_, reuse);

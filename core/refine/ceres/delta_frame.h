@@ -14,6 +14,7 @@
 
 #include <ceres/ceres.h>
 #include <ceres/evaluation_callback.h>
+#include <ceres/iteration_callback.h>
 
 #include <Eigen/Core>
 #include <array>
@@ -38,6 +39,9 @@ struct DeltaFrame {
   FrameDelta at{};     ///< the increment `x` and `jr` belong to
   FrameBlock x{};
   Eigen::Matrix3d jr = Eigen::Matrix3d::Identity();
+  /// Set by DeltaCallback for an evaluation whose Jacobians the solver will not use (the
+  /// last iteration's): the residuals give zeros for them and skip their arithmetic.
+  bool jacobians_unused = false;
 
   explicit DeltaFrame(const FrameBlock& linearisation_point = {});
   /// x and jr at the current delta.
@@ -46,13 +50,27 @@ struct DeltaFrame {
 
 /// Keeps every frame's x and jr at Ceres' evaluation point (Problem::Options::
 /// evaluation_callback). The frames must not move while the problem lives.
-class DeltaCallback final : public ceres::EvaluationCallback {
+///
+/// Registered also as an iteration callback (Solver::Options::callbacks) with the solve's
+/// max_num_iterations, it marks the last Jacobian evaluation as unused: Ceres' trust-region
+/// loop evaluates the Jacobian after every accepted step, the step of the last iteration
+/// included, then stops on the iteration limit before any use of it (one evaluation in four
+/// with 3 iterations). The solution is the same bit for bit (DeltaFrame.SkippedLast... test).
+class DeltaCallback final : public ceres::EvaluationCallback, public ceres::IterationCallback {
  public:
-  explicit DeltaCallback(std::vector<DeltaFrame>* frames) : frames_(frames) {}
+  /// max_iterations: the solve's limit (0: never mark an evaluation unused).
+  explicit DeltaCallback(std::vector<DeltaFrame>* frames, int max_iterations = 0)
+      : frames_(frames), max_iterations_(max_iterations) {}
   void PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) override;
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override;
+  /// Jacobian evaluations marked unused so far.
+  int skipped() const { return skipped_; }
 
  private:
   std::vector<DeltaFrame>* frames_;
+  int max_iterations_;
+  int completed_ = 0;  ///< iterations finished (their callbacks run), iteration 0 included
+  int skipped_ = 0;
 };
 
 /// `inner` (owned) over ambient blocks, with the blocks named in `frames` (nullptr: not a

@@ -2,7 +2,7 @@
 // with respect to the increment against central differences of the residual at a nonzero
 // increment (where the right Jacobian differs from the identity), the cached and the
 // computed-on-the-spot states against each other, and the photometric cost of the hot path
-// against the generic wrapper.
+// against the generic wrapper, and the skipped last Jacobian evaluation against a full solve.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -195,6 +195,77 @@ TEST(DeltaFrame, TheJacobianAtTheLastResidualsPointReusesTheirSamples) {
     EXPECT_NEAR(r[i], -std::exp(x1[7] - xh[7]) * (s.values[i] - xh[8]) - x1[8], 1e-9)
         << "residual " << i << " came from stale samples";
   }
+}
+
+// The last iteration's Jacobian goes unused (DeltaCallback as an iteration callback): a solve
+// that skips it gives the same solution bit for bit as one that computes it, and the skip
+// happens exactly once where the last step is accepted. A skip one iteration early would
+// hand the last step zero Jacobians (no step at all), so the two solutions would differ.
+TEST(DeltaFrame, SkippingTheLastJacobianChangesNothing) {
+  const cv::Mat igg = SmoothImage();
+  const FrameBlock host = ToFrameBlock(Pose::Identity(), 0, 0);
+  Pose off = Pose::Identity();
+  off.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd(0.01, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();
+  off.topRightCorner<3, 1>() = Eigen::Vector3d(0.04, -0.03, 0.05);
+  struct Point {
+    double u, v;
+    std::array<double, 8> values;
+  };
+  std::vector<Point> points;
+  for (int v = 30; v < kH - 30; v += 12) {
+    for (int u = 30; u < kW - 30; u += 12) {
+      Point p{static_cast<double>(u), static_cast<double>(v), {}};
+      for (size_t i = 0; i < 8; ++i) {
+        p.values[i] = igg.at<cv::Vec3f>(v + kPattern[i][1], u + kPattern[i][0])[0];
+      }
+      points.push_back(p);
+    }
+  }
+  struct Result {
+    FrameDelta delta;
+    double cost;
+    int skipped;
+    bool last_accepted;
+  };
+  auto solve = [&](bool skip) {
+    std::vector<DeltaFrame> d{DeltaFrame(host), DeltaFrame(ToFrameBlock(off, 0.02, 1.0))};
+    constexpr int kIterations = 3;
+    DeltaCallback callback(&d, skip ? kIterations : 0);
+    ceres::Problem::Options po;
+    po.evaluation_callback = &callback;
+    ceres::Problem pb(po);
+    pb.AddParameterBlock(d[0].delta.data(), kFrameTangent);
+    pb.AddParameterBlock(d[1].delta.data(), kFrameTangent);
+    pb.SetParameterBlockConstant(d[0].delta.data());
+    std::vector<double> rho(points.size(), 1.0 / 7.0);
+    for (size_t k = 0; k < points.size(); ++k) {
+      pb.AddResidualBlock(new DeltaPhotometricCost(&igg, kCam, points[k].u, points[k].v,
+                                                   points[k].values, &d[0], &d[1]),
+                          nullptr, d[0].delta.data(), d[1].delta.data(), &rho[k]);
+      pb.SetParameterBlockConstant(&rho[k]);
+    }
+    ceres::Solver::Options options;
+    options.max_num_iterations = kIterations;
+    options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    options.logging_type = ceres::SILENT;
+    if (skip) options.callbacks.push_back(&callback);
+    ceres::Solver::Summary summary;
+    ceres::Solve(options, &pb, &summary);
+    EXPECT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
+    EXPECT_EQ(static_cast<int>(summary.iterations.size()), kIterations + 1)
+        << "the solve ended before its iteration limit: " << summary.BriefReport();
+    return Result{d[1].delta, summary.final_cost, callback.skipped(),
+                  summary.iterations.back().step_is_successful};
+  };
+  const Result full = solve(false), skipped = solve(true);
+  ASSERT_TRUE(skipped.last_accepted) << "the case must end on an accepted step";
+  EXPECT_EQ(full.skipped, 0);
+  EXPECT_EQ(skipped.skipped, 1);
+  for (size_t i = 0; i < full.delta.size(); ++i) EXPECT_EQ(skipped.delta[i], full.delta[i]) << i;
+  EXPECT_EQ(skipped.cost, full.cost);
+  // The solve moved the frame (a solve that did nothing would agree trivially).
+  EXPECT_GT(std::abs(full.delta[2]), 1e-3);
 }
 
 }  // namespace
