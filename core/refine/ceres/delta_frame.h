@@ -55,7 +55,8 @@ struct DeltaFrame {
 /// max_num_iterations, it marks the last Jacobian evaluation as unused: Ceres' trust-region
 /// loop evaluates the Jacobian after every accepted step, the step of the last iteration
 /// included, then stops on the iteration limit before any use of it (one evaluation in four
-/// with 3 iterations). The solution is the same bit for bit (DeltaFrame.SkippedLast... test).
+/// with 3 iterations). The solution is the same bit for bit (test
+/// DeltaFrame.SkippingTheLastJacobianChangesNothing).
 class DeltaCallback final : public ceres::EvaluationCallback, public ceres::IterationCallback {
  public:
   /// max_iterations: the solve's limit (0: never mark an evaluation unused).
