@@ -55,7 +55,8 @@ void ZeroJacobians(const ceres::CostFunction& cost, double** jacobians) {
   const auto& sizes = cost.parameter_block_sizes();
   for (size_t i = 0; i < sizes.size(); ++i) {
     if (jacobians[i] != nullptr) {
-      std::fill_n(jacobians[i], static_cast<size_t>(cost.num_residuals() * sizes[i]), 0.0);
+      std::fill_n(jacobians[i],
+                  static_cast<size_t>(cost.num_residuals()) * static_cast<size_t>(sizes[i]), 0.0);
     }
   }
 }
