@@ -8,6 +8,7 @@
 #include <mutex>
 #include <set>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -18,6 +19,7 @@
 #include "app/map_settings.h"
 #include "app/stop_signal.h"
 #include "core/common/atomic_file.h"
+#include "core/common/background_queue.h"
 #include "core/common/error.h"
 #include "core/common/log.h"
 #include "core/common/progress.h"
@@ -214,12 +216,22 @@ RunResult RunPipeline(const RunArgs& args) {
   std::unique_ptr<MapBuilder> map;
   const fs::path keyframe_dir = out / "keyframes";
   if (config.map.enabled) map = std::make_unique<MapBuilder>(ToMapSettings(config.map));
-  // A final keyframe is fused on a thread of its own (the refinement's worker, which bounds
-  // the frame rate, only hands it over; the ray casting fills the time the network's thread
-  // and the worker wait for each other), and its files are written on this thread between
-  // frames (drain), so that the worker does not wait for PNG compression either.
+  // A final keyframe is fused on a thread of its own and its files are written on another:
+  // the refinement's worker only hands it over, and the networks' thread, which bounds the
+  // frame rate, does neither ray casting nor PNG compression (both fill the time the other
+  // threads wait for each other).
   std::unique_ptr<BackgroundFusion> fusion;
   if (map) fusion = std::make_unique<BackgroundFusion>(map.get());
+  // Final keyframes whose files are complete, in order, for the state (a resumed run re-fuses
+  // them) and keyframes.txt; read only after file_writer.Wait().
+  std::mutex finals_mutex;
+  std::vector<std::pair<size_t, Pose>> finals;
+  if (!saved_state.is_null()) {
+    for (const auto& k : saved_state.at("final_keyframes")) {
+      finals.emplace_back(k.at("frame").get<size_t>(), PoseOf(k.at("pose")));
+    }
+  }
+  BackgroundQueue file_writer;
   // On any way out, the worker's window ends before the fusion and the map it feeds go.
   const struct JoinWorker {
     Odometry* odometry;
@@ -230,12 +242,13 @@ RunResult RunPipeline(const RunArgs& args) {
       }
     }
   } join_worker{&odometry};
-  std::mutex final_mutex;
-  std::vector<FinalKeyframe> to_save;
   odometry.on_final_keyframe = [&](const FinalKeyframe& k) {
     if (fusion) fusion->Push(ToMapKeyframe(k));
-    const std::lock_guard<std::mutex> lock(final_mutex);
-    to_save.push_back(k);  // the images are shared, not copied, and no longer change
+    file_writer.Push([&, k] {  // the images are shared, not copied, and no longer change
+      SaveKeyframe(keyframe_dir, k);
+      const std::lock_guard<std::mutex> lock(finals_mutex);
+      finals.emplace_back(k.frame, k.world_from_cam);
+    });
   };
 
   size_t first = 0;
@@ -269,28 +282,10 @@ RunResult RunPipeline(const RunArgs& args) {
     }
     log::Info(fmt::format("resuming {} at frame {} of {}", out.string(), first, total));
   }
-  // Final keyframes so far, for the state (a resumed run re-fuses them).
-  std::vector<std::pair<size_t, Pose>> finals;
-  if (!saved_state.is_null()) {
-    for (const auto& k : saved_state.at("final_keyframes")) {
-      finals.emplace_back(k.at("frame").get<size_t>(), PoseOf(k.at("pose")));
-    }
-  }
-  auto drain = [&] {
-    std::vector<FinalKeyframe> ready;
-    {
-      const std::lock_guard<std::mutex> lock(final_mutex);
-      ready.swap(to_save);
-    }
-    for (const auto& k : ready) {
-      SaveKeyframe(keyframe_dir, k);
-      finals.emplace_back(k.frame, k.world_from_cam);
-    }
-  };
   auto save_state = [&] {
     json j;
     j["odometry"] = json::parse(odometry.SaveState());  // waits for the worker
-    drain();
+    file_writer.Wait();  // the state lists only keyframes whose files are complete
     json f = json::array();
     for (const auto& [frame, pose] : finals) {
       json p = json::array();
@@ -383,7 +378,6 @@ RunResult RunPipeline(const RunArgs& args) {
         if (odometry.ShowsMotion(i)) adapter->AddFrame(i, in.bgr);
         adapter->AfterFrame(i + 1);
       }
-      drain();
       progress.Advance();
       if (const int sig = StopSignal(); sig != 0) {
         save_state();
@@ -401,7 +395,7 @@ RunResult RunPipeline(const RunArgs& args) {
   odometry.Finish();
   if (fusion) fusion->Wait();
   if (adapter) adapter->Wait();
-  drain();
+  file_writer.Wait();
   const double peak_tracking_mb = ProcMemoryMb("VmHWM");
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

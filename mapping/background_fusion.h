@@ -5,13 +5,10 @@
 // same order.
 #pragma once
 
-#include <condition_variable>
 #include <cstddef>
-#include <deque>
-#include <exception>
-#include <mutex>
-#include <thread>
+#include <utility>
 
+#include "core/common/background_queue.h"
 #include "mapping/map_builder.h"
 
 namespace devo {
@@ -20,32 +17,22 @@ class BackgroundFusion {
  public:
   /// Fuses into `map` (not owned; touch it only after Wait). At most `max_pending` keyframes
   /// wait: Push blocks beyond that, so that a slow map holds back the run, not its memory.
-  explicit BackgroundFusion(MapBuilder* map, size_t max_pending = 4);
-  /// Fuses what was pushed, then stops the thread (an error is dropped here: call Wait).
-  ~BackgroundFusion();
-  BackgroundFusion(const BackgroundFusion&) = delete;
-  BackgroundFusion& operator=(const BackgroundFusion&) = delete;
+  explicit BackgroundFusion(MapBuilder* map, size_t max_pending = 4)
+      : map_(map), queue_(max_pending) {}
 
   /// Queues a keyframe (its images are shared, so they must not change afterwards).
-  void Push(MapKeyframe keyframe);
+  void Push(MapKeyframe keyframe) {
+    queue_.Push([map = map_, k = std::move(keyframe)] { map->Insert(k); });
+  }
   /// Returns once every keyframe pushed so far is fused; rethrows the first error an insert
   /// raised (later keyframes are then not fused).
-  void Wait();
+  void Wait() { queue_.Wait(); }
   /// Milliseconds spent fusing so far (the thread's own time in MapBuilder::Insert).
-  double fused_ms() const;
+  double fused_ms() const { return queue_.busy_ms(); }
 
  private:
-  void Run();
-
   MapBuilder* map_;
-  size_t max_pending_;
-  mutable std::mutex mutex_;
-  std::condition_variable changed_;
-  std::deque<MapKeyframe> queue_;
-  bool busy_ = false, stop_ = false;
-  double fused_ms_ = 0;
-  std::exception_ptr error_;
-  std::thread thread_;
+  BackgroundQueue queue_;
 };
 
 }  // namespace devo

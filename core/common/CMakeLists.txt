@@ -1,3 +1,4 @@
 devo_library(common
-  SOURCES error.cpp atomic_file.cpp text_parse.cpp log.cpp progress.cpp
+  SOURCES error.cpp atomic_file.cpp text_parse.cpp log.cpp progress.cpp background_queue.cpp
+  PUBLIC Threads::Threads
   PRIVATE spdlog::spdlog fmt::fmt)
