@@ -182,6 +182,14 @@ RunResult RunPipeline(const RunArgs& args) {
     }
   }
   fs::create_directories(out);
+  if (!saved_state.is_null()) {
+    // A run killed in the middle of a write leaves that write's temporary file (its target
+    // is whole): the resumed run does not leave them lying about.
+    if (const size_t n = RemoveStaleTemporaries(out); n > 0) {
+      log::Info(fmt::format("removed {} temporary file(s) a stopped run left in {}", n,
+                            out.string()));
+    }
+  }
   ConfigWriter writer;
   WriteRunConfig(config, &writer);
   WriteFileAtomically(out / "config.yaml", writer.Yaml());

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include "core/common/error.h"
 
@@ -52,6 +53,23 @@ void Commit(const fs::path& tmp, const fs::path& path) {
   SyncPath(parent, true);
 }
 
+// The pid in ".name.tmp-<pid>-<n>.ext", or -1 when `name` is not such a temporary.
+long TemporaryOwner(const std::string& name) {
+  if (name.empty() || name[0] != '.') return -1;
+  const size_t at = name.rfind(".tmp-");
+  if (at == std::string::npos || at == 0) return -1;
+  size_t i = at + 5, digits = 0;
+  long pid = 0;
+  for (; i < name.size() && name[i] >= '0' && name[i] <= '9'; ++i, ++digits) {
+    pid = pid * 10 + (name[i] - '0');
+  }
+  if (digits == 0 || i >= name.size() || name[i] != '-') return -1;
+  size_t counter_digits = 0;
+  for (++i; i < name.size() && name[i] >= '0' && name[i] <= '9'; ++i) ++counter_digits;
+  if (counter_digits == 0 || (i < name.size() && name[i] != '.')) return -1;
+  return pid;
+}
+
 }  // namespace
 
 void WriteFileAtomically(const fs::path& path, std::string_view content) {
@@ -80,6 +98,25 @@ void WriteThroughTemporary(const fs::path& path,
     throw;
   }
   Commit(tmp, path);
+}
+
+size_t RemoveStaleTemporaries(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return 0;
+  const long self = static_cast<long>(::getpid());
+  std::vector<fs::path> stale;
+  for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+       it.increment(ec)) {
+    if (!it->is_regular_file(ec)) continue;
+    const long owner = TemporaryOwner(it->path().filename().string());
+    if (owner >= 0 && owner != self) stale.push_back(it->path());
+  }
+  if (ec) throw IoError(dir, 0, "cannot list the folder: " + ec.message());
+  for (const auto& p : stale) {
+    fs::remove(p, ec);  // one already gone is not an error
+    if (ec) throw IoError(p, 0, "cannot remove a stale temporary file: " + ec.message());
+  }
+  return stale.size();
 }
 
 }  // namespace devo

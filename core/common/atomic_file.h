@@ -3,6 +3,7 @@
 // complete file or the new complete file, never half of one.
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <functional>
 #include <string_view>
@@ -19,5 +20,10 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
 /// removed and the target is untouched.
 void WriteThroughTemporary(const std::filesystem::path& path,
                            const std::function<void(const std::filesystem::path& tmp)>& write);
+
+/// Removes, in `dir` and the folders under it, the temporary files that another process (one
+/// killed in the middle of a write) left behind; the targets they were meant for are intact.
+/// Returns how many were removed. A missing `dir` has none.
+size_t RemoveStaleTemporaries(const std::filesystem::path& dir);
 
 }  // namespace devo

@@ -71,11 +71,24 @@ size_t Lines(const std::string& text) {
   return static_cast<size_t>(std::count(text.begin(), text.end(), '\n'));
 }
 
-// No file under `dir` is a temporary left behind or a half-written JSON.
+// A temporary file of an atomic write (".name.tmp-<pid>-<n>.ext").
+bool IsTemporary(const fs::path& p) {
+  const std::string name = p.filename().string();
+  return !name.empty() && name[0] == '.' && name.find(".tmp-") != std::string::npos;
+}
+
+size_t Temporaries(const fs::path& dir) {
+  size_t n = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) n += IsTemporary(e.path()) ? 1 : 0;
+  return n;
+}
+
+// No file under `dir` is a half-written JSON or trajectory. A temporary file is not looked
+// at: a SIGKILL in the middle of an atomic write leaves one (its target is whole), and the
+// resumed run removes it.
 void ExpectNoHalfFiles(const fs::path& dir) {
   for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (!e.is_regular_file()) continue;
-    const std::string name = e.path().filename().string();
+    if (!e.is_regular_file() || IsTemporary(e.path())) continue;
     if (e.path().extension() == ".json" || e.path().extension() == ".jsonl") {
       std::istringstream in(Slurp(e.path()));
       std::string line;
@@ -153,8 +166,13 @@ TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
   ExpectNoHalfFiles(dir / "killed");
   EXPECT_EQ(Devo("run " + common + " --out " + (dir / "killed").string()), 2)
       << "an existing run needs --resume";
+  // As if the kill had come in the middle of a keyframe's PNG (no pid reaches 4194304).
+  fs::create_directories(dir / "killed" / "keyframes");
+  std::ofstream(dir / "killed" / "keyframes" / ".000001.tmp-4194305-0.png") << "half";
+  ASSERT_GE(Temporaries(dir / "killed"), 1u);
   ASSERT_EQ(Devo("run " + common + " --out " + (dir / "killed").string() + " --resume"), 0);
   EXPECT_EQ(Slurp(dir / "killed" / "trajectory.txt"), whole);
+  EXPECT_EQ(Temporaries(dir / "killed"), 0u) << "the resumed run leaves no temporary behind";
   const auto summary = nlohmann::json::parse(Slurp(dir / "killed" / "summary.json"));
   EXPECT_GT(summary.at("resumed_from").get<int>(), 0);
 
