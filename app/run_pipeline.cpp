@@ -186,8 +186,8 @@ RunResult RunPipeline(const RunArgs& args) {
     // A run killed in the middle of a write leaves that write's temporary file (its target
     // is whole): the resumed run does not leave them lying about.
     if (const size_t n = RemoveStaleTemporaries(out); n > 0) {
-      log::Info(fmt::format("removed {} temporary file(s) a stopped run left in {}", n,
-                            out.string()));
+      log::Info(
+          fmt::format("removed {} temporary file(s) a stopped run left in {}", n, out.string()));
     }
   }
   ConfigWriter writer;

@@ -78,10 +78,12 @@ TEST(AtomicFile, StaleTemporariesOfAnotherProcessAreRemoved) {
   const std::string other = std::to_string(::getpid() + 100000);
   const std::vector<std::string> stale{".state.tmp-" + other + "-6.json",
                                        "keyframes/.000004_depth.tmp-" + other + "-0.png"};
-  const std::vector<std::string> kept{".state.tmp-" + self + "-3.json", ".hidden.json",
+  const std::vector<std::string> kept{".state.tmp-" + self + "-3.json",
+                                      ".hidden.json",
                                       "state.tmp-" + other + "-1.json",  // not hidden
                                       ".a.tmp-" + other + "-x.json",     // no counter
-                                      ".a.tmp--2.json", "state.json"};
+                                      ".a.tmp--2.json",
+                                      "state.json"};
   for (const auto& name : stale) WriteFileAtomically(dir / name, "{\"half");
   for (const auto& name : kept) WriteFileAtomically(dir / name, "{}");
   EXPECT_EQ(RemoveStaleTemporaries(dir.path()), stale.size());

@@ -65,7 +65,10 @@ TEST(BackgroundQueue, TheFirstErrorComesBackFromWaitAndLaterTasksAreDropped) {
   BackgroundQueue queue(8);
   std::promise<void> release;
   std::shared_future<void> go = release.get_future().share();
-  queue.Push([&] { go.wait(); throw std::runtime_error("disk full"); });
+  queue.Push([&] {
+    go.wait();
+    throw std::runtime_error("disk full");
+  });
   queue.Push([&] { ++ran; });  // queued behind the failing task: dropped
   release.set_value();
   try {
