@@ -5,7 +5,6 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
-#include <mutex>
 #include <set>
 #include <string>
 #include <utility>
@@ -231,8 +230,8 @@ RunResult RunPipeline(const RunArgs& args) {
   std::unique_ptr<BackgroundFusion> fusion;
   if (map) fusion = std::make_unique<BackgroundFusion>(map.get());
   // Final keyframes whose files are complete, in order, for the state (a resumed run re-fuses
-  // them) and keyframes.txt; read only after file_writer.Wait().
-  std::mutex finals_mutex;
+  // them) and keyframes.txt: appended by file_writer's thread alone, read only after
+  // file_writer.Wait() (which orders the appends before the read).
   std::vector<std::pair<size_t, Pose>> finals;
   if (!saved_state.is_null()) {
     for (const auto& k : saved_state.at("final_keyframes")) {
@@ -254,7 +253,6 @@ RunResult RunPipeline(const RunArgs& args) {
     if (fusion) fusion->Push(ToMapKeyframe(k));
     file_writer.Push([&, k] {  // the images are shared, not copied, and no longer change
       SaveKeyframe(keyframe_dir, k);
-      const std::lock_guard<std::mutex> lock(finals_mutex);
       finals.emplace_back(k.frame, k.world_from_cam);
     });
   };

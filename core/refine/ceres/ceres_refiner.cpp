@@ -376,7 +376,7 @@ class CeresRefiner final : public WindowRefiner {
     const auto depths = o_.depth_weight > 0 ? std::make_unique<DepthMaps>(frames) : nullptr;
     NormalisedHuber huber(o_.huber);                // outlives the problem
     std::vector<DeltaFrame> d(s.begin(), s.end());  // each keyframe about its state now
-    DeltaCallback callback(&d, o_.max_iterations);
+    DeltaCallback callback(&d);
     const auto problem_ptr = NewDeltaProblem(&d, &callback);
     ceres::Problem& pb = *problem_ptr;
     std::vector<Term> terms;
@@ -433,7 +433,7 @@ class CeresRefiner final : public WindowRefiner {
     // gives the same steps (up to its +1 and the damping's clamps: the bench's solution agrees
     // to 0.1 um) and costs a pass over the Jacobian every evaluation (5 % of the solve).
     options.jacobi_scaling = false;
-    options.callbacks.push_back(&callback);  // the last iteration's Jacobian is never used
+    callback.SkipUnusedJacobians(&options);  // the last iteration's Jacobian goes unused
     if (o_.optimize_depth && summary.points > 0) {
       // Inverse depths first: the Schur complement eliminates them (one scalar per point).
       auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();

@@ -176,7 +176,7 @@ class CeresTracker final : public FrameTracker {
   bool Solve(const std::vector<LevelPoint>& pts, const PyramidLevel& level, FrameBlock host,
              FrameBlock* frame) const {
     std::vector<DeltaFrame> d{DeltaFrame(host), DeltaFrame(*frame)};
-    DeltaCallback callback(&d, o_.max_iterations);
+    DeltaCallback callback(&d);
     ceres::Problem::Options po;
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.evaluation_callback = &callback;
@@ -206,7 +206,7 @@ class CeresTracker final : public FrameTracker {
     options.jacobi_scaling = false;  // the same steps under Levenberg-Marquardt's damping
     options.num_threads = 1;
     options.logging_type = ceres::SILENT;
-    options.callbacks.push_back(&callback);  // the last iteration's Jacobian is never used
+    callback.SkipUnusedJacobians(&options);  // the last iteration's Jacobian goes unused
     ceres::Solver::Summary s;
     ceres::Solve(options, &pb, &s);
     d[1].Update();  // at the solution

@@ -51,17 +51,21 @@ struct DeltaFrame {
 /// Keeps every frame's x and jr at Ceres' evaluation point (Problem::Options::
 /// evaluation_callback). The frames must not move while the problem lives.
 ///
-/// Registered also as an iteration callback (Solver::Options::callbacks) with the solve's
-/// max_num_iterations, it marks the last Jacobian evaluation as unused: Ceres' trust-region
+/// With SkipUnusedJacobians it is also the solve's iteration callback and marks the last
+/// Jacobian evaluation as unused: Ceres' trust-region
 /// loop evaluates the Jacobian after every accepted step, the step of the last iteration
 /// included, then stops on the iteration limit before any use of it (one evaluation in four
 /// with 3 iterations). The solution is the same bit for bit (test
 /// DeltaFrame.SkippingTheLastJacobianChangesNothing).
 class DeltaCallback final : public ceres::EvaluationCallback, public ceres::IterationCallback {
  public:
-  /// max_iterations: the solve's limit (0: never mark an evaluation unused).
-  explicit DeltaCallback(std::vector<DeltaFrame>* frames, int max_iterations = 0)
-      : frames_(frames), max_iterations_(max_iterations) {}
+  explicit DeltaCallback(std::vector<DeltaFrame>* frames) : frames_(frames) {}
+  /// Registers this as an iteration callback of `options`, whose max_num_iterations (set
+  /// before the call) is the limit after which an evaluation's Jacobians go unused.
+  void SkipUnusedJacobians(ceres::Solver::Options* options) {
+    max_iterations_ = options->max_num_iterations;
+    options->callbacks.push_back(this);
+  }
   void PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) override;
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override;
   /// Jacobian evaluations marked unused so far.
@@ -69,8 +73,8 @@ class DeltaCallback final : public ceres::EvaluationCallback, public ceres::Iter
 
  private:
   std::vector<DeltaFrame>* frames_;
-  int max_iterations_;
-  int completed_ = 0;  ///< iterations finished (their callbacks run), iteration 0 included
+  int max_iterations_ = 0;  ///< 0: never mark an evaluation unused
+  int completed_ = 0;       ///< iterations finished (their callbacks run), iteration 0 included
   int skipped_ = 0;
 };
 

@@ -231,7 +231,7 @@ TEST(DeltaFrame, SkippingTheLastJacobianChangesNothing) {
   auto solve = [&](bool skip) {
     std::vector<DeltaFrame> d{DeltaFrame(host), DeltaFrame(ToFrameBlock(off, 0.02, 1.0))};
     constexpr int kIterations = 3;
-    DeltaCallback callback(&d, skip ? kIterations : 0);
+    DeltaCallback callback(&d);
     ceres::Problem::Options po;
     po.evaluation_callback = &callback;
     ceres::Problem pb(po);
@@ -249,7 +249,7 @@ TEST(DeltaFrame, SkippingTheLastJacobianChangesNothing) {
     options.max_num_iterations = kIterations;
     options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     options.logging_type = ceres::SILENT;
-    if (skip) options.callbacks.push_back(&callback);
+    if (skip) callback.SkipUnusedJacobians(&options);
     ceres::Solver::Summary summary;
     ceres::Solve(options, &pb, &summary);
     EXPECT_TRUE(summary.IsSolutionUsable()) << summary.BriefReport();
