@@ -15,7 +15,8 @@ static_frame_difference: 0.07  # a frame differing from the one before by less t
                          # keeps the pose before, the networks skip it (static_frames); 0: off
 window: 6                # keyframes in the sliding window refined together
 checkpoint_every: 50     # frames between saved states (state.json) for --resume
-oracle_depth: false      # use the sequence's ground-truth depth (synthetic depth_2/) instead of DevNet
+oracle_depth: false      # use the sequence's depth_2/ (KITTI depth PNGs: a synthetic sequence's exact
+                         # depth, or tools/stereo_depth.py's) instead of DevNet's: a ceiling, not VO
 network_scale: 0        # metres per network unit of DevNet's depth and translation; 0: the model's
                          # own (meta.json metres_per_unit, found by `devo calibrate`); a value
                          # overrides it (summary.json scale.source says which was used)
