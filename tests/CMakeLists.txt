@@ -34,7 +34,8 @@ devo_test(io_test
 devo_test(eval_test
   SOURCES core/eval/kitti_metric_test.cpp core/eval/ate_rpe_test.cpp core/eval/evaluate_test.cpp
           core/eval/reference_estimates_test.cpp core/eval/plots_test.cpp
-  LIBS devo_eval nlohmann_json::nlohmann_json opencv_imgcodecs)
+          core/eval/analysis_tools_test.cpp
+  LIBS devo_eval nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
 devo_test(app_test
   SOURCES app/cli_test.cpp app/adapt_test.cpp
   LIBS devo_common nlohmann_json::nlohmann_json opencv_imgcodecs)
