@@ -36,7 +36,12 @@ def read_calib(seq):
     return fx, -rows["P1"][0, 3] / rows["P1"][0, 0]
 
 
-def stereo_depth(left, right, fx, baseline, max_depth):
+def stereo_depth(seq, name, fx, baseline, max_depth):
+    """Depth (m, 0 = none) of image_0/name from its pair in image_1/."""
+    left = cv2.imread(os.path.join(seq, "image_0", name), cv2.IMREAD_GRAYSCALE)
+    right = cv2.imread(os.path.join(seq, "image_1", name), cv2.IMREAD_GRAYSCALE)
+    if left is None or right is None:
+        sys.exit(f"{seq}: cannot read the stereo pair {name}")
     sgbm = cv2.StereoSGBM_create(minDisparity=0, numDisparities=128, blockSize=7, P1=8 * 49,
                                  P2=32 * 49, uniquenessRatio=15, speckleWindowSize=100,
                                  speckleRange=2, mode=cv2.STEREO_SGBM_MODE_SGBM_3WAY)
@@ -44,6 +49,16 @@ def stereo_depth(left, right, fx, baseline, max_depth):
     depth = np.where(disparity > 3, fx * baseline / np.maximum(disparity, 1e-3), 0)
     depth[depth > max_depth] = 0  # far matches are a pixel or less of disparity
     return depth
+
+
+def exact_depth(seq, name, max_depth):
+    """A synthetic sequence's depth_2/name (m, 0 = none)."""
+    z = cv2.imread(os.path.join(seq, "depth_2", name), cv2.IMREAD_UNCHANGED)
+    if z is None:
+        sys.exit(f"{seq}/depth_2/{name}: cannot read")
+    z = z.astype(np.float32) / 256.0
+    z[z > max_depth] = 0
+    return z
 
 
 def main():
@@ -79,20 +94,8 @@ def main():
             with open(os.path.join(a.seq, item)) as src, open(os.path.join(a.out, item), "w") as dst:
                 dst.write(src.read())
     for name in names:
-        if a.truth:
-            z = cv2.imread(os.path.join(a.seq, "depth_2", name), cv2.IMREAD_UNCHANGED)
-            if z is None:
-                sys.exit(f"{a.seq}/depth_2/{name}: cannot read")
-            z = z.astype(np.float32) / 256.0
-            z[z > a.max_depth] = 0
-        else:
-            z = None
-        left = None if a.truth else cv2.imread(os.path.join(a.seq, "image_0", name), cv2.IMREAD_GRAYSCALE)
-        if z is None:
-            right = cv2.imread(os.path.join(a.seq, "image_1", name), cv2.IMREAD_GRAYSCALE)
-            if left is None or right is None:
-                sys.exit(f"{a.seq}: cannot read the stereo pair {name}")
-            z = stereo_depth(left, right, fx, baseline, a.max_depth)
+        z = exact_depth(a.seq, name, a.max_depth) if a.truth else \
+            stereo_depth(a.seq, name, fx, baseline, a.max_depth)
         if not a.compare:
             cv2.imwrite(os.path.join(a.out, "depth_2", name), (z * 256).astype(np.uint16))
             continue

@@ -5,8 +5,10 @@
 
 #include <atomic>
 #include <cerrno>
+#include <charconv>
 #include <cstdio>
 #include <cstring>
+#include <regex>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -53,21 +55,16 @@ void Commit(const fs::path& tmp, const fs::path& path) {
   SyncPath(parent, true);
 }
 
-// The pid in ".name.tmp-<pid>-<n>.ext", or -1 when `name` is not such a temporary.
+// The pid in ".name.tmp-<pid>-<n>.ext" (TemporaryPathFor's names), or -1 when `name` is not
+// such a temporary.
 long TemporaryOwner(const std::string& name) {
-  if (name.empty() || name[0] != '.') return -1;
-  const size_t at = name.rfind(".tmp-");
-  if (at == std::string::npos || at == 0) return -1;
-  size_t i = at + 5, digits = 0;
-  long pid = 0;
-  for (; i < name.size() && name[i] >= '0' && name[i] <= '9'; ++i, ++digits) {
-    pid = pid * 10 + (name[i] - '0');
-  }
-  if (digits == 0 || i >= name.size() || name[i] != '-') return -1;
-  size_t counter_digits = 0;
-  for (++i; i < name.size() && name[i] >= '0' && name[i] <= '9'; ++i) ++counter_digits;
-  if (counter_digits == 0 || (i < name.size() && name[i] != '.')) return -1;
-  return pid;
+  static const std::regex kTemporary(R"(\..+\.tmp-([0-9]+)-[0-9]+(\..*)?)");
+  std::smatch m;
+  if (!std::regex_match(name, m, kTemporary)) return -1;
+  long pid = -1;
+  const char* first = name.data() + m.position(1);
+  const std::from_chars_result r = std::from_chars(first, first + m.length(1), pid);
+  return r.ec == std::errc() ? pid : -1;  // beyond a long: no pid of ours
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 // disparity, depth maps with a known ratio. Skipped where /usr/bin/python3 lacks NumPy/OpenCV.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +16,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include "tests/support/temp_dir.h"
 
 namespace devo {
 namespace {
@@ -53,13 +54,6 @@ std::vector<std::vector<std::string>> Lines(const std::string& text) {
   return out;
 }
 
-fs::path TempDir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / (name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
-
 void WritePoses(const fs::path& path, const std::vector<Eigen::Isometry3d>& poses) {
   std::ofstream f(path);
   f.precision(12);
@@ -92,7 +86,8 @@ TEST(TrajectorySegments, RecoversAKnownLateralTurnAndStretchOfTheSteps) {
     e.translation() = (i >= 21 ? 1.1 : 1.0) * AboutY(0.5) * step.translation();
     est.push_back(est.back() * e);
   }
-  const fs::path dir = TempDir("devo_segments");
+  const testing::TempDir tmp;
+  const fs::path& dir = tmp.path();
   WritePoses(dir / "gt.txt", gt);
   WritePoses(dir / "est.txt", est);
   int status = 0;
@@ -112,14 +107,14 @@ TEST(TrajectorySegments, RecoversAKnownLateralTurnAndStretchOfTheSteps) {
   // Steps 0-19 keep their length; of 20-39, one does and 19 are 1.1 times longer.
   EXPECT_NEAR(std::stod(lines[1][4]), 1.0, 1e-3);
   EXPECT_NEAR(std::stod(lines[2][4]), (1.0 + 19 * 1.1) / 20, 1e-3);
-  fs::remove_all(dir);
 }
 
 TEST(StereoDepth, KnownDisparityGivesItsDepthAndRatiosPerRegion) {
   if (!HavePython("numpy, cv2")) GTEST_SKIP() << "/usr/bin/python3 with numpy and cv2 is absent";
   // A random texture and the same shifted left by 16 px: disparity 16 everywhere it overlaps,
   // depth fx B / 16 = 700 x 0.5 / 16 = 21.875 m.
-  const fs::path seq = TempDir("devo_stereo_seq");
+  const testing::TempDir tmp;
+  const fs::path seq = tmp / "stereo";
   fs::create_directories(seq / "image_0");
   fs::create_directories(seq / "image_1");
   std::mt19937 rng(7);
@@ -140,7 +135,7 @@ TEST(StereoDepth, KnownDisparityGivesItsDepthAndRatiosPerRegion) {
     std::ofstream times(seq / "times.txt");
     times << "0.0\n";
   }
-  const fs::path out = TempDir("devo_stereo_out");
+  const fs::path out = tmp / "stereo_out";
   int status = 0;
   RunTool("stereo_depth.py " + seq.string() + " " + out.string(), &status);
   ASSERT_EQ(status, 0);
@@ -159,10 +154,11 @@ TEST(StereoDepth, KnownDisparityGivesItsDepthAndRatiosPerRegion) {
 
   // --compare --truth: exact depth 10 m; the "network" 20 m in the upper 60 % of the rows and
   // 10 m below: ratios 0.5 and 1.0.
-  const fs::path syn = TempDir("devo_truth_seq");
+  const fs::path syn = tmp / "synthetic";
   fs::create_directories(syn / "image_2");
   fs::create_directories(syn / "depth_2");
-  const fs::path net = TempDir("devo_truth_net");
+  const fs::path net = tmp / "network";
+  fs::create_directories(net);
   cv::Mat grey(100, 200, CV_8UC3, cv::Scalar(128, 128, 128));
   cv::imwrite((syn / "image_2" / "000000.png").string(), grey);
   cv::imwrite((syn / "depth_2" / "000000.png").string(),
@@ -177,7 +173,6 @@ TEST(StereoDepth, KnownDisparityGivesItsDepthAndRatiosPerRegion) {
   ASSERT_GE(lines[1].size(), 6u);
   EXPECT_NEAR(std::stod(lines[1][1]), 0.5, 1e-6);  // upper 60 %
   EXPECT_NEAR(std::stod(lines[1][2]), 1.0, 1e-6);  // lower 40 %
-  for (const auto& d2 : {seq, out, syn, net}) fs::remove_all(d2);
 }
 
 }  // namespace
