@@ -58,9 +58,9 @@ void Commit(const fs::path& tmp, const fs::path& path) {
 // The pid in ".name.tmp-<pid>-<n>.ext" (TemporaryPathFor's names), or -1 when `name` is not
 // such a temporary.
 long TemporaryOwner(const std::string& name) {
-  static const std::regex kTemporary(R"(\..+\.tmp-([0-9]+)-[0-9]+(\..*)?)");
+  static const std::regex temporary(R"(\..+\.tmp-([0-9]+)-[0-9]+(\..*)?)");
   std::smatch m;
-  if (!std::regex_match(name, m, kTemporary)) return -1;
+  if (!std::regex_match(name, m, temporary)) return -1;
   long pid = -1;
   const char* first = name.data() + m.position(1);
   const std::from_chars_result r = std::from_chars(first, first + m.length(1), pid);
