@@ -1,4 +1,7 @@
-// The window solve alone (`WindowRefiner::Refine`, the pipeline's default keys): six keyframes
+// The two solves of the direct backend on identical problems, so that variants can be compared
+// side by side.
+//
+// BM_WindowSolve: the window solve alone (`WindowRefiner::Refine`, the pipeline's default keys): six keyframes
 // of a synthetic 640x192 street, their depth as a network gives it (a per-keyframe scale off
 // by a few percent and a smooth error of about 10 %, uncertainty 10 %), poses perturbed by 5 cm
 // and 0.3 deg, priors from the true relative motion, and the front keyframe marginalised as in
@@ -6,7 +9,11 @@
 // the backend can be compared side by side on identical problems; the counters give the
 // points, residual blocks and the relative-pose error after the solve (the same problem must
 // give the same answer).
-//   build/bench/refine_bench [--benchmark_repetitions=N]
+//
+// BM_Track: one frame tracked against a keyframe (`FrameTracker::Track`, the default keys:
+// three levels, the rotation hypotheses) with the keyframe's exact depth, the guess 5 cm and
+// 0.3 deg off the true motion.
+//   build/bench/refine_bench [--benchmark_repetitions=N] [--benchmark_filter=Track]
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
@@ -16,6 +23,7 @@
 #include <random>
 #include <vector>
 
+#include "core/refine/frame_tracker.h"
 #include "core/refine/window_refiner.h"
 #include "core/synth/synthetic_sequence.h"
 #include "tests/support/synth_frames.h"
@@ -132,6 +140,43 @@ void BM_WindowSolve(benchmark::State& state) {
   if (!s.usable) state.SkipWithError(s.message.c_str());
 }
 BENCHMARK(BM_WindowSolve)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+struct TrackFixture {
+  TrackOptions options;
+  std::shared_ptr<KeyframeData> keyframe;
+  std::vector<PyramidLevel> frame;
+  Pose truth, guess;  // keyframe_from_frame
+
+  TrackFixture() {
+    SynthOptions so = testing::StaticStreet(301, 2);
+    so.supersample = 1;
+    const SyntheticSequence seq(so);
+    const SynthFrame a = seq.Render(0), b = seq.Render(1);
+    std::mt19937_64 rng(11);
+    keyframe = BuildKeyframeData(testing::GreyF(a.image), a.depth_m, 0.1 * a.depth_m, seq.camera(),
+                                 options.levels, RefineOptions().points());
+    frame = BuildPyramid(testing::GreyF(b.image), seq.camera(), options.levels);
+    truth = InverseRigid(a.world_from_cam) * b.world_from_cam;
+    guess = testing::Perturbed(truth, 0.05, 0.3, &rng);
+  }
+};
+
+void BM_Track(benchmark::State& state) {
+  static const TrackFixture f;
+  const auto tracker = MakeCeresTracker(f.options);
+  TrackResult r;
+  for (auto _ : state) {
+    r = tracker->Track(*f.keyframe, 1, 0, f.frame, f.guess, 1, 0);
+    benchmark::DoNotOptimize(r);
+  }
+  const Pose e = InverseRigid(f.truth) * r.keyframe_from_frame;
+  state.counters["points"] = r.points;
+  state.counters["err_mm"] = 1000 * e.topRightCorner<3, 1>().norm();
+  state.counters["guess_err_mm"] =
+      1000 * (InverseRigid(f.truth) * f.guess).topRightCorner<3, 1>().norm();
+  if (!r.ok) state.SkipWithError(r.message.c_str());
+}
+BENCHMARK(BM_Track)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
 }  // namespace devo

@@ -195,6 +195,13 @@ std::unique_ptr<ceres::Problem> NewDeltaProblem(std::vector<DeltaFrame>* deltas,
 
 constexpr size_t kNotAFrame = static_cast<size_t>(-1);
 
+// The keyframes' increments of a solve over them, with each (host, target) pair's cache at
+// [host * n + target] (null: none).
+struct Deltas {
+  std::vector<DeltaFrame>* frames;
+  const std::vector<RelativeCache>* pairs;
+};
+
 // `cost` over ambient frame blocks as it is, or, with `deltas`, wrapped to take the keyframes'
 // increments; `frames` names the keyframe of each parameter block (kNotAFrame: not a frame).
 ceres::CostFunction* Framed(ceres::CostFunction* cost, const std::vector<size_t>& frames,
@@ -321,9 +328,11 @@ class CeresRefiner final : public WindowRefiner {
   // residual is a DeltaPhotometricCost, the depth residual wrapped in a DeltaCost; without,
   // the ambient blocks of `s` (under FrameManifold).
   void AddPoint(const RefineProblem& problem, size_t h, size_t k, int level,
-                std::vector<FrameState>* s, std::vector<DeltaFrame>* deltas, InverseDepths* rho,
+                std::vector<FrameState>* s, const Deltas* delta_frames, InverseDepths* rho,
                 const DepthMaps* depths, const ceres::LossFunction* huber, ceres::Problem* pb,
                 std::vector<Term>* terms, RefineSummary* summary) const {
+    std::vector<DeltaFrame>* deltas = delta_frames != nullptr ? delta_frames->frames : nullptr;
+    const size_t n = problem.frames.size();
     const KeyframeData& kf = *problem.frames[h].data;
     const DirectPoint& p = kf.points[k];
     double* r = &rho->at(h, k);
@@ -334,10 +343,14 @@ class CeresRefiner final : public WindowRefiner {
     for (size_t t = 0; t < problem.frames.size(); ++t) {
       if (t == h || !Visible(problem, *s, h, t, p.u, p.v, *r, level)) continue;
       const cv::Mat* image = &problem.frames[t].data->pyramid[static_cast<size_t>(level)].igg;
-      ceres::CostFunction* cost = deltas != nullptr
-                                      ? static_cast<ceres::CostFunction*>(new DeltaPhotometricCost(
-                                            image, cam, u, v, host, &(*deltas)[h], &(*deltas)[t]))
-                                      : new PhotometricCost(image, cam, u, v, host);
+      ceres::CostFunction* cost = nullptr;
+      if (deltas != nullptr) {
+        cost = new DeltaPhotometricCost(
+            image, cam, u, v, host, &(*deltas)[h], &(*deltas)[t],
+            delta_frames->pairs != nullptr ? &(*delta_frames->pairs)[h * n + t] : nullptr);
+      } else {
+        cost = new PhotometricCost(image, cam, u, v, host);
+      }
       std::vector<double*> params{Block(h, s, deltas), Block(t, s, deltas), r};
       pb->AddResidualBlock(cost, const_cast<ceres::LossFunction*>(huber), params);
       terms->push_back({cost, huber, params});
@@ -377,12 +390,22 @@ class CeresRefiner final : public WindowRefiner {
     NormalisedHuber huber(o_.huber);                // outlives the problem
     std::vector<DeltaFrame> d(s.begin(), s.end());  // each keyframe about its state now
     DeltaCallback callback(&d);
+    // Each (host, target) pair's motion once per evaluation point (one thread evaluates).
+    std::vector<RelativeCache> pairs;
+    if (o_.threads <= 1) {
+      pairs.reserve(n * n);
+      for (size_t h = 0; h < n; ++h) {
+        for (size_t t = 0; t < n; ++t) pairs.emplace_back(&d[h], &d[t]);
+      }
+    }
     const auto problem_ptr = NewDeltaProblem(&d, &callback);
     ceres::Problem& pb = *problem_ptr;
     std::vector<Term> terms;
+    const Deltas deltas{&d, pairs.empty() ? nullptr : &pairs};
     for (size_t h = 0; h < n; ++h) {
       for (size_t k = 0; k < rho.size(h); ++k) {
-        AddPoint(problem, h, k, level, &s, &d, &rho, depths.get(), &huber, &pb, &terms, &summary);
+        AddPoint(problem, h, k, level, &s, &deltas, &rho, depths.get(), &huber, &pb, &terms,
+                 &summary);
       }
     }
     int priors = 0;

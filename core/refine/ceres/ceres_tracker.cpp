@@ -99,9 +99,10 @@ class CeresTracker final : public FrameTracker {
     // Quality at the finest level.
     int seen = 0, inliers = 0, residuals = 0;
     double sum = 0;
+    const auto rel = PhotometricCost::RelativeOf(host.data(), pose.data());
     for (const auto& p : finest) {
       double r[8];
-      if (!Residuals(p, frame[0], host, pose, r)) continue;
+      if (!Residuals(p, frame[0], rel, r)) continue;
       ++seen;
       for (double v : r) {
         ++residuals;
@@ -142,26 +143,23 @@ class CeresTracker final : public FrameTracker {
     return out;
   }
 
-  // The 8 residuals of point p at the given states; false where it is not seen (the cost
-  // gives zeros there: behind the camera or outside the image).
-  static bool Residuals(const LevelPoint& p, const PyramidLevel& level, const FrameBlock& host,
-                        const FrameBlock& frame, double r[8]) {
-    const PhotometricCost cost(&level.igg, level.camera, p.u, p.v, p.host);
-    double rho = p.rho;
-    const double* params[3] = {host.data(), frame.data(), &rho};
-    cost.Evaluate(params, r, nullptr);
-    return !std::all_of(r, r + 8, [](double v) { return v == 0; });
+  // The 8 residuals of point p at the frames' relative motion `rel`; false where it is not
+  // seen (behind the camera or outside the image).
+  static bool Residuals(const LevelPoint& p, const PyramidLevel& level,
+                        const PhotometricCost::Relative& rel, double r[8]) {
+    return PhotometricCost(&level.igg, level.camera, p.u, p.v, p.host).Residuals(rel, p.rho, r);
   }
 
   // Mean Huber cost per residual and the number of points seen.
   std::pair<double, int> Cost(const std::vector<LevelPoint>& pts, const PyramidLevel& level,
                               const FrameBlock& host, const FrameBlock& frame) const {
     const ceres::HuberLoss huber(o_.huber);
+    const auto rel = PhotometricCost::RelativeOf(host.data(), frame.data());
     double sum = 0;
     int seen = 0;
     for (const auto& p : pts) {
       double r[8];
-      if (!Residuals(p, level, host, frame, r)) continue;
+      if (!Residuals(p, level, rel, r)) continue;
       ++seen;
       for (double v : r) {
         double h[3];
@@ -182,21 +180,19 @@ class CeresTracker final : public FrameTracker {
     po.evaluation_callback = &callback;
     ceres::HuberLoss huber(o_.huber);
     ceres::Problem pb(po);
-    pb.AddParameterBlock(d[0].delta.data(), kFrameTangent);
+    // The keyframe's block and the points' inverse depths are constants of the costs: the
+    // problem's one parameter block is the frame's increment.
     pb.AddParameterBlock(d[1].delta.data(), kFrameTangent);
-    pb.SetParameterBlockConstant(d[0].delta.data());
-    std::vector<double> rho(pts.size());
+    const auto rel = PhotometricCost::RelativeOf(host.data(), frame->data());
+    const RelativeCache pair(&d[0], &d[1]);  // one thread evaluates
     int added = 0;
-    for (size_t k = 0; k < pts.size(); ++k) {
-      const auto& p = pts[k];
-      rho[k] = p.rho;
+    for (const auto& p : pts) {
       // Only points seen at the start (the cost is 0 elsewhere).
       double r[8];
-      if (!Residuals(p, level, host, *frame, r)) continue;
-      pb.AddResidualBlock(
-          new DeltaPhotometricCost(&level.igg, level.camera, p.u, p.v, p.host, &d[0], &d[1]),
-          &huber, d[0].delta.data(), d[1].delta.data(), &rho[k]);
-      pb.SetParameterBlockConstant(&rho[k]);
+      if (!Residuals(p, level, rel, r)) continue;
+      pb.AddResidualBlock(new DeltaTargetPhotometricCost(&level.igg, level.camera, p.u, p.v,
+                                                         p.host, &d[0], &d[1], p.rho, &pair),
+                          &huber, d[1].delta.data());
       ++added;
     }
     if (added < 8) return false;

@@ -79,6 +79,7 @@ DeltaFrame::DeltaFrame(const FrameBlock& linearisation_point) : x0(linearisation
 void DeltaFrame::Update() {
   StateAt(x0, delta.data(), &x, &jr);
   at = delta;
+  ++generation;
 }
 
 void DeltaCallback::PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) {
@@ -146,8 +147,12 @@ bool DeltaCost::Evaluate(double const* const* parameters, double* residuals,
 DeltaPhotometricCost::DeltaPhotometricCost(const cv::Mat* target_image, const PinholeCamera& camera,
                                            double u, double v,
                                            const std::array<double, 8>& host_values,
-                                           const DeltaFrame* host, const DeltaFrame* target)
-    : cost_(target_image, camera, u, v, host_values), host_(host), target_(target) {}
+                                           const DeltaFrame* host, const DeltaFrame* target,
+                                           const RelativeCache* relative)
+    : cost_(target_image, camera, u, v, host_values),
+      host_(host),
+      target_(target),
+      relative_(relative) {}
 
 bool DeltaPhotometricCost::Evaluate(double const* const* parameters, double* residuals,
                                     double** jacobians) const {
@@ -174,17 +179,41 @@ bool DeltaPhotometricCost::Evaluate(double const* const* parameters, double* res
     ZeroJacobians(*this, jacobians);
     jacobians = nullptr;
   }
+  // Both frames at their cached states: the pair's motion is the cache's.
+  const bool cached = relative_ != nullptr && params[0] == host_->x.data() &&
+                      params[1] == target_->x.data();
+  const PhotometricCost::Relative rel =
+      cached ? relative_->Get() : PhotometricCost::RelativeOf(params[0], params[1]);
   if (jacobians == nullptr) {
-    return cost_.EvaluateWithSamples(params, residuals, nullptr, &samples_, reuse);
+    return cost_.EvaluateWithSamples(rel, params, residuals, nullptr, &samples_, reuse);
   }
   double ambient[2][8 * kFrameSize];
   double* inner[3] = {jacobians[0] != nullptr ? ambient[0] : nullptr,
                       jacobians[1] != nullptr ? ambient[1] : nullptr, jacobians[2]};
-  if (!cost_.EvaluateWithSamples(params, residuals, inner, &samples_, reuse)) return false;
+  if (!cost_.EvaluateWithSamples(rel, params, residuals, inner, &samples_, reuse)) return false;
   for (size_t b = 0; b < 2; ++b) {
     if (jacobians[b] != nullptr) ToDeltaJacobian(ambient[b], 8, *jr[b], jacobians[b]);
   }
   return true;
+}
+
+DeltaTargetPhotometricCost::DeltaTargetPhotometricCost(const cv::Mat* target_image,
+                                                       const PinholeCamera& camera, double u,
+                                                       double v,
+                                                       const std::array<double, 8>& host_values,
+                                                       const DeltaFrame* host,
+                                                       const DeltaFrame* target, double rho,
+                                                       const RelativeCache* relative)
+    : cost_(target_image, camera, u, v, host_values, host, target, relative),
+      host_(host),
+      rho_(rho) {}
+
+bool DeltaTargetPhotometricCost::Evaluate(double const* const* parameters, double* residuals,
+                                          double** jacobians) const {
+  const double* params[3] = {host_->delta.data(), parameters[0], &rho_};
+  if (jacobians == nullptr) return cost_.Evaluate(params, residuals, nullptr);
+  double* inner[3] = {nullptr, jacobians[0], nullptr};
+  return cost_.Evaluate(params, residuals, inner);
 }
 
 }  // namespace devo

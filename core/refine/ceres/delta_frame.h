@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -42,6 +43,8 @@ struct DeltaFrame {
   /// Set by DeltaCallback for an evaluation whose Jacobians the solver will not use (the
   /// last iteration's): the residuals give zeros for them and skip their arithmetic.
   bool jacobians_unused = false;
+  /// Counts the Update()s: what a RelativeCache holds belongs to one value of it per frame.
+  uint64_t generation = 0;
 
   explicit DeltaFrame(const FrameBlock& linearisation_point = {});
   /// x and jr at the current delta.
@@ -78,6 +81,32 @@ class DeltaCallback final : public ceres::EvaluationCallback, public ceres::Iter
   int skipped_ = 0;
 };
 
+/// The host-to-target motion of one (host, target) pair of frames at their cached states,
+/// computed by the first residual of the pair evaluated there and read by the others (a
+/// solve's residuals share a few dozen pairs). Not for residuals evaluated by several threads
+/// at once.
+class RelativeCache {
+ public:
+  RelativeCache(const DeltaFrame* host, const DeltaFrame* target) : host_(host), target_(target) {}
+  /// PhotometricCost::RelativeOf(host->x, target->x).
+  const PhotometricCost::Relative& Get() const {
+    if (!valid_ || host_at_ != host_->generation || target_at_ != target_->generation) {
+      value_ = PhotometricCost::RelativeOf(host_->x.data(), target_->x.data());
+      host_at_ = host_->generation;
+      target_at_ = target_->generation;
+      valid_ = true;
+    }
+    return value_;
+  }
+
+ private:
+  const DeltaFrame* host_;
+  const DeltaFrame* target_;
+  mutable PhotometricCost::Relative value_{};
+  mutable uint64_t host_at_ = 0, target_at_ = 0;
+  mutable bool valid_ = false;
+};
+
 /// `inner` (owned) over ambient blocks, with the blocks named in `frames` (nullptr: not a
 /// frame, passed through) replaced by their increments. Where the increment given differs
 /// from the one the frame's cache holds (an evaluation outside Ceres' callback), x and jr
@@ -105,10 +134,11 @@ class DeltaCost final : public ceres::CostFunction {
 class DeltaPhotometricCost final
     : public ceres::SizedCostFunction<8, kFrameTangent, kFrameTangent, 1> {
  public:
-  /// The arguments of PhotometricCost, then the host's and the target's frames.
+  /// The arguments of PhotometricCost, then the host's and the target's frames, and where
+  /// given, the pair's cache (over the same two frames; it must outlive the cost).
   DeltaPhotometricCost(const cv::Mat* target_image, const PinholeCamera& camera, double u, double v,
                        const std::array<double, 8>& host_values, const DeltaFrame* host,
-                       const DeltaFrame* target);
+                       const DeltaFrame* target, const RelativeCache* relative = nullptr);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
@@ -116,10 +146,31 @@ class DeltaPhotometricCost final
   PhotometricCost cost_;
   const DeltaFrame* host_;
   const DeltaFrame* target_;
+  const RelativeCache* relative_;
   // The last evaluation's samples and its parameters (host and target increments, rho).
   mutable PhotometricCost::Samples samples_;
   mutable std::array<double, 2 * kFrameTangent + 1> sampled_at_;
   mutable bool have_samples_ = false;
+};
+
+/// DeltaPhotometricCost with its host frame and inverse depth held constant: the residual over
+/// the target frame's increment alone (the frame tracker's). A constant parameter block per
+/// point would cost Ceres a block of bookkeeping each; the values are the same.
+class DeltaTargetPhotometricCost final : public ceres::SizedCostFunction<8, kFrameTangent> {
+ public:
+  /// The arguments of DeltaPhotometricCost and the point's inverse depth; `host` must stay at
+  /// a zero increment.
+  DeltaTargetPhotometricCost(const cv::Mat* target_image, const PinholeCamera& camera, double u,
+                             double v, const std::array<double, 8>& host_values,
+                             const DeltaFrame* host, const DeltaFrame* target, double rho,
+                             const RelativeCache* relative = nullptr);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  DeltaPhotometricCost cost_;
+  const DeltaFrame* host_;
+  double rho_;
 };
 
 }  // namespace devo

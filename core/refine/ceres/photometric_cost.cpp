@@ -20,6 +20,36 @@ PhotometricCost::PhotometricCost(const cv::Mat* target, const PinholeCamera& cam
       v_(v),
       host_(host_values) {}
 
+PhotometricCost::Relative PhotometricCost::RelativeOf(const double* ph, const double* pt) {
+  const Eigen::Quaterniond qh(ph[6], ph[3], ph[4], ph[5]), qt(pt[6], pt[3], pt[4], pt[5]);
+  const Eigen::Matrix3d rh = qh.normalized().toRotationMatrix();
+  Relative out;
+  out.rt_t = qt.normalized().toRotationMatrix().transpose();
+  const Eigen::Vector3d th(ph[0], ph[1], ph[2]), tt(pt[0], pt[1], pt[2]);
+  out.r_th = out.rt_t * rh;
+  out.t_th = out.rt_t * (th - tt);
+  // (log a, b) follow the pose in a frame block.
+  out.ratio = std::exp(pt[kPoseSize] - ph[kPoseSize]);
+  out.b_h = ph[kPoseSize + 1];
+  out.b_t = pt[kPoseSize + 1];
+  return out;
+}
+
+bool PhotometricCost::Residuals(const Relative& rel, double rho, double* residuals) const {
+  const Eigen::Vector3d ray0((u_ - cx_) / fx_, (v_ - cy_) / fy_, 1.0);
+  const double inv_rho = 1.0 / rho;
+  const Eigen::Vector3d xt = rel.r_th * (ray0 * inv_rho) + rel.t_th;
+  std::array<std::array<float, 3>, 8> sample;
+  if (!Sample(rel.r_th, xt, rho, inv_rho, &sample)) {
+    std::fill(residuals, residuals + 8, 0.0);
+    return false;
+  }
+  for (size_t i = 0; i < kPattern.size(); ++i) {
+    residuals[i] = sample[i][0] - rel.ratio * (host_[i] - rel.b_h) - rel.b_t;
+  }
+  return true;
+}
+
 bool PhotometricCost::Evaluate(double const* const* parameters, double* residuals,
                                double** jacobians) const {
   Samples samples;
@@ -28,22 +58,21 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
 
 bool PhotometricCost::EvaluateWithSamples(double const* const* parameters, double* residuals,
                                           double** jacobians, Samples* samples, bool reuse) const {
-  const double* ph = parameters[0];
-  const double* pt = parameters[1];
-  const double* abh = ph + kPoseSize;  // (log a, b) follow the pose in a frame block
-  const double* abt = pt + kPoseSize;
+  return EvaluateWithSamples(RelativeOf(parameters[0], parameters[1]), parameters, residuals,
+                             jacobians, samples, reuse);
+}
+
+bool PhotometricCost::EvaluateWithSamples(const Relative& rel, double const* const* parameters,
+                                          double* residuals, double** jacobians, Samples* samples,
+                                          bool reuse) const {
+  const Eigen::Matrix3d& r_th = rel.r_th;
+  const Eigen::Matrix3d& rt_t = rel.rt_t;
+  const double ratio = rel.ratio;
   const double rho = parameters[2][0];
-  const Eigen::Quaterniond qh(ph[6], ph[3], ph[4], ph[5]), qt(pt[6], pt[3], pt[4], pt[5]);
-  const Eigen::Matrix3d rh = qh.normalized().toRotationMatrix();
-  const Eigen::Matrix3d rt_t = qt.normalized().toRotationMatrix().transpose();  // R_t^T
-  const Eigen::Vector3d th(ph[0], ph[1], ph[2]), tt(pt[0], pt[1], pt[2]);
-  const Eigen::Matrix3d r_th = rt_t * rh;
-  const Eigen::Vector3d t_th = rt_t * (th - tt);
-  const double ratio = std::exp(abt[0] - abh[0]);
   const Eigen::Vector3d ray0((u_ - cx_) / fx_, (v_ - cy_) / fy_, 1.0);
   const double inv_rho = 1.0 / rho;
   const Eigen::Vector3d xh = ray0 * inv_rho;  // the centre in host coordinates
-  const Eigen::Vector3d xt = r_th * xh + t_th;
+  const Eigen::Vector3d xt = r_th * xh + rel.t_th;
   if (!reuse) samples->seen = Sample(r_th, xt, rho, inv_rho, &samples->values);
   if (!samples->seen) {
     for (int i = 0; i < 8; ++i) residuals[i] = 0;
@@ -56,7 +85,7 @@ bool PhotometricCost::EvaluateWithSamples(double const* const* parameters, doubl
   }
   const auto& sample = samples->values;
   for (size_t i = 0; i < kPattern.size(); ++i) {
-    residuals[i] = sample[i][0] - ratio * (host_[i] - abh[1]) - abt[1];
+    residuals[i] = sample[i][0] - ratio * (host_[i] - rel.b_h) - rel.b_t;
   }
   if (jacobians == nullptr) return true;
 
@@ -76,7 +105,7 @@ bool PhotometricCost::EvaluateWithSamples(double const* const* parameters, doubl
   for (std::ptrdiff_t i = 0; i < 8; ++i) {
     const auto& si = sample[static_cast<size_t>(i)];
     const Eigen::RowVector2d grad(si[1], si[2]);
-    const double hv = ratio * (host_[static_cast<size_t>(i)] - abh[1]);
+    const double hv = ratio * (host_[static_cast<size_t>(i)] - rel.b_h);
     if (jacobians[0] != nullptr) {  // host: pose, (la, b)
       Eigen::Map<FrameJacobian> j(jacobians[0]);
       j.row(i).head<6>() = grad * g_host;

@@ -29,6 +29,22 @@ class PhotometricCost final : public ceres::SizedCostFunction<8, 9, 9, 1> {
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
+  /// What the residual needs of its two frame blocks: the host-to-target motion and the
+  /// exposure terms. The same for every point of a host seen in a target at given states.
+  struct Relative {
+    Eigen::Matrix3d r_th;  ///< R_t^T R_h
+    Eigen::Vector3d t_th;  ///< R_t^T (t_h - t_t)
+    Eigen::Matrix3d rt_t;  ///< R_t^T
+    double ratio;          ///< exp(la_t - la_h)
+    double b_h, b_t;
+  };
+  static Relative RelativeOf(const double* host_block, const double* target_block);
+
+  /// The 8 residuals at inverse depth `rho` and the frames' `relative` (no Jacobians: a
+  /// cost evaluated over many points at one pair of states computes `relative` once); false
+  /// and zeros where the point is not seen. The same values as Evaluate.
+  bool Residuals(const Relative& relative, double rho, double* residuals) const;
+
   /// The target's (grey, d/du, d/dv) at the 8 pattern pixels; `seen` false where the point is
   /// not seen at those parameters (behind the camera, outside the image: all zeros then).
   struct Samples {
@@ -41,6 +57,10 @@ class PhotometricCost final : public ceres::SizedCostFunction<8, 9, 9, 1> {
   /// Evaluate either way.
   bool EvaluateWithSamples(double const* const* parameters, double* residuals, double** jacobians,
                            Samples* samples, bool reuse) const;
+  /// The same with the frames' `relative` given (RelativeOf the blocks of `parameters`).
+  bool EvaluateWithSamples(const Relative& relative, double const* const* parameters,
+                           double* residuals, double** jacobians, Samples* samples,
+                           bool reuse) const;
 
  private:
   // The 8 pattern pixels' samples of the target at the centre x_t (false: not seen).

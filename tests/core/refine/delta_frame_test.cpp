@@ -2,7 +2,8 @@
 // with respect to the increment against central differences of the residual at a nonzero
 // increment (where the right Jacobian differs from the identity), the cached and the
 // computed-on-the-spot states against each other, and the photometric cost of the hot path
-// against the generic wrapper, and the skipped last Jacobian evaluation against a full solve.
+// against the generic wrapper, the skipped last Jacobian evaluation against a full solve, the
+// pair cache and the tracker's residual over the target alone against the full residual.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -195,6 +196,92 @@ TEST(DeltaFrame, TheJacobianAtTheLastResidualsPointReusesTheirSamples) {
     EXPECT_NEAR(r[i], -std::exp(x1[7] - xh[7]) * (s.values[i] - xh[8]) - x1[8], 1e-9)
         << "residual " << i << " came from stale samples";
   }
+}
+
+// A pair's motion computed once per evaluation point (RelativeCache) gives the numbers computed
+// per residual, at the cached point, after the frames move (the cache must see the new
+// generation), and away from the cache (states computed on the spot).
+TEST(DeltaFrame, ThePairCacheGivesTheNumbersOfEveryResidualsOwnComputation) {
+  TwoFrames s;
+  const RelativeCache pair(&s.frames[0], &s.frames[1]);
+  const DeltaPhotometricCost own(&s.igg, kCam, 140, 70, s.values, &s.frames[0], &s.frames[1]);
+  const DeltaPhotometricCost shared(&s.igg, kCam, 140, 70, s.values, &s.frames[0], &s.frames[1],
+                                    &pair);
+  auto eval = [&](const ceres::CostFunction& c, const double* const* p, double* o) {
+    double* jac[3] = {o + 8, o + 72, o + 136};
+    ASSERT_TRUE(c.Evaluate(p, o, jac));
+  };
+  auto expect_same = [](const double* a, const double* b, const char* what) {
+    for (int i = 0; i < 144; ++i) EXPECT_EQ(a[i], b[i]) << what << " " << i;
+  };
+  double a[144], b[144];
+  const double* cached[3] = {s.frames[0].delta.data(), s.frames[1].delta.data(), &s.rho};
+  eval(own, cached, a);
+  eval(shared, cached, b);
+  expect_same(a, b, "at the cached point");
+  // The solver moves the target: its state is updated, the cache's value is stale.
+  s.frames[1].delta[2] += 0.05;
+  s.frames[1].delta[4] -= 0.01;
+  s.frames[1].Update();
+  eval(own, cached, a);
+  eval(shared, cached, b);
+  expect_same(a, b, "after the target moved");
+  double moved[8];
+  own.Evaluate(cached, moved, nullptr);
+  double before[144];
+  FrameDelta back = s.frames[1].delta;
+  back[2] -= 0.05;
+  back[4] += 0.01;
+  const double* other[3] = {s.frames[0].delta.data(), back.data(), &s.rho};
+  eval(shared, other, before);  // away from the cache: on the spot
+  EXPECT_NE(before[4], moved[4]) << "the move must change the residual for this test to bite";
+  eval(own, other, a);
+  expect_same(a, before, "away from the cache");
+}
+
+// The tracker's residual over the target's increment alone is the full residual with the host
+// at a zero increment and the inverse depth held: the same residuals and target Jacobian.
+TEST(DeltaFrame, TheTrackersResidualIsTheFullOneWithTheHostAndDepthHeld) {
+  TwoFrames s;
+  s.frames[0].delta = {};
+  s.frames[0].Update();
+  const RelativeCache pair(&s.frames[0], &s.frames[1]);
+  const DeltaPhotometricCost full(&s.igg, kCam, 140, 70, s.values, &s.frames[0], &s.frames[1]);
+  const DeltaTargetPhotometricCost target(&s.igg, kCam, 140, 70, s.values, &s.frames[0],
+                                          &s.frames[1], s.rho, &pair);
+  ASSERT_EQ(target.parameter_block_sizes(), std::vector<int32_t>{kFrameTangent});
+  const double* params[3] = {s.frames[0].delta.data(), s.frames[1].delta.data(), &s.rho};
+  double r[8], j0[64], j1[64], jr[8];
+  double* jac[3] = {j0, j1, jr};
+  ASSERT_TRUE(full.Evaluate(params, r, jac));
+  const double* tp[1] = {s.frames[1].delta.data()};
+  double rt[8], jt[64];
+  double* tjac[1] = {jt};
+  ASSERT_TRUE(target.Evaluate(tp, rt, tjac));
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(rt[i], r[i]) << "residual " << i;
+  for (int i = 0; i < 64; ++i) EXPECT_EQ(jt[i], j1[i]) << "Jacobian " << i;
+  ASSERT_FALSE(std::all_of(r, r + 8, [](double v) { return v == 0; })) << "the point is not seen";
+}
+
+// Residuals at a given relative motion (the tracker's cost over many points at one pose) are
+// Evaluate's, and a point that is not seen gives false and zeros.
+TEST(DeltaFrame, ResidualsAtAPairsRelativeMotionAreEvaluates) {
+  TwoFrames s;
+  const PhotometricCost cost(&s.igg, kCam, 140, 70, s.values);
+  const double* pa[3] = {s.frames[0].x.data(), s.frames[1].x.data(), &s.rho};
+  double r[8], rr[8];
+  ASSERT_TRUE(cost.Evaluate(pa, r, nullptr));
+  const auto rel = PhotometricCost::RelativeOf(s.frames[0].x.data(), s.frames[1].x.data());
+  ASSERT_TRUE(cost.Residuals(rel, s.rho, rr));
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(rr[i], r[i]) << i;
+  ASSERT_FALSE(std::all_of(r, r + 8, [](double v) { return v == 0; }));
+  // Behind the camera (a negative inverse depth): not seen.
+  std::fill(rr, rr + 8, 1.0);
+  EXPECT_FALSE(cost.Residuals(rel, -s.rho, rr));
+  for (double v : rr) EXPECT_EQ(v, 0.0);
+  // Far outside the target image: not seen either.
+  const PhotometricCost outside(&s.igg, kCam, 140 + 4 * kW, 70, s.values);
+  EXPECT_FALSE(outside.Residuals(rel, s.rho, rr));
 }
 
 // The last iteration's Jacobian goes unused (DeltaCallback as an iteration callback): a solve
