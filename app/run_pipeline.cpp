@@ -515,6 +515,9 @@ RunResult RunPipeline(const RunArgs& args) {
                  {"track", per(t.track_ms, t.track_calls)},
                  {"refine", per(t.refine_ms, t.refine_calls)},
                  {"map", per(t.map_ms + fused_ms, t.map_calls)}}},
+               {"stage_cpu_ms",  // the threads' CPU time: the cost apart from waits for a core
+                {{"track", per(t.track_cpu_ms, t.track_calls)},
+                 {"refine", per(t.refine_cpu_ms, t.refine_calls)}}},
                {"stage_calls",
                 {{"depth", t.depth_calls},
                  {"pose", t.pose_calls},

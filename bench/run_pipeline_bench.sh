@@ -34,20 +34,23 @@ done
 import json, sys
 out, lengths = sys.argv[1], sys.argv[2:]
 print(f"{'frames':>6s} {'fps':>6s} {'net-only fps':>12s} {'depth ms':>9s} {'pose ms':>8s} "
-      f"{'refine ms':>10s} {'map ms':>7s} {'keyframes':>9s} {'peak RSS MB':>11s} "
-      f"{'tracking':>8s} {'map MB':>7s} {'RSS-map @200':>12s} {'@end':>6s}")
+      f"{'refine ms':>10s} {'track ms':>8s} {'cpu':>11s} {'map ms':>7s} {'keyframes':>9s} "
+      f"{'peak RSS MB':>11s} {'tracking':>8s} {'map MB':>7s} {'RSS-map @200':>12s} {'@end':>6s}")
 for n in lengths:
     s = json.load(open(f"{out}/run_{n}/summary.json"))
     ms, calls, frames = s["stage_ms"], s["stage_calls"], s["frames"]
     # Per frame: each stage's time per call times its calls per frame.
     per_frame = {k: ms[k] * calls[k] / frames for k in ms}
+    cpu = {k: v * calls[k] / frames for k, v in s.get("stage_cpu_ms", {}).items()}
+    cpu_text = f"{cpu['refine']:5.1f}/{cpu['track']:4.1f}" if cpu else "-"
     net_only = json.load(open(f"{out}/net_{n}/summary.json"))["fps"]
     rss = int(open(f"{out}/rss_{n}.txt").read().split()[-1]) / 1024
     mem = s["memory"]
     trace = mem["trace"]
     at200 = next((t for t in trace if t["frames"] >= 200), trace[-1])
     print(f"{frames:6d} {s['fps']:6.2f} {net_only:12.2f} {per_frame['depth']:9.1f} "
-          f"{per_frame['pose']:8.1f} {per_frame['refine']:10.1f} {per_frame['map']:7.1f} "
+          f"{per_frame['pose']:8.1f} {per_frame['refine']:10.1f} {per_frame['track']:8.1f} "
+          f"{cpu_text:>11s} {per_frame['map']:7.1f} "
           f"{s['keyframes']:9d} {rss:11.0f} {mem['peak_rss_tracking_mb']:8.0f} "
           f"{trace[-1]['map_mb']:7.0f} {at200['rss_mb'] - at200['map_mb']:12.0f} "
           f"{trace[-1]['rss_mb'] - trace[-1]['map_mb']:6.0f}")
@@ -55,6 +58,8 @@ print("peak RSS: the whole run (map export included); tracking: the peak before 
       "exported; map MB: octree + cloud at the end; RSS-map: resident memory less the map's\n"
       "at frame 200 and at the end (what the streaming itself holds)")
 print("stage times are per frame (time per call x calls per frame; with refine.overlap the\n"
-      "network's run beside the solver); net-only fps: the same frames with refinement and\n"
-      "mapping off (DevNet depth and pose alone, 2 threads, first 200 frames)")
+      "network's run beside the solver); cpu: the refinement's and the tracking's CPU time per\n"
+      "frame (their threads' clocks: the wall times also hold the waits for a core while the\n"
+      "networks, the map and the keyframe writer run); net-only fps: the same frames with\n"
+      "refinement and mapping off (DevNet depth and pose alone, 2 threads, first 200 frames)")
 EOF

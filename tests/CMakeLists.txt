@@ -18,7 +18,7 @@ endfunction()
 
 devo_test(common_test
   SOURCES core/common/text_parse_test.cpp core/common/atomic_file_test.cpp core/common/progress_test.cpp
-          core/common/background_queue_test.cpp
+          core/common/background_queue_test.cpp core/common/thread_clock_test.cpp
   LIBS devo_common)
 devo_test(geometry_test
   SOURCES core/geometry/se3_test.cpp core/geometry/umeyama_test.cpp core/geometry/pinhole_camera_test.cpp

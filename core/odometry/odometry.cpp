@@ -10,6 +10,7 @@
 
 #include "core/common/error.h"
 #include "core/common/log.h"
+#include "core/common/thread_clock.h"
 #include "core/odometry/keyframe_policy.h"
 #include "core/refine/epipolar_search.h"
 #include "core/refine/tracking_reference.h"
@@ -108,6 +109,7 @@ void Odometry::PrepareKeyframeImages(const FrameInput& in, WindowEntry* e) {
 bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>* pyramid,
                           FrameRecord* rec, double* a, double* b) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double c0 = ThreadCpuMs();
   const WindowEntry& kf = window_.back();
   DEVO_CHECK(kf.frame == rec->anchor, "frames are tracked against the newest keyframe");
   std::vector<PyramidLevel> own;
@@ -134,6 +136,7 @@ bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>*
   const TrackResult r = tracker_->Track(*reference, ks.a, ks.b, *pyramid, rec->anchor_from_frame,
                                         *a, *b, GapGuesses(in.index, *rec));
   times_.track_ms += MsSince(t0);
+  times_.track_cpu_ms += ThreadCpuMs() - c0;
   ++times_.track_calls;
   if (!r.ok) {
     ++tracking_.failed;
@@ -343,9 +346,11 @@ void Odometry::StartRefine() {
   // JoinRefine: new keyframes are prepared outside the window and pushed after the join.
   pending_ = std::async(std::launch::async, [this] {
     const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
     RefineDone done;
     done.summary = refiner_->Refine(&pending_problem_);
     done.ms = MsSince(t0);
+    done.cpu_ms = ThreadCpuMs() - c0;
     // The leaving keyframe is final now: hand it on here, beside the next frame's network.
     if (pending_problem_.marginalize_front) {
       const Pose& pose = done.summary.usable ? pending_problem_.frames.front().world_from_cam
@@ -384,6 +389,7 @@ void Odometry::JoinRefine() {
       s.usable ? "" : " (not used: " + s.message + ")"));
   summaries_.push_back(s);
   times_.refine_ms += done.ms;
+  times_.refine_cpu_ms += done.cpu_ms;
   ++times_.refine_calls;
   const bool leaves = problem.marginalize_front;
   prior_ = problem.prior;
@@ -628,7 +634,8 @@ std::string Odometry::SaveState() {
                 {"refine_ms", times_.refine_ms},   {"map_ms", times_.map_ms},
                 {"track_ms", times_.track_ms},     {"depth_calls", times_.depth_calls},
                 {"pose_calls", times_.pose_calls}, {"refine_calls", times_.refine_calls},
-                {"map_calls", times_.map_calls},   {"track_calls", times_.track_calls}};
+                {"map_calls", times_.map_calls},   {"track_calls", times_.track_calls},
+                {"refine_cpu_ms", times_.refine_cpu_ms}, {"track_cpu_ms", times_.track_cpu_ms}};
   json sums = json::array();
   for (const auto& s : summaries_) {
     sums.push_back({{"initial_cost", s.initial_cost},
@@ -707,7 +714,9 @@ void Odometry::RestoreState(const std::string& text,
                                t.at("refine_ms").get<double>(), t.at("map_ms").get<double>(),
                                t.at("track_ms").get<double>(),  t.at("depth_calls").get<int>(),
                                t.at("pose_calls").get<int>(),   t.at("refine_calls").get<int>(),
-                               t.at("map_calls").get<int>(),    t.at("track_calls").get<int>()};
+                               t.at("map_calls").get<int>(),    t.at("track_calls").get<int>(),
+                               // absent from the states of older builds
+                               t.value("refine_cpu_ms", 0.0),   t.value("track_cpu_ms", 0.0)};
   for (const auto& w : j.at("window")) {
     WindowEntry e;
     e.frame = w.at("frame").get<size_t>();

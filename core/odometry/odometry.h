@@ -61,6 +61,9 @@ struct FinalKeyframe {
 struct StageTimes {
   double depth_ms = 0, pose_ms = 0, refine_ms = 0, map_ms = 0, track_ms = 0;
   int depth_calls = 0, pose_calls = 0, refine_calls = 0, map_calls = 0, track_calls = 0;
+  /// CPU time of the window solves and the tracking (their threads'): the wall times above
+  /// include the waits for a core while the networks, the map and the file writer run.
+  double refine_cpu_ms = 0, track_cpu_ms = 0;
 };
 
 /// What the frame tracker did over the run.
@@ -161,6 +164,7 @@ class Odometry {
   struct RefineDone {
     RefineSummary summary;
     double ms = 0;
+    double cpu_ms = 0;  ///< the worker's CPU time in the solve
     double map_ms = 0;  ///< the leaving keyframe's on_final_keyframe, run by the worker
     bool finalised = false;
   };

@@ -171,6 +171,13 @@ TEST(Cli, DemoRunsTheWholePipeline) {
     EXPECT_GT(calls.at(stage).get<int>(), 0) << stage;
     EXPECT_GT(j.at("stage_ms").at(stage).get<double>(), 0.0) << stage;
   }
+  // The CPU time of the window solves and the tracking: some, and no more than their wall time
+  // (one thread each; 1 ms for the clocks' granularity).
+  for (const char* stage : {"track", "refine"}) {
+    const double cpu = j.at("stage_cpu_ms").at(stage).get<double>();
+    EXPECT_GT(cpu, 0.0) << stage;
+    EXPECT_LE(cpu, j.at("stage_ms").at(stage).get<double>() + 1.0) << stage;
+  }
   EXPECT_GT(j.at("refine").at("windows").get<int>(), 0);
   EXPECT_EQ(j.at("refine").at("usable").get<int>(), j.at("refine").at("windows").get<int>());
   EXPECT_EQ(j.at("tracking").at("failed").get<int>(), 0);
