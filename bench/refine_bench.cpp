@@ -1,14 +1,14 @@
 // The two solves of the direct backend on identical problems, so that variants can be compared
 // side by side.
 //
-// BM_WindowSolve: the window solve alone (`WindowRefiner::Refine`, the pipeline's default keys): six keyframes
-// of a synthetic 640x192 street, their depth as a network gives it (a per-keyframe scale off
-// by a few percent and a smooth error of about 10 %, uncertainty 10 %), poses perturbed by 5 cm
-// and 0.3 deg, priors from the true relative motion, and the front keyframe marginalised as in
-// every full window of a run. Each iteration restores the same initial state, so variants of
-// the backend can be compared side by side on identical problems; the counters give the
-// points, residual blocks and the relative-pose error after the solve (the same problem must
-// give the same answer).
+// BM_WindowSolve: the window solve alone (`WindowRefiner::Refine`, the pipeline's default keys):
+// six keyframes of a synthetic 640x192 street, their depth as a network gives it (a per-keyframe
+// scale off by a few percent and a smooth error of about 10 %, uncertainty 10 %), poses perturbed
+// by 5 cm and 0.3 deg, priors from the true relative motion, and the front keyframe marginalised as
+// in every full window of a run. Each iteration restores the same initial state, so variants of the
+// backend can be compared side by side on identical problems; the counters give the points,
+// residual blocks and the relative-pose error after the solve (the same problem must give the same
+// answer).
 //
 // BM_Track: one frame tracked against a keyframe (`FrameTracker::Track`, the default keys:
 // three levels, the rotation hypotheses) with the keyframe's exact depth, the guess 5 cm and

@@ -630,11 +630,11 @@ std::string Odometry::SaveState() {
   j["epipolar"] = {{"searched", epipolar_.searched},
                    {"moved", epipolar_.moved},
                    {"ambiguous", epipolar_.ambiguous}};
-  j["times"] = {{"depth_ms", times_.depth_ms},     {"pose_ms", times_.pose_ms},
-                {"refine_ms", times_.refine_ms},   {"map_ms", times_.map_ms},
-                {"track_ms", times_.track_ms},     {"depth_calls", times_.depth_calls},
-                {"pose_calls", times_.pose_calls}, {"refine_calls", times_.refine_calls},
-                {"map_calls", times_.map_calls},   {"track_calls", times_.track_calls},
+  j["times"] = {{"depth_ms", times_.depth_ms},           {"pose_ms", times_.pose_ms},
+                {"refine_ms", times_.refine_ms},         {"map_ms", times_.map_ms},
+                {"track_ms", times_.track_ms},           {"depth_calls", times_.depth_calls},
+                {"pose_calls", times_.pose_calls},       {"refine_calls", times_.refine_calls},
+                {"map_calls", times_.map_calls},         {"track_calls", times_.track_calls},
                 {"refine_cpu_ms", times_.refine_cpu_ms}, {"track_cpu_ms", times_.track_cpu_ms}};
   json sums = json::array();
   for (const auto& s : summaries_) {
@@ -710,13 +710,13 @@ void Odometry::RestoreState(const std::string& text,
   last_final_scaled_ = PoseFromJson(j.at("last_final_scaled"));
   window_.clear();
   const json& t = j.at("times");
-  const StageTimes saved_times{t.at("depth_ms").get<double>(),  t.at("pose_ms").get<double>(),
+  const StageTimes saved_times{t.at("depth_ms").get<double>(), t.at("pose_ms").get<double>(),
                                t.at("refine_ms").get<double>(), t.at("map_ms").get<double>(),
-                               t.at("track_ms").get<double>(),  t.at("depth_calls").get<int>(),
-                               t.at("pose_calls").get<int>(),   t.at("refine_calls").get<int>(),
-                               t.at("map_calls").get<int>(),    t.at("track_calls").get<int>(),
+                               t.at("track_ms").get<double>(), t.at("depth_calls").get<int>(),
+                               t.at("pose_calls").get<int>(), t.at("refine_calls").get<int>(),
+                               t.at("map_calls").get<int>(), t.at("track_calls").get<int>(),
                                // absent from the states of older builds
-                               t.value("refine_cpu_ms", 0.0),   t.value("track_cpu_ms", 0.0)};
+                               t.value("refine_cpu_ms", 0.0), t.value("track_cpu_ms", 0.0)};
   for (const auto& w : j.at("window")) {
     WindowEntry e;
     e.frame = w.at("frame").get<size_t>();

@@ -190,8 +190,8 @@ class CeresTracker final : public FrameTracker {
       // Only points seen at the start (the cost is 0 elsewhere).
       double r[8];
       if (!Residuals(p, level, rel, r)) continue;
-      pb.AddResidualBlock(new DeltaTargetPhotometricCost(&level.igg, level.camera, p.u, p.v,
-                                                         p.host, &d[0], &d[1], p.rho, &pair),
+      pb.AddResidualBlock(new DeltaTargetPhotometricCost(&level.igg, level.camera, p.u, p.v, p.host,
+                                                         &d[0], &d[1], p.rho, &pair),
                           &huber, d[1].delta.data());
       ++added;
     }

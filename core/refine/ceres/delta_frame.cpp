@@ -180,8 +180,8 @@ bool DeltaPhotometricCost::Evaluate(double const* const* parameters, double* res
     jacobians = nullptr;
   }
   // Both frames at their cached states: the pair's motion is the cache's.
-  const bool cached = relative_ != nullptr && params[0] == host_->x.data() &&
-                      params[1] == target_->x.data();
+  const bool cached =
+      relative_ != nullptr && params[0] == host_->x.data() && params[1] == target_->x.data();
   const PhotometricCost::Relative rel =
       cached ? relative_->Get() : PhotometricCost::RelativeOf(params[0], params[1]);
   if (jacobians == nullptr) {
@@ -197,13 +197,10 @@ bool DeltaPhotometricCost::Evaluate(double const* const* parameters, double* res
   return true;
 }
 
-DeltaTargetPhotometricCost::DeltaTargetPhotometricCost(const cv::Mat* target_image,
-                                                       const PinholeCamera& camera, double u,
-                                                       double v,
-                                                       const std::array<double, 8>& host_values,
-                                                       const DeltaFrame* host,
-                                                       const DeltaFrame* target, double rho,
-                                                       const RelativeCache* relative)
+DeltaTargetPhotometricCost::DeltaTargetPhotometricCost(
+    const cv::Mat* target_image, const PinholeCamera& camera, double u, double v,
+    const std::array<double, 8>& host_values, const DeltaFrame* host, const DeltaFrame* target,
+    double rho, const RelativeCache* relative)
     : cost_(target_image, camera, u, v, host_values, host, target, relative),
       host_(host),
       rho_(rho) {}
