@@ -58,7 +58,8 @@ refine:
   overlap: true          # refine the window on a worker thread while DevNet runs on the next
                          # frame (same results as one after the other)
   max_iterations: 3      # Levenberg-Marquardt iterations per pyramid level (DSO: 1-6)
-  threads: 1             # Ceres threads (1 keeps runs bit-exact across --resume)
+  threads: 1             # Ceres threads (1 keeps runs bit-exact across --resume; more also turn
+                         # off the cache of each keyframe pair's motion)
   optimize_depth: true   # the points' inverse depths as variables (Schur-eliminated), each with
                          # a prior from DevNet's depth weighted by its uncertainty (D3VO)
   cell_px: 24            # one point per cell x cell block: the highest gradient above the threshold
