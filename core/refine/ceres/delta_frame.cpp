@@ -180,17 +180,21 @@ bool DeltaPhotometricCost::Evaluate(double const* const* parameters, double* res
     jacobians = nullptr;
   }
   // Both frames at their cached states: the pair's motion is the cache's.
-  const bool cached =
-      relative_ != nullptr && params[0] == host_->x.data() && params[1] == target_->x.data();
-  const PhotometricCost::Relative rel =
-      cached ? relative_->Get() : PhotometricCost::RelativeOf(params[0], params[1]);
+  PhotometricCost::Relative own;
+  const PhotometricCost::Relative* rel = &own;
+  if (relative_ != nullptr && params[0] == host_->x.data() && params[1] == target_->x.data()) {
+    rel = &relative_->Get();
+  } else {
+    own = PhotometricCost::RelativeOf(params[0], params[1]);
+  }
+  const double rho = params[2][0];
   if (jacobians == nullptr) {
-    return cost_.EvaluateWithSamples(rel, params, residuals, nullptr, &samples_, reuse);
+    return cost_.EvaluateWithSamples(*rel, rho, residuals, nullptr, &samples_, reuse);
   }
   double ambient[2][8 * kFrameSize];
   double* inner[3] = {jacobians[0] != nullptr ? ambient[0] : nullptr,
                       jacobians[1] != nullptr ? ambient[1] : nullptr, jacobians[2]};
-  if (!cost_.EvaluateWithSamples(rel, params, residuals, inner, &samples_, reuse)) return false;
+  if (!cost_.EvaluateWithSamples(*rel, rho, residuals, inner, &samples_, reuse)) return false;
   for (size_t b = 0; b < 2; ++b) {
     if (jacobians[b] != nullptr) ToDeltaJacobian(ambient[b], 8, *jr[b], jacobians[b]);
   }

@@ -36,18 +36,9 @@ PhotometricCost::Relative PhotometricCost::RelativeOf(const double* ph, const do
 }
 
 bool PhotometricCost::Residuals(const Relative& rel, double rho, double* residuals) const {
-  const Eigen::Vector3d ray0((u_ - cx_) / fx_, (v_ - cy_) / fy_, 1.0);
-  const double inv_rho = 1.0 / rho;
-  const Eigen::Vector3d xt = rel.r_th * (ray0 * inv_rho) + rel.t_th;
-  std::array<std::array<float, 3>, 8> sample;
-  if (!Sample(rel.r_th, xt, rho, inv_rho, &sample)) {
-    std::fill(residuals, residuals + 8, 0.0);
-    return false;
-  }
-  for (size_t i = 0; i < kPattern.size(); ++i) {
-    residuals[i] = sample[i][0] - rel.ratio * (host_[i] - rel.b_h) - rel.b_t;
-  }
-  return true;
+  Samples samples;
+  EvaluateWithSamples(rel, rho, residuals, nullptr, &samples, false);
+  return samples.seen;
 }
 
 bool PhotometricCost::Evaluate(double const* const* parameters, double* residuals,
@@ -58,17 +49,15 @@ bool PhotometricCost::Evaluate(double const* const* parameters, double* residual
 
 bool PhotometricCost::EvaluateWithSamples(double const* const* parameters, double* residuals,
                                           double** jacobians, Samples* samples, bool reuse) const {
-  return EvaluateWithSamples(RelativeOf(parameters[0], parameters[1]), parameters, residuals,
+  return EvaluateWithSamples(RelativeOf(parameters[0], parameters[1]), parameters[2][0], residuals,
                              jacobians, samples, reuse);
 }
 
-bool PhotometricCost::EvaluateWithSamples(const Relative& rel, double const* const* parameters,
-                                          double* residuals, double** jacobians, Samples* samples,
-                                          bool reuse) const {
+bool PhotometricCost::EvaluateWithSamples(const Relative& rel, double rho, double* residuals,
+                                          double** jacobians, Samples* samples, bool reuse) const {
   const Eigen::Matrix3d& r_th = rel.r_th;
   const Eigen::Matrix3d& rt_t = rel.rt_t;
   const double ratio = rel.ratio;
-  const double rho = parameters[2][0];
   const Eigen::Vector3d ray0((u_ - cx_) / fx_, (v_ - cy_) / fy_, 1.0);
   const double inv_rho = 1.0 / rho;
   const Eigen::Vector3d xh = ray0 * inv_rho;  // the centre in host coordinates

@@ -57,10 +57,10 @@ class PhotometricCost final : public ceres::SizedCostFunction<8, 9, 9, 1> {
   /// Evaluate either way.
   bool EvaluateWithSamples(double const* const* parameters, double* residuals, double** jacobians,
                            Samples* samples, bool reuse) const;
-  /// The same with the frames' `relative` given (RelativeOf the blocks of `parameters`).
-  bool EvaluateWithSamples(const Relative& relative, double const* const* parameters,
-                           double* residuals, double** jacobians, Samples* samples,
-                           bool reuse) const;
+  /// The same with the frames' `relative` given (RelativeOf the two frame blocks) and the
+  /// point's inverse depth `rho`.
+  bool EvaluateWithSamples(const Relative& relative, double rho, double* residuals,
+                           double** jacobians, Samples* samples, bool reuse) const;
 
  private:
   // The 8 pattern pixels' samples of the target at the centre x_t (false: not seen).
