@@ -37,7 +37,8 @@ void RegisterSynth(CLI::App& app) {
   cmd->add_flag("--no-brightness", *no_brightness, "Constant exposure (gain 1, bias 0)");
   cmd->add_option("--look", o->look,
                   "Appearance: default, overcast, low-sun (cast shadows), autumn (another "
-                  "palette), tall-camera (2.2 m, focal x0.75)")
+                  "palette), tall-camera (2.2 m, focal x0.75), suburb (another layout: lawns, "
+                  "trees, hedges, houses set back)")
       ->capture_default_str();
   cmd->add_option("--faults", o->faults,
                   "Faults to inject, comma-separated: black@F (a black frame), freeze@A-B (the "

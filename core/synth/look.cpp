@@ -8,7 +8,7 @@
 namespace devo::synth {
 
 std::vector<std::string> LookNames() {
-  return {"default", "overcast", "low-sun", "autumn", "tall-camera"};
+  return {"default", "overcast", "low-sun", "autumn", "tall-camera", "suburb"};
 }
 
 Look LookByName(const std::string& name) {
@@ -43,6 +43,10 @@ Look LookByName(const std::string& name) {
   if (name == "tall-camera") {
     l.camera_height_m = 2.2;
     l.focal_scale = 0.75;
+    return l;
+  }
+  if (name == "suburb") {
+    l.suburb = true;
     return l;
   }
   throw ConfigError("--look", 0,

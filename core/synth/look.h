@@ -6,6 +6,8 @@
 //   low-sun      a low sun from the left, strong direct light, cast shadows, warm tint
 //   autumn       another palette: facades, cars and grass shifted to ochre and brown
 //   tall-camera  the default light seen from 2.2 m (a van) through a wider lens (focal x0.75)
+//   suburb       another layout under the default light: lawns and trees along the road,
+//                hedges, lower houses set back 10-25 m (the only look that changes geometry)
 #pragma once
 
 #include <Eigen/Core>
@@ -26,6 +28,7 @@ struct Look {
   float cloud = 0.7f;             ///< cloud cover's weight in the sky colour
   double camera_height_m = 1.65;  ///< above the road
   double focal_scale = 1.0;       ///< focal length relative to KITTI's camera 2
+  bool suburb = false;            ///< the suburb's layout instead of the town's facades
 
   bool GradesAlbedo() const { return saturation != 1.0f || tint != Eigen::Vector3f::Ones(); }
 };

@@ -54,6 +54,16 @@ Vec3f Glass(double u, double v, double footprint, uint64_t seed) {
   return Vec3f(g * 0.9f, g, g * 1.15f);
 }
 
+// Foliage at surface coordinates (u, v): clumps of leaves with dark gaps between them, and
+// single leaves; both fade into the mean colour where the pixel footprint cannot resolve them.
+Vec3f Leaves(double u, double v, const Vec3f& base, uint64_t seed, double fp) {
+  const float clumps = FractalNoise(u, v, 0.8, 3, fp, seed);
+  const float leaves = FractalNoise(u, v, 0.1, 3, fp, seed + 1);
+  const float gap = SmoothStep(0.05, 0.3, clumps + 0.5f * leaves) * DetailWeight(0.8, fp);
+  const Vec3f lit = base * (1.0f + 0.6f * clumps + 0.8f * leaves);
+  return Mix(lit, base * 0.3f, gap);
+}
+
 // Ray-box intersection in the box frame (slab test). Returns entry t and entry axis.
 bool IntersectBox(const Box& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double* t_hit,
                   int* axis, Eigen::Vector3d* local_hit) {
@@ -102,6 +112,21 @@ bool IntersectCylinder(const Cylinder& c, const Eigen::Vector3d& o, const Eigen:
 
 }  // namespace
 
+bool IntersectSphere(const Sphere& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                     double* t_hit) {
+  const Eigen::Vector3d oc = o - s.centre;
+  const double a = d.squaredNorm();
+  const double b = oc.dot(d);
+  const double c = oc.squaredNorm() - s.radius * s.radius;
+  if (c <= 0.0 || a < 1e-18) return false;  // the camera is inside, or no direction
+  const double disc = b * b - a * c;
+  if (disc < 0.0) return false;
+  const double t = (-b - std::sqrt(disc)) / a;
+  if (t <= kEps) return false;
+  *t_hit = t;
+  return true;
+}
+
 StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars, const Look& look)
     : path_(path), seed_(seed), look_(look), ground_y_(path.options().camera_height_m) {
   std::mt19937_64 rng(seed * 0xD1B54A32D192ED03ULL + 3);
@@ -136,9 +161,71 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
   const Vec3f car_colours[] = {{0.70f, 0.08f, 0.08f}, {0.12f, 0.20f, 0.55f}, {0.85f, 0.85f, 0.85f},
                                {0.15f, 0.15f, 0.15f}, {0.55f, 0.55f, 0.58f}, {0.20f, 0.45f, 0.25f}};
 
+  const Vec3f leaf_colours[] = {
+      {0.16f, 0.26f, 0.09f}, {0.22f, 0.32f, 0.12f}, {0.27f, 0.33f, 0.13f}, {0.34f, 0.30f, 0.12f}};
+  // The suburb: a house behind its lawn, a hedge along a plot, or an open lot; then a row of
+  // trees on the verge and some in the gardens (a trunk, a crown of one or two spheres).
+  auto suburb = [&](double side) {
+    for (double s = uniform(2.0, 10.0); s < length - 10.0;) {
+      const double kind = u(rng);
+      if (kind < 0.5) {
+        const double setback = uniform(10.0, 25.0);
+        const double len = fit_length(s, uniform(8.0, 16.0), setback - 6.4);
+        Box b;
+        b.half = Eigen::Vector3d(0.5 * uniform(8.0, 12.0), 0.5 * uniform(5.0, 10.0), 0.5 * len);
+        const bool brick = u(rng) < 0.5;
+        b.material = brick ? Material::kBrick : Material::kPlaster;
+        b.colour = brick ? brick_colours[rng() % 4] : plaster_colours[rng() % 5];
+        place(s, len, side, setback, b);
+        s += len + uniform(3.0, 12.0);
+      } else if (kind < 0.7) {
+        const double len = fit_length(s, uniform(6.0, 20.0), 0.3);
+        Box b;
+        b.half = Eigen::Vector3d(0.4, 0.5 * uniform(0.9, 1.8), 0.5 * len);
+        b.material = Material::kLeaves;
+        b.colour = leaf_colours[rng() % 3] * static_cast<float>(uniform(0.8, 1.1));
+        place(s, len, side, 6.6, b);
+        s += len + uniform(1.0, 6.0);
+      } else {
+        s += uniform(8.0, 20.0);
+      }
+    }
+    for (double s = uniform(2.0, 8.0); s < length; s += uniform(5.0, 14.0)) {
+      const CentrelinePoint c = path.At(s);
+      const double lateral = u(rng) < 0.35 ? uniform(11.0, 22.0) : uniform(6.9, 9.0);
+      const Eigen::Vector3d p =
+          Eigen::Vector3d(c.x, 0, c.z) + side * lateral * RightOf(c.heading_rad);
+      const double trunk_m = uniform(1.8, 3.5), crown_m = uniform(1.4, 3.2);
+      Cylinder trunk;
+      trunk.x = p.x();
+      trunk.z = p.z();
+      trunk.radius = uniform(0.1, 0.25);
+      trunk.y_bottom = ground_y_;
+      trunk.y_top = ground_y_ - trunk_m - 0.5 * crown_m;
+      trunk.colour = Vec3f(0.30f, 0.25f, 0.20f) * static_cast<float>(uniform(0.8, 1.2));
+      trunk.id = next_id++;
+      cylinders_.push_back(trunk);
+      Sphere crown;
+      crown.centre = Eigen::Vector3d(p.x(), ground_y_ - trunk_m - 0.8 * crown_m, p.z());
+      crown.radius = crown_m;
+      crown.colour = leaf_colours[rng() % 4] * static_cast<float>(uniform(0.8, 1.15));
+      crown.id = next_id++;
+      spheres_.push_back(crown);
+      if (u(rng) < 0.6) {  // a second, smaller lobe: crowns are not balls
+        Sphere lobe = crown;
+        lobe.radius = crown_m * uniform(0.5, 0.8);
+        lobe.centre +=
+            Eigen::Vector3d(uniform(-0.7, 0.7), uniform(-0.9, 0.2), uniform(-0.7, 0.7)) * crown_m;
+        lobe.id = next_id++;
+        spheres_.push_back(lobe);
+      }
+    }
+  };
+
   for (const double side : {1.0, -1.0}) {
-    // Facades and walls.
-    for (double s = uniform(2.0, 8.0); s < length - 10.0;) {
+    // Facades and walls (the suburb: houses, hedges and trees).
+    if (look.suburb) suburb(side);
+    for (double s = uniform(2.0, 8.0); !look.suburb && s < length - 10.0;) {
       const double kind = u(rng);
       if (kind < 0.72) {
         const double setback = uniform(7.0, 9.5);
@@ -311,6 +398,9 @@ StreetWorld::View StreetWorld::ViewAt(const Pose& world_from_cam, size_t frame) 
     const Eigen::Vector3d centre(c.x, 0.5 * (c.y_top + c.y_bottom), c.z);
     if (keep(centre, 0.5 * (c.y_bottom - c.y_top) + c.radius)) v.cylinders.push_back(c);
   }
+  for (const Sphere& s : spheres_) {
+    if (keep(s.centre, s.radius)) v.spheres.push_back(s);
+  }
   return v;
 }
 
@@ -333,6 +423,8 @@ bool StreetWorld::Occluded(const View& view, const Eigen::Vector3d& p, const Eig
     if (IntersectBox(b, p, d, &t, &axis, &local) && t > 1e-6) return true;
   for (const Cylinder& c : view.cylinders)
     if (IntersectCylinder(c, p, d, &t) && t > 1e-6) return true;
+  for (const Sphere& s : view.spheres)
+    if (IntersectSphere(s, p, d, &t) && t > 1e-6) return true;
   return false;
 }
 
@@ -349,7 +441,7 @@ RayHit StreetWorld::Trace(const View& view, const Eigen::Vector3d& d,
                           double footprint_per_t) const {
   RayHit hit;
   double best = std::numeric_limits<double>::infinity();
-  enum class Kind { kNone, kGround, kBox, kCylinder } kind = Kind::kNone;
+  enum class Kind { kNone, kGround, kBox, kCylinder, kSphere } kind = Kind::kNone;
   size_t index = 0;
   int axis = 0;
   Eigen::Vector3d local;
@@ -388,6 +480,14 @@ RayHit StreetWorld::Trace(const View& view, const Eigen::Vector3d& d,
       index = i;
     }
   }
+  for (size_t i = 0; i < view.spheres.size(); ++i) {
+    double t = 0.0;
+    if (IntersectSphere(view.spheres[i], o, d, &t) && t < best) {
+      best = t;
+      kind = Kind::kSphere;
+      index = i;
+    }
+  }
   if (kind == Kind::kNone) {
     hit.colour = Sky(d);
     return hit;
@@ -405,9 +505,11 @@ RayHit StreetWorld::Trace(const View& view, const Eigen::Vector3d& d,
     n_local[axis] = local[axis] > 0 ? 1.0 : -1.0;
     normal = b.ToWorld(n_local);
     hit.moving = view.box_moving[index];
-  } else {
+  } else if (kind == Kind::kCylinder) {
     const Cylinder& c = view.cylinders[index];
     normal = Eigen::Vector3d(p.x() - c.x, 0, p.z() - c.z).normalized();
+  } else {
+    normal = (p - view.spheres[index].centre).normalized();
   }
   const double cos_incidence = std::max(std::fabs(normal.dot(d)) / dn, 0.15);
   const double footprint = best * dn * footprint_per_t / cos_incidence;
@@ -416,8 +518,11 @@ RayHit StreetWorld::Trace(const View& view, const Eigen::Vector3d& d,
     albedo = ShadeGround(p, footprint);
   } else if (kind == Kind::kBox) {
     albedo = ShadeBox(view.boxes[index], local, axis, footprint);
-  } else {
+  } else if (kind == Kind::kCylinder) {
     albedo = ShadeCylinder(view.cylinders[index], p, footprint);
+  } else {
+    const Sphere& sp = view.spheres[index];
+    albedo = ShadeLeaves(p, sp.centre, sp.colour, sp.id, footprint);
   }
   if (look_.GradesAlbedo()) {
     const float grey = albedo.mean();
@@ -523,6 +628,8 @@ Eigen::Vector3f StreetWorld::ShadeBox(const Box& b, const Eigen::Vector3d& local
       }
       return c;
     }
+    case Material::kLeaves:
+      return Leaves(u, v, base, seed, fp);
     case Material::kGround:
     case Material::kMetal:
       break;
@@ -537,6 +644,19 @@ Eigen::Vector3f StreetWorld::ShadeCylinder(const Cylinder& c, const Eigen::Vecto
   const float grain = FractalNoise(u * 4.0, v, 0.5, 4, fp, seed_ * 977 + c.id);
   const float band = Band(Fract(v / 1.2) * 1.2 - 0.6, 0.5, fp);
   return c.colour * (1.0f + 0.3f * grain) * (0.8f + 0.2f * band);
+}
+
+// Triplanar: the leaf texture on the three axis planes, weighted by the normal's components,
+// so a crown has no seam and no pole.
+Eigen::Vector3f StreetWorld::ShadeLeaves(const Eigen::Vector3d& p, const Eigen::Vector3d& centre,
+                                         const Eigen::Vector3f& base, uint32_t id,
+                                         double fp) const {
+  const Eigen::Vector3d w = (p - centre).normalized().cwiseAbs();
+  const uint64_t seed = seed_ * 131 + id;
+  const Vec3f c = static_cast<float>(w.x()) * Leaves(p.z(), p.y(), base, seed, fp) +
+                  static_cast<float>(w.z()) * Leaves(p.x(), p.y(), base, seed + 7, fp) +
+                  static_cast<float>(w.y()) * Leaves(p.x(), p.z(), base, seed + 13, fp);
+  return c / static_cast<float>(w.sum());
 }
 
 }  // namespace devo::synth

@@ -1,7 +1,9 @@
 // The procedural street world: a textured road and ground plane, building facades (bricks,
 // plaster with windows), walls, poles, crates, parked cars, and cars that drive; a sky at
-// infinity. Geometry is analytic (planes, yaw-oriented boxes, vertical cylinders) and rays
-// are intersected exactly; textures are band-limited by the pixel footprint.
+// infinity. The suburb look lays out another street: houses set back behind lawns, hedges,
+// and trees (trunks with leafy crowns). Geometry is analytic (planes, yaw-oriented boxes,
+// vertical cylinders, spheres) and rays are intersected exactly; textures are band-limited by
+// the pixel footprint.
 #pragma once
 
 #include <Eigen/Core>
@@ -15,7 +17,7 @@
 
 namespace devo::synth {
 
-enum class Material { kGround, kBrick, kPlaster, kConcrete, kMetal, kCrate, kCarBody };
+enum class Material { kGround, kBrick, kPlaster, kConcrete, kMetal, kCrate, kCarBody, kLeaves };
 
 /// A box standing on or above the ground, rotated by `yaw_rad` about the vertical axis.
 struct Box {
@@ -49,6 +51,18 @@ struct Cylinder {
   uint32_t id = 0;
 };
 
+/// A sphere (a tree's crown: leaves, shaded by their own fine texture).
+struct Sphere {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double radius = 1.0;
+  Eigen::Vector3f colour = Eigen::Vector3f::Constant(0.3f);
+  uint32_t id = 0;
+};
+
+/// Nearest t > 0 where origin + t * direction enters `s`; false on a miss or from inside.
+bool IntersectSphere(const Sphere& s, const Eigen::Vector3d& origin,
+                     const Eigen::Vector3d& direction, double* t_hit);
+
 /// A car driving along the road: arc length s(t) = s0 + speed * t on lateral offset `lane_m`
 /// (negative: left of the centreline), facing along the road or against it.
 struct MovingCar {
@@ -75,6 +89,7 @@ class StreetWorld {
     std::vector<double> box_radius;  ///< bounding-sphere radius, for a cheap early reject
     std::vector<bool> box_moving;
     std::vector<Cylinder> cylinders;
+    std::vector<Sphere> spheres;
     Eigen::Vector3d origin;
   };
   View ViewAt(const Pose& world_from_cam, size_t frame) const;
@@ -89,6 +104,7 @@ class StreetWorld {
 
   const std::vector<Box>& static_boxes() const { return boxes_; }
   const std::vector<Cylinder>& cylinders() const { return cylinders_; }
+  const std::vector<Sphere>& spheres() const { return spheres_; }
   const std::vector<MovingCar>& moving_cars() const { return cars_; }
   double ground_y() const { return ground_y_; }
   /// Pose (centre, yaw) of moving car `i` at `frame`.
@@ -103,6 +119,9 @@ class StreetWorld {
                            double footprint) const;
   Eigen::Vector3f ShadeCylinder(const Cylinder& c, const Eigen::Vector3d& p,
                                 double footprint) const;
+  Eigen::Vector3f ShadeLeaves(const Eigen::Vector3d& p, const Eigen::Vector3d& centre,
+                              const Eigen::Vector3f& base, uint32_t id, double footprint) const;
+
   /// The light reaching a surface point of `normal` (the look's ambient and sun, with shadows).
   float Light(const View& view, const Eigen::Vector3d& p, const Eigen::Vector3d& normal) const;
   /// Whether the ray p + t d, t > 0, hits a box or cylinder of `view`.
@@ -114,6 +133,7 @@ class StreetWorld {
   double ground_y_;
   std::vector<Box> boxes_;
   std::vector<Cylinder> cylinders_;
+  std::vector<Sphere> spheres_;
   std::vector<MovingCar> cars_;
   // Centreline segments indexed by a ground grid for RoadCoordinates.
   double cell_m_ = 8.0;

@@ -426,5 +426,69 @@ TEST(SynthLooks, SameWorldOtherLightPaletteOrCamera) {
             std::string::npos);
 }
 
+TEST(SynthLooks, SuburbLaysOutAnotherStreetWithTrees) {
+  // The sphere test by hand: a crown of radius 2 at 10 m ahead is entered at 8 m; a direction
+  // twice as long halves t; a ray 3 m to the side misses; from inside or behind, no hit.
+  synth::Sphere s;
+  s.centre = Eigen::Vector3d(0, 0, 10);
+  s.radius = 2.0;
+  double t = 0.0;
+  ASSERT_TRUE(synth::IntersectSphere(s, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1), &t));
+  EXPECT_NEAR(t, 8.0, 1e-12);
+  ASSERT_TRUE(synth::IntersectSphere(s, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 2), &t));
+  EXPECT_NEAR(t, 4.0, 1e-12);
+  // Off axis by 1 m: enters where x = 1, z = 10 - sqrt(3).
+  ASSERT_TRUE(synth::IntersectSphere(s, Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 0, 1), &t));
+  EXPECT_NEAR(t, 10.0 - std::sqrt(3.0), 1e-12);
+  EXPECT_FALSE(synth::IntersectSphere(s, Eigen::Vector3d(3, 0, 0), Eigen::Vector3d(0, 0, 1), &t));
+  EXPECT_FALSE(synth::IntersectSphere(s, Eigen::Vector3d(0, 0, 9), Eigen::Vector3d(0, 0, 1), &t));
+  EXPECT_FALSE(synth::IntersectSphere(s, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, -1), &t));
+
+  // The suburb is another layout of the same path: trees (trunks and crowns) and hedges, the
+  // houses farther back than the town's facades (7-9.5 m); the town has no crowns.
+  const synth::CameraPath path(synth::PathOptions{3, 7});
+  const synth::StreetWorld town(path, 7, 0), suburb(path, 7, 0, synth::LookByName("suburb"));
+  EXPECT_TRUE(town.spheres().empty());
+  ASSERT_GT(suburb.spheres().size(), 10u);
+  int hedges = 0, houses = 0;
+  for (const synth::Box& b : suburb.static_boxes()) {
+    hedges += b.material == synth::Material::kLeaves ? 1 : 0;
+    if (b.material == synth::Material::kBrick || b.material == synth::Material::kPlaster) {
+      ++houses;
+      double s_m = 0.0, lateral = 0.0;
+      const Eigen::Vector3d near_side = b.centre - b.ToWorld(Eigen::Vector3d(b.half.x(), 0, 0));
+      const Eigen::Vector3d far_side = b.centre + b.ToWorld(Eigen::Vector3d(b.half.x(), 0, 0));
+      suburb.RoadCoordinates(b.centre.x(), b.centre.z(), &s_m, &lateral);
+      if (!std::isfinite(lateral)) continue;  // beyond the road grid's reach: not checked
+      const double a = std::fabs(lateral) - b.half.x();  // the facade's distance to the road
+      EXPECT_GT(a, 9.0) << near_side.transpose() << " / " << far_side.transpose();
+    }
+  }
+  EXPECT_GT(hedges, 0);
+  EXPECT_GT(houses, 0);
+  // A ray from the first frame's camera to a crown's centre in view is exact: it stops at the
+  // crown's surface, distance - radius along the ray, unless something nearer stands between.
+  const auto pose = path.WorldFromCam(0);
+  const auto view = suburb.ViewAt(pose, 0);
+  ASSERT_FALSE(view.spheres.empty());
+  int exact = 0;
+  for (const synth::Sphere& crown : view.spheres) {
+    const Eigen::Vector3d d = (crown.centre - view.origin).normalized();
+    const synth::RayHit hit = suburb.Trace(view, d, 1e-3);
+    ASSERT_FALSE(hit.sky);
+    const double expected = (crown.centre - view.origin).norm() - crown.radius;
+    EXPECT_LE(hit.t, expected + 1e-9);  // never behind the crown's surface
+    exact += std::fabs(hit.t - expected) < 1e-9 ? 1 : 0;
+  }
+  EXPECT_GT(exact, 0);
+  // And the rendered frame's exact depth differs from the town's (another geometry).
+  SynthOptions base = Small(3, 7);
+  base.moving_objects = 0;
+  SynthOptions o = base;
+  o.look = "suburb";
+  const SynthFrame d = SyntheticSequence(base).Render(0), f = SyntheticSequence(o).Render(0);
+  EXPECT_GT(cv::norm(f.depth_m, d.depth_m, cv::NORM_L1) / f.depth_m.total(), 0.5);
+}
+
 }  // namespace
 }  // namespace devo
