@@ -6,13 +6,14 @@
 # default configuration (configs/default.yaml). Rows with --camera-height add the ATE under
 # se3 alignment (no scale from the ground truth) and the sim3 alignment's scale - 1.
 #   bench/run_odometry_table.sh [EXTRA_YAML]   (keys added to every run's config)
+#   MODEL=DIR bench/run_odometry_table.sh        (another model folder than the bundled one)
 # Sequences are made once under runs/seqs/; runs go to runs/odometry_table/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 extra=${1:-}
 devo=build/app/devo
 [ -x "$devo" ] || bash scripts/build.sh >/dev/null
-model=models/devnet_r18_k24_96x320
+model=${MODEL:-models/devnet_r18_k24_96x320}   # MODEL=DIR: another model folder
 mkdir -p runs/seqs runs/odometry_table
 for s in 101 102; do
   [ -f runs/seqs/s$s/poses/00.txt ] ||

@@ -1,5 +1,5 @@
 # An experiment, not the bundled model: a third stage of domain randomisation across looks.
-# It continues the stage-2 model (models/devnet_r18_k24_96x320) on 24 synthetic sequences:
+# It continues the stage-2 model (the bundled model until stage 4; git 72f6d69) on 24 synthetic sequences:
 # seeds 11-22 in the default look (stage 2's data) and seeds 23-34 in three other looks
 # (overcast, autumn, tall-camera). Low-sun is held out as the unseen look. Measured in
 # docs/results.md ("Domain randomisation across looks"): better on the unseen look, worse on
@@ -25,4 +25,4 @@ optim:
   prefetch: 2
   checkpoint_every: 100
   log_every: 20
-init_model: models/devnet_r18_k24_96x320
+init_model: runs/stage2_model/models/devnet_r18_k24_96x320   # git 72f6d69's bundled model

@@ -1,7 +1,7 @@
 // Appearances of the synthetic street (`devo synth --look NAME`): the same world generator
 // (geometry, path, textures' patterns) seen under another light, palette or camera, to
 // measure a model on a domain it was not trained on with exact ground truth.
-//   default      the look the bundled model was trained on
+//   default      the town: the look stages 1-2 of the bundled model were trained on
 //   overcast     soft light from everywhere, a grey sky, washed-out colours
 //   low-sun      a low sun from the left, strong direct light, cast shadows, warm tint
 //   autumn       another palette: facades, cars and grass shifted to ochre and brown
