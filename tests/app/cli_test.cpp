@@ -185,7 +185,7 @@ TEST(Cli, DemoRunsTheWholePipeline) {
   EXPECT_FALSE(j.at("partial").get<bool>());
   // The printed figure is the evaluation's, and the backend improves on the pose network's
   // chain (seed 101, held out of the demo model's training; measured on these 12 frames:
-  // refined 0.005 m, raw 0.057 m).
+  // refined 0.002 m, raw 0.031 m with the stage-4 model; 0.005 / 0.057 m with stage 2).
   const auto e = nlohmann::json::parse(std::ifstream(dir / "demo" / "eval.json"));
   const double refined = j.at("eval").at("ate_rmse_m").at("refined").get<double>();
   const double raw = j.at("eval").at("ate_rmse_m").at("raw").get<double>();

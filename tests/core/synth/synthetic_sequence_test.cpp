@@ -468,7 +468,7 @@ TEST(SynthLooks, SuburbLaysOutAnotherStreetWithTrees) {
   EXPECT_GT(houses, 0);
   // A ray from the first frame's camera to a crown's centre in view is exact: it stops at the
   // crown's surface, distance - radius along the ray, unless something nearer stands between.
-  const auto pose = path.WorldFromCam(0);
+  const auto& pose = path.WorldFromCam(0);
   const auto view = suburb.ViewAt(pose, 0);
   ASSERT_FALSE(view.spheres.empty());
   int exact = 0;
