@@ -161,6 +161,23 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
   const Vec3f car_colours[] = {{0.70f, 0.08f, 0.08f}, {0.12f, 0.20f, 0.55f}, {0.85f, 0.85f, 0.85f},
                                {0.15f, 0.15f, 0.15f}, {0.55f, 0.55f, 0.58f}, {0.20f, 0.45f, 0.25f}};
 
+  // A brick or plaster building at s on `side`: its setback from the centreline, length along
+  // the road, depth across it and height drawn from the ranges given. Returns its length.
+  struct Ranges {
+    double setback_lo, setback_hi, len_lo, len_hi, across_lo, across_hi, height_lo, height_hi;
+  };
+  auto building = [&](double s, double side, const Ranges& r) {
+    const double setback = uniform(r.setback_lo, r.setback_hi);
+    const double len = fit_length(s, uniform(r.len_lo, r.len_hi), setback - 6.4);
+    Box b;
+    b.half = Eigen::Vector3d(0.5 * uniform(r.across_lo, r.across_hi),
+                             0.5 * uniform(r.height_lo, r.height_hi), 0.5 * len);
+    const bool brick = u(rng) < 0.5;
+    b.material = brick ? Material::kBrick : Material::kPlaster;
+    b.colour = brick ? brick_colours[rng() % 4] : plaster_colours[rng() % 5];
+    place(s, len, side, setback, b);
+    return len;
+  };
   const Vec3f leaf_colours[] = {
       {0.16f, 0.26f, 0.09f}, {0.22f, 0.32f, 0.12f}, {0.27f, 0.33f, 0.13f}, {0.34f, 0.30f, 0.12f}};
   // The suburb: a house behind its lawn, a hedge along a plot, or an open lot; then a row of
@@ -169,14 +186,7 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
     for (double s = uniform(2.0, 10.0); s < length - 10.0;) {
       const double kind = u(rng);
       if (kind < 0.5) {
-        const double setback = uniform(10.0, 25.0);
-        const double len = fit_length(s, uniform(8.0, 16.0), setback - 6.4);
-        Box b;
-        b.half = Eigen::Vector3d(0.5 * uniform(8.0, 12.0), 0.5 * uniform(5.0, 10.0), 0.5 * len);
-        const bool brick = u(rng) < 0.5;
-        b.material = brick ? Material::kBrick : Material::kPlaster;
-        b.colour = brick ? brick_colours[rng() % 4] : plaster_colours[rng() % 5];
-        place(s, len, side, setback, b);
+        const double len = building(s, side, {10.0, 25.0, 8.0, 16.0, 8.0, 12.0, 5.0, 10.0});
         s += len + uniform(3.0, 12.0);
       } else if (kind < 0.7) {
         const double len = fit_length(s, uniform(6.0, 20.0), 0.3);
@@ -228,14 +238,7 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
     for (double s = uniform(2.0, 8.0); !look.suburb && s < length - 10.0;) {
       const double kind = u(rng);
       if (kind < 0.72) {
-        const double setback = uniform(7.0, 9.5);
-        const double len = fit_length(s, uniform(8.0, 24.0), setback - 6.4);
-        Box b;
-        b.half = Eigen::Vector3d(0.5 * uniform(8.0, 14.0), 0.5 * uniform(6.0, 22.0), 0.5 * len);
-        const bool brick = u(rng) < 0.5;
-        b.material = brick ? Material::kBrick : Material::kPlaster;
-        b.colour = brick ? brick_colours[rng() % 4] : plaster_colours[rng() % 5];
-        place(s, len, side, setback, b);
+        const double len = building(s, side, {7.0, 9.5, 8.0, 24.0, 8.0, 14.0, 6.0, 22.0});
         s += len + uniform(0.5, 5.0);
       } else if (kind < 0.87) {
         const double len = fit_length(s, uniform(10.0, 30.0), 0.3);
