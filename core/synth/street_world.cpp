@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 
@@ -178,6 +179,21 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
     place(s, len, side, setback, b);
     return len;
   };
+  // A wall or hedge along the road at s on `side`, 0.3 m clear of a curve's inner side: its
+  // length and height drawn from the ranges given, then its colour.
+  struct Wall {
+    double len_lo, len_hi, half_across, height_lo, height_hi, setback;
+  };
+  auto low_wall = [&](double s, double side, const Wall& w, Material material,
+                      const std::function<Vec3f()>& colour) {
+    const double len = fit_length(s, uniform(w.len_lo, w.len_hi), 0.3);
+    Box b;
+    b.half = Eigen::Vector3d(w.half_across, 0.5 * uniform(w.height_lo, w.height_hi), 0.5 * len);
+    b.material = material;
+    b.colour = colour();
+    place(s, len, side, w.setback, b);
+    return len;
+  };
   const Vec3f leaf_colours[] = {
       {0.16f, 0.26f, 0.09f}, {0.22f, 0.32f, 0.12f}, {0.27f, 0.33f, 0.13f}, {0.34f, 0.30f, 0.12f}};
   // The suburb: a house behind its lawn, a hedge along a plot, or an open lot; then a row of
@@ -189,12 +205,9 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
         const double len = building(s, side, {10.0, 25.0, 8.0, 16.0, 8.0, 12.0, 5.0, 10.0});
         s += len + uniform(3.0, 12.0);
       } else if (kind < 0.7) {
-        const double len = fit_length(s, uniform(6.0, 20.0), 0.3);
-        Box b;
-        b.half = Eigen::Vector3d(0.4, 0.5 * uniform(0.9, 1.8), 0.5 * len);
-        b.material = Material::kLeaves;
-        b.colour = leaf_colours[rng() % 3] * static_cast<float>(uniform(0.8, 1.1));
-        place(s, len, side, 6.6, b);
+        const double len = low_wall(
+            s, side, {6.0, 20.0, 0.4, 0.9, 1.8, 6.6}, Material::kLeaves,
+            [&] { return leaf_colours[rng() % 3] * static_cast<float>(uniform(0.8, 1.1)); });
         s += len + uniform(1.0, 6.0);
       } else {
         s += uniform(8.0, 20.0);
@@ -241,12 +254,9 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
         const double len = building(s, side, {7.0, 9.5, 8.0, 24.0, 8.0, 14.0, 6.0, 22.0});
         s += len + uniform(0.5, 5.0);
       } else if (kind < 0.87) {
-        const double len = fit_length(s, uniform(10.0, 30.0), 0.3);
-        Box b;
-        b.half = Eigen::Vector3d(0.15, 0.5 * uniform(1.2, 2.4), 0.5 * len);
-        b.material = Material::kConcrete;
-        b.colour = Vec3f::Constant(static_cast<float>(uniform(0.5, 0.7)));
-        place(s, len, side, 6.5, b);
+        const double len =
+            low_wall(s, side, {10.0, 30.0, 0.15, 1.2, 2.4, 6.5}, Material::kConcrete,
+                     [&] { return Vec3f::Constant(static_cast<float>(uniform(0.5, 0.7))); });
         s += len + uniform(0.5, 4.0);
       } else {
         s += uniform(8.0, 25.0);  // an open lot
