@@ -485,22 +485,19 @@ RayHit StreetWorld::Trace(const View& view, const Eigen::Vector3d& d,
       local = l;
     }
   }
-  for (size_t i = 0; i < view.cylinders.size(); ++i) {
-    double t = 0.0;
-    if (IntersectCylinder(view.cylinders[i], o, d, &t) && t < best) {
-      best = t;
-      kind = Kind::kCylinder;
-      index = i;
+  // The nearest of the cylinders, then of the spheres.
+  const auto nearest = [&](const auto& shapes, const auto& intersect, Kind shape_kind) {
+    for (size_t i = 0; i < shapes.size(); ++i) {
+      double t = 0.0;
+      if (intersect(shapes[i], o, d, &t) && t < best) {
+        best = t;
+        kind = shape_kind;
+        index = i;
+      }
     }
-  }
-  for (size_t i = 0; i < view.spheres.size(); ++i) {
-    double t = 0.0;
-    if (IntersectSphere(view.spheres[i], o, d, &t) && t < best) {
-      best = t;
-      kind = Kind::kSphere;
-      index = i;
-    }
-  }
+  };
+  nearest(view.cylinders, IntersectCylinder, Kind::kCylinder);
+  nearest(view.spheres, IntersectSphere, Kind::kSphere);
   if (kind == Kind::kNone) {
     hit.colour = Sky(d);
     return hit;
