@@ -38,7 +38,8 @@ void RegisterSynth(CLI::App& app) {
   cmd->add_option("--look", o->look,
                   "Appearance: default, overcast, low-sun (cast shadows), autumn (another "
                   "palette), tall-camera (2.2 m, focal x0.75), suburb (another layout: lawns, "
-                  "trees, hedges, houses set back)")
+                  "trees, hedges, houses set back), summer (the suburb under a high sun: dappled "
+                  "shadows, the sun and the road's brightness drawn per world)")
       ->capture_default_str();
   cmd->add_option("--faults", o->faults,
                   "Faults to inject, comma-separated: black@F (a black frame), freeze@A-B (the "

@@ -8,7 +8,7 @@
 namespace devo::synth {
 
 std::vector<std::string> LookNames() {
-  return {"default", "overcast", "low-sun", "autumn", "tall-camera", "suburb"};
+  return {"default", "overcast", "low-sun", "autumn", "tall-camera", "suburb", "summer"};
 }
 
 Look LookByName(const std::string& name) {
@@ -47,6 +47,16 @@ Look LookByName(const std::string& name) {
   }
   if (name == "suburb") {
     l.suburb = true;
+    return l;
+  }
+  if (name == "summer") {
+    l.suburb = true;
+    l.ambient = 0.4;
+    l.direct = 0.8;
+    l.shadows = true;
+    l.dappled = true;
+    l.vary_sun_and_road = true;
+    l.tree_scale = 1.6;
     return l;
   }
   throw ConfigError("--look", 0,

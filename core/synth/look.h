@@ -8,6 +8,10 @@
 //   tall-camera  the default light seen from 2.2 m (a van) through a wider lens (focal x0.75)
 //   suburb       another layout under the default light: lawns and trees along the road,
 //                hedges, lower houses set back 10-25 m (the only look that changes geometry)
+//   summer       the suburb with taller trees (x1.6, their crowns over the road) under a
+//                high sun: cast shadows, dappled under the crowns (light
+//                through the gaps between leaves), the sun's direction and the road's
+//                brightness (dark asphalt to sunlit concrete) drawn for each world
 #pragma once
 
 #include <Eigen/Core>
@@ -29,6 +33,14 @@ struct Look {
   double camera_height_m = 1.65;  ///< above the road
   double focal_scale = 1.0;       ///< focal length relative to KITTI's camera 2
   bool suburb = false;            ///< the suburb's layout instead of the town's facades
+  /// Crowns cast dappled shadows: a shadow ray passes a crown where the leaves leave a gap.
+  bool dappled = false;
+  /// The sun's direction (elevation 35-60 deg, any azimuth) and the road's brightness
+  /// (0.30-0.60, the default's 0.30 the darkest) drawn from the world's seed.
+  bool vary_sun_and_road = false;
+  /// The suburb's trees this many times as tall and wide (their lowest leaves stay over
+  /// 1.8 m up at 1.6: the camera passes under the crowns that hang over the road).
+  double tree_scale = 1.0;
 
   bool GradesAlbedo() const { return saturation != 1.0f || tint != Eigen::Vector3f::Ones(); }
 };

@@ -135,6 +135,16 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
   auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * u(rng); };
   uint32_t next_id = 1;
   const double length = path.length_m();
+  if (look.vary_sun_and_road) {
+    // From a generator of their own, so that the layout's draws stay those of the suburb.
+    std::mt19937_64 look_rng(seed * 0x94D049BB133111EBULL + 29);
+    std::uniform_real_distribution<double> v(0.0, 1.0);
+    const double elevation = (35.0 + 25.0 * v(look_rng)) * M_PI / 180.0;
+    const double azimuth = 2.0 * M_PI * v(look_rng);
+    look_.sun = Eigen::Vector3d(std::cos(elevation) * std::sin(azimuth), -std::sin(elevation),
+                                std::cos(elevation) * std::cos(azimuth));
+    road_base_ = static_cast<float>(0.30 + 0.30 * v(look_rng));
+  }
 
   // Mean curvature over [s, s + len]: straight boxes on the inner side of a curve come
   // closer to the road by the sagitta len^2 k / 8, so long ones are shortened.
@@ -218,11 +228,12 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
       const double lateral = u(rng) < 0.35 ? uniform(11.0, 22.0) : uniform(6.9, 9.0);
       const Eigen::Vector3d p =
           Eigen::Vector3d(c.x, 0, c.z) + side * lateral * RightOf(c.heading_rad);
-      const double trunk_m = uniform(1.8, 3.5), crown_m = uniform(1.4, 3.2);
+      const double trunk_m = uniform(1.8, 3.5) * look.tree_scale,
+                   crown_m = uniform(1.4, 3.2) * look.tree_scale;
       Cylinder trunk;
       trunk.x = p.x();
       trunk.z = p.z();
-      trunk.radius = uniform(0.1, 0.25);
+      trunk.radius = uniform(0.1, 0.25) * look.tree_scale;
       trunk.y_bottom = ground_y_;
       trunk.y_top = ground_y_ - trunk_m - 0.5 * crown_m;
       trunk.colour = Vec3f(0.30f, 0.25f, 0.20f) * static_cast<float>(uniform(0.8, 1.2));
@@ -388,9 +399,12 @@ StreetWorld::View StreetWorld::ViewAt(const Pose& world_from_cam, size_t frame) 
   View v;
   v.origin = world_from_cam.topRightCorner<3, 1>();
   const Eigen::Vector3d forward = world_from_cam.block<3, 1>(0, 2);
+  // A sun from behind casts the shadows of what the camera has passed onto the road ahead:
+  // those are kept for the summer's shadow rays (they cannot be seen).
+  const double behind = look_.vary_sun_and_road ? 15.0 : 1.0;
   auto keep = [&](const Eigen::Vector3d& centre, double radius) {
     const Eigen::Vector3d d = centre - v.origin;
-    return d.norm() - radius < 160.0 && d.dot(forward) > -radius - 1.0;
+    return d.norm() - radius < 160.0 && d.dot(forward) > -radius - behind;
   };
   for (const Box& b : boxes_) {
     if (keep(b.centre, b.half.norm())) {
@@ -428,17 +442,41 @@ Eigen::Vector3f StreetWorld::Sky(const Eigen::Vector3d& direction) const {
   return Mix(c, Vec3f(0.95f, 0.95f, 0.96f), look_.cloud * cloud);
 }
 
-bool StreetWorld::Occluded(const View& view, const Eigen::Vector3d& p, const Eigen::Vector3d& d) {
+bool StreetWorld::Occluded(const View& view, const Eigen::Vector3d& p,
+                           const Eigen::Vector3d& d) const {
   double t = 0.0;
   int axis = 0;
   Eigen::Vector3d local;
-  for (const Box& b : view.boxes)
-    if (IntersectBox(b, p, d, &t, &axis, &local) && t > 1e-6) return true;
+  const double d2 = d.squaredNorm();
+  // A box or sphere the ray passes clear of (by its bounding sphere), or that lies behind the
+  // point, cannot block it: the cheap tests first, as in Trace.
+  const auto clear = [&](const Eigen::Vector3d& centre, double r) {
+    const Eigen::Vector3d oc = centre - p;
+    const double along = oc.dot(d) / d2;
+    return along < -r / std::sqrt(d2) || (oc - along * d).squaredNorm() > r * r;
+  };
+  for (size_t i = 0; i < view.boxes.size(); ++i) {
+    if (clear(view.boxes[i].centre, view.box_radius[i])) continue;
+    if (IntersectBox(view.boxes[i], p, d, &t, &axis, &local) && t > 1e-6) return true;
+  }
   for (const Cylinder& c : view.cylinders)
     if (IntersectCylinder(c, p, d, &t) && t > 1e-6) return true;
-  for (const Sphere& s : view.spheres)
-    if (IntersectSphere(s, p, d, &t) && t > 1e-6) return true;
+  for (const Sphere& s : view.spheres) {
+    if (clear(s.centre, s.radius)) continue;
+    if (!IntersectSphere(s, p, d, &t) || t <= 1e-6) continue;
+    if (!look_.dappled || !LeafGap(s, p + t * d)) return true;
+  }
   return false;
+}
+
+bool StreetWorld::LeafGap(const Sphere& crown, const Eigen::Vector3d& q) const {
+  // Clumps of leaves about 0.6 m across, fixed on the crown (the same gaps in every frame):
+  // about a third of the crown's face lets the sun through.
+  const uint64_t seed = seed_ * 131 + crown.id + 29;
+  const float clumps =
+      FractalNoise(q.x(), q.z(), 0.9, 3, 0.0, seed) +
+      FractalNoise(q.x() + 0.8 * q.y(), q.z() - 0.6 * q.y(), 0.7, 3, 0.0, seed + 1);
+  return clumps < -0.12f;
 }
 
 float StreetWorld::Light(const View& view, const Eigen::Vector3d& p,
@@ -550,7 +588,7 @@ Eigen::Vector3f StreetWorld::ShadeGround(const Eigen::Vector3d& p, double fp) co
   const float large = FractalNoise(p.x(), p.z(), 6.0, 3, fp, seed_ + 1);
   if (a < kRoadHalfM) {
     const float grain = FractalNoise(p.x(), p.z(), 0.8, 5, fp, seed_ + 2);
-    float g = 0.30f + 0.10f * large + 0.14f * grain;
+    float g = road_base_ + 0.10f * large + 0.14f * grain;
     // Dashed centre line (3 m in 9 m), solid edge lines.
     const float dash =
         DetailWeight(9.0, fp) > 0.0f ? Band(Fract(s / 9.0) * 9.0 - 1.5, 1.5, fp) : 1.0f / 3.0f;

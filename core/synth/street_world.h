@@ -107,6 +107,10 @@ class StreetWorld {
   const std::vector<Sphere>& spheres() const { return spheres_; }
   const std::vector<MovingCar>& moving_cars() const { return cars_; }
   double ground_y() const { return ground_y_; }
+  /// The look as this world draws it (the summer's sun is drawn from the seed).
+  const Look& look() const { return look_; }
+  /// The road's mean brightness before its texture (0.30 but in the summer).
+  float road_brightness() const { return road_base_; }
   /// Pose (centre, yaw) of moving car `i` at `frame`.
   Box CarAt(size_t i, size_t frame) const;
   /// Signed lateral distance from the centreline and arc length of a ground point; lateral
@@ -124,13 +128,17 @@ class StreetWorld {
 
   /// The light reaching a surface point of `normal` (the look's ambient and sun, with shadows).
   float Light(const View& view, const Eigen::Vector3d& p, const Eigen::Vector3d& normal) const;
-  /// Whether the ray p + t d, t > 0, hits a box or cylinder of `view`.
-  static bool Occluded(const View& view, const Eigen::Vector3d& p, const Eigen::Vector3d& d);
+  /// Whether the ray p + t d, t > 0, hits a box, cylinder or crown of `view` (a crown lets
+  /// it through a gap between its leaves when the look is dappled).
+  bool Occluded(const View& view, const Eigen::Vector3d& p, const Eigen::Vector3d& d) const;
+  /// Whether a shadow ray entering a crown at `q` meets a gap between the leaves there.
+  bool LeafGap(const Sphere& crown, const Eigen::Vector3d& q) const;
 
   const CameraPath& path_;
   uint64_t seed_;
   Look look_;
   double ground_y_;
+  float road_base_ = 0.30f;  ///< the road's mean brightness before its texture
   std::vector<Box> boxes_;
   std::vector<Cylinder> cylinders_;
   std::vector<Sphere> spheres_;

@@ -490,5 +490,67 @@ TEST(SynthLooks, SuburbLaysOutAnotherStreetWithTrees) {
   EXPECT_GT(cv::norm(f.depth_m, d.depth_m, cv::NORM_L1) / f.depth_m.total(), 0.5);
 }
 
+TEST(SynthLooks, SummerDapplesTheRoadUnderTallerTrees) {
+  // The summer keeps the suburb's layout: the same boxes where they were, the crowns 1.6x as
+  // large, their lowest leaves over 1.8 m up (the camera, at 1.65 m, passes under them).
+  const synth::CameraPath path(synth::PathOptions{3, 7});
+  const synth::StreetWorld suburb(path, 7, 0, synth::LookByName("suburb")),
+      summer(path, 7, 0, synth::LookByName("summer"));
+  ASSERT_EQ(summer.static_boxes().size(), suburb.static_boxes().size());
+  for (size_t i = 0; i < summer.static_boxes().size(); ++i) {
+    EXPECT_EQ((summer.static_boxes()[i].centre - suburb.static_boxes()[i].centre).norm(), 0.0);
+  }
+  ASSERT_EQ(summer.spheres().size(), suburb.spheres().size());
+  for (size_t i = 0; i < summer.spheres().size(); ++i) {
+    EXPECT_NEAR(summer.spheres()[i].radius, 1.6 * suburb.spheres()[i].radius, 1e-12);
+    const synth::Sphere& c = summer.spheres()[i];
+    EXPECT_GT(summer.ground_y() - (c.centre.y() + c.radius), 1.8) << i;
+  }
+  // The sun and the road are drawn for each world: elevation 35-60 deg, road 0.30-0.60; two
+  // worlds differ, the suburb keeps the default's.
+  const synth::StreetWorld other(path, 8, 0, synth::LookByName("summer"));
+  for (const synth::StreetWorld* w : {&summer, &other}) {
+    const Eigen::Vector3d& sun = w->look().sun;
+    EXPECT_NEAR(sun.norm(), 1.0, 1e-12);
+    const double elevation = std::asin(-sun.y()) * 180.0 / M_PI;
+    EXPECT_GE(elevation, 35.0);
+    EXPECT_LE(elevation, 60.0);
+    EXPECT_GE(w->road_brightness(), 0.30f);
+    EXPECT_LE(w->road_brightness(), 0.60f);
+  }
+  EXPECT_GT((summer.look().sun - other.look().sun).norm(), 1e-3);
+  EXPECT_NE(summer.road_brightness(), other.road_brightness());
+  EXPECT_EQ(suburb.road_brightness(), 0.30f);
+  EXPECT_EQ((suburb.look().sun - synth::Look().sun).norm(), 0.0);
+  // Dappled: the same world (the same sun and road, drawn from the same seed) traced with
+  // solid crowns, and with no shadows. A crown's gaps only let light through, so no pixel is
+  // darker with them and some are brighter; with the gaps the ground still lies partly in
+  // shadow.
+  synth::Look solid = synth::LookByName("summer"), unlit = solid;
+  solid.dappled = false;
+  unlit.shadows = false;
+  const synth::StreetWorld solid_world(path, 7, 0, solid), unlit_world(path, 7, 0, unlit);
+  const auto& pose = path.WorldFromCam(0);
+  const auto v_dapple = summer.ViewAt(pose, 0), v_solid = solid_world.ViewAt(pose, 0),
+             v_unlit = unlit_world.ViewAt(pose, 0);
+  int ground = 0, darker = 0, brighter = 0, shadowed = 0;
+  for (int r = 0; r < 60; ++r) {
+    for (int c = 0; c < 120; ++c) {
+      const Eigen::Vector3d dir((c - 60) / 60.0, 0.02 + r / 120.0, 1.0);
+      const auto a = summer.Trace(v_dapple, dir, 1e-3);
+      if (a.sky) continue;
+      ++ground;
+      const auto b = solid_world.Trace(v_solid, dir, 1e-3);
+      const auto u = unlit_world.Trace(v_unlit, dir, 1e-3);
+      darker += a.colour.sum() < b.colour.sum() - 1e-6f ? 1 : 0;
+      brighter += a.colour.sum() > b.colour.sum() + 1e-6f ? 1 : 0;
+      shadowed += a.colour.sum() < u.colour.sum() - 1e-6f ? 1 : 0;
+    }
+  }
+  EXPECT_EQ(darker, 0);
+  EXPECT_GT(brighter, ground / 100) << brighter << " of " << ground;
+  EXPECT_GT(shadowed, ground / 20) << shadowed << " of " << ground;
+}
+
 }  // namespace
 }  // namespace devo
