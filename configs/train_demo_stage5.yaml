@@ -3,8 +3,8 @@
 # and the road's brightness drawn per world). It continues the stage-4 model (extracted from
 # git 5c0c860 into runs/stage4_model) for 300 steps at 1e-4 on 16 synthetic sequences of 200
 # frames: seeds 61-68 in the summer look, and a replay of stage 4's worlds, seeds 11-14 (town)
-# and 41-44 (suburb). The second half is configs/train_demo_stage5b.yaml. Commands: models/README.md;
-# what it measured: docs/results.md ("The summer look").
+# and 41-44 (suburb). The second half is configs/train_demo_stage5b.yaml. Commands and what
+# it measured: docs/results.md ("The summer look"); models/README.md in brief.
 data:
   kind: odometry
 model:

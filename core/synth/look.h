@@ -9,9 +9,9 @@
 //   suburb       another layout under the default light: lawns and trees along the road,
 //                hedges, lower houses set back 10-25 m (the only look that changes geometry)
 //   summer       the suburb with taller trees (x1.6, their crowns over the road) under a
-//                high sun: cast shadows, dappled under the crowns (light
-//                through the gaps between leaves), the sun's direction and the road's
-//                brightness (dark asphalt to sunlit concrete) drawn for each world
+//                high sun: cast shadows, dappled under the crowns (light through the gaps
+//                between leaves); the sun's direction and the road's brightness (dark
+//                asphalt to sunlit concrete) drawn for each world
 #pragma once
 
 #include <Eigen/Core>

@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <random>
 
@@ -92,6 +91,19 @@ bool IntersectBox(const Box& b, const Eigen::Vector3d& o, const Eigen::Vector3d&
   *axis = entry;
   *local_hit = ol + t0 * dl;
   return true;
+}
+
+// The ray o + t d against the sphere of radius r about `centre` (a bounding sphere): the ray
+// parameter of its closest approach, and whether it passes clear of the sphere there.
+struct Approach {
+  double along;
+  bool misses;
+};
+Approach ClosestApproach(const Eigen::Vector3d& centre, double r, const Eigen::Vector3d& o,
+                         const Eigen::Vector3d& d, double d2) {
+  const Eigen::Vector3d oc = centre - o;
+  const double along = oc.dot(d) / d2;
+  return {along, (oc - along * d).squaredNorm() > r * r};
 }
 
 bool IntersectCylinder(const Cylinder& c, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
@@ -194,8 +206,7 @@ StreetWorld::StreetWorld(const CameraPath& path, uint64_t seed, int moving_cars,
   struct Wall {
     double len_lo, len_hi, half_across, height_lo, height_hi, setback;
   };
-  auto low_wall = [&](double s, double side, const Wall& w, Material material,
-                      const std::function<Vec3f()>& colour) {
+  auto low_wall = [&](double s, double side, const Wall& w, Material material, const auto& colour) {
     const double len = fit_length(s, uniform(w.len_lo, w.len_hi), 0.3);
     Box b;
     b.half = Eigen::Vector3d(w.half_across, 0.5 * uniform(w.height_lo, w.height_hi), 0.5 * len);
@@ -451,9 +462,8 @@ bool StreetWorld::Occluded(const View& view, const Eigen::Vector3d& p,
   // A box or sphere the ray passes clear of (by its bounding sphere), or that lies behind the
   // point, cannot block it: the cheap tests first, as in Trace.
   const auto clear = [&](const Eigen::Vector3d& centre, double r) {
-    const Eigen::Vector3d oc = centre - p;
-    const double along = oc.dot(d) / d2;
-    return along < -r / std::sqrt(d2) || (oc - along * d).squaredNorm() > r * r;
+    const Approach a = ClosestApproach(centre, r, p, d, d2);
+    return a.along < -r / std::sqrt(d2) || a.misses;
   };
   for (size_t i = 0; i < view.boxes.size(); ++i) {
     if (clear(view.boxes[i].centre, view.box_radius[i])) continue;
@@ -470,8 +480,8 @@ bool StreetWorld::Occluded(const View& view, const Eigen::Vector3d& p,
 }
 
 bool StreetWorld::LeafGap(const Sphere& crown, const Eigen::Vector3d& q) const {
-  // Clumps of leaves about 0.6 m across, fixed on the crown (the same gaps in every frame):
-  // about a third of the crown's face lets the sun through.
+  // Two noises of leaf clumps (coarsest periods 0.9 and 0.7 m) fixed on the crown, so the
+  // gaps are the same in every frame; where their sum is low the sun gets through.
   const uint64_t seed = seed_ * 131 + crown.id + 29;
   const float clumps =
       FractalNoise(q.x(), q.z(), 0.9, 3, 0.0, seed) +
@@ -507,11 +517,9 @@ RayHit StreetWorld::Trace(const View& view, const Eigen::Vector3d& d,
   const double d2 = d.squaredNorm();
   for (size_t i = 0; i < view.boxes.size(); ++i) {
     // Bounding sphere: skip boxes the ray passes clear of, or that lie beyond the best hit.
-    const Eigen::Vector3d oc = view.boxes[i].centre - o;
-    const double along = oc.dot(d) / d2;  // ray parameter of the closest approach
     const double r = view.box_radius[i];
-    if ((oc - along * d).squaredNorm() > r * r) continue;
-    if (along - r / std::sqrt(d2) > best) continue;
+    const Approach a = ClosestApproach(view.boxes[i].centre, r, o, d, d2);
+    if (a.misses || a.along - r / std::sqrt(d2) > best) continue;
     double t = 0.0;
     int ax = 0;
     Eigen::Vector3d l;
