@@ -55,6 +55,7 @@ optim:
   max_bad_steps: 20      # consecutive non-finite steps before the run stops
   max_minutes: 0         # stop after this much training time, model written (0: no limit)
   freeze_batch_norm: false   # fine-tuning: BatchNorm keeps the initial model's statistics
+  train_pose: true       # false: the pose network keeps the initial model's weights (needs init_model)
 validation:              # early stopping; the final model is the best one evaluated
   every: 0               # steps between evaluations of the objective on fixed triplets (0: off)
   samples: 16            # evenly spaced target triplets, no augmentation, fixed planes

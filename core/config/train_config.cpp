@@ -103,6 +103,7 @@ TrainConfig ReadTrainConfig(ConfigReader& r, const TrainConfig& base) {
     r.Fail("optim.max_minutes", "must be finite and not negative");
   }
   r.Read("optim.freeze_batch_norm", &o.freeze_batch_norm);
+  r.Read("optim.train_pose", &o.train_pose);
 
   TrainValidationOptions& v = c.validation;
   r.Read("validation.every", &v.every);
@@ -188,6 +189,7 @@ void WriteTrainConfig(const TrainConfig& c, ConfigWriter* w) {
   w->Add("optim.max_bad_steps", o.max_bad_steps);
   w->Add("optim.max_minutes", o.max_minutes);
   w->Add("optim.freeze_batch_norm", o.freeze_batch_norm);
+  w->Add("optim.train_pose", o.train_pose);
   w->Add("validation.every", c.validation.every);
   w->Add("validation.samples", c.validation.samples);
   w->Add("validation.patience", c.validation.patience);

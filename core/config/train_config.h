@@ -67,6 +67,9 @@ struct TrainOptimOptions {
   /// Fine-tuning: the BatchNorm layers normalise with the initial model's running statistics
   /// and leave them unchanged (their scale and shift still learn).
   bool freeze_batch_norm = false;
+  /// false: the pose encoder and decoder keep the initial model's weights and statistics
+  /// (fine-tuning depth alone against a fixed motion, hence a fixed scale); needs init_model.
+  bool train_pose = true;
 };
 
 /// Early stopping on a fixed validation set: the objective of `samples` evenly spaced training

@@ -198,6 +198,10 @@ Start Prepare(const TrainConfig& config, const fs::path& out, bool resume, bool 
   if (config.init_blend > 0 && config.init_model.empty()) {
     throw ConfigError("init_blend", 0, "blends the trained model with init_model: set it");
   }
+  if (!config.optim.train_pose && config.init_model.empty()) {
+    throw ConfigError("optim.train_pose", 0,
+                      "false keeps the initial model's pose network: set init_model");
+  }
   if (config.loss.distillation > 0) {
     if (config.init_model.empty() || config.data.replay_fraction <= 0) {
       throw ConfigError("loss.distillation", 0,
@@ -326,7 +330,17 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   if (group != nullptr) ShareStart(*group, &st, &step, &bad_steps);
   const fs::path log_path = out / "train_log.jsonl";
   std::vector<std::string> log_lines;
-  torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(config.optim.lr));
+  // The weights trained: all, or (optim.train_pose false) all but the pose network's, which
+  // then need no gradient at all.
+  std::vector<torch::Tensor> trained;
+  for (const auto& p : model->named_parameters()) {
+    if (!config.optim.train_pose && p.key().rfind("pose_", 0) == 0) {
+      p.value().set_requires_grad(false);
+    } else {
+      trained.push_back(p.value());
+    }
+  }
+  torch::optim::Adam optimizer(trained, torch::optim::AdamOptions(config.optim.lr));
   if (st.latest || !st.optimizer_bytes.empty()) {  // resuming (rank 0 read it, or got it)
     const fs::path where = st.latest ? st.latest->dir / "optimizer.pt" : fs::path("optimizer.pt");
     try {
@@ -347,6 +361,10 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   }
   model->train();
   if (config.optim.freeze_batch_norm) net::FreezeStatistics(*model);
+  if (!config.optim.train_pose) {  // its BatchNorm statistics stay the initial model's too
+    model->pose_encoder->eval();
+    model->pose_decoder->eval();
+  }
   // The architecture actually trained: with init_model (or --resume) the model's own, whose
   // resolution the batches must have, whatever the config's model section says.
   TrainConfig run = config;

@@ -385,6 +385,43 @@ TEST_F(EarlyStopping, FrozenBatchNormKeepsTheInitialModelsStatistics) {
   EXPECT_GT(bn_learned, 0);
 }
 
+// optim.train_pose false: the pose encoder's and decoder's weights and BatchNorm statistics are
+// the initial model's, bit for bit, while the depth network learns (its weights and its
+// statistics move); without an initial model it is refused.
+TEST_F(EarlyStopping, AFrozenPoseNetworkKeepsTheInitialWeightsWhileDepthLearns) {
+  SaveInitialModel(8);
+  config_.validation.every = 0;
+  config_.optim.max_steps = 3;
+  config_.optim.lr = 1e-3;
+  config_.optim.train_pose = false;
+  EXPECT_THROW(RunTraining(config_, dir_ / "no_init", false, quiet_), ConfigError);
+  config_.init_model = (dir_ / "init").string();
+  RunTraining(config_, dir_ / "out", false, quiet_);
+  net::DevNet before = net::LoadModel(dir_ / "init");
+  net::DevNet after = net::LoadModel(dir_ / "out" / "model");
+  auto tensors = [](net::DevNet& m) {
+    std::map<std::string, torch::Tensor> out;
+    for (const auto& p : m->named_parameters()) out[p.key()] = p.value();
+    for (const auto& b : m->named_buffers()) out[b.key()] = b.value();
+    return out;
+  };
+  const auto t0 = tensors(before);
+  const auto t1 = tensors(after);
+  ASSERT_EQ(t0.size(), t1.size());
+  int pose = 0, depth = 0, depth_moved = 0;
+  for (const auto& [name, value] : t0) {
+    if (name.rfind("pose_", 0) == 0) {
+      ++pose;
+      EXPECT_TRUE(torch::equal(t1.at(name), value)) << name;
+    } else {
+      ++depth;
+      if (!torch::equal(t1.at(name), value)) ++depth_moved;
+    }
+  }
+  EXPECT_GT(pose, 0);
+  EXPECT_GT(depth_moved, depth / 2);
+}
+
 // loss.distillation: the same training moves the replayed frames' depth away from the initial
 // model's less with the term than without it, and logs the term; without an initial model or
 // a replay it is refused.
