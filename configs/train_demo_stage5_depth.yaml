@@ -1,4 +1,4 @@
-# Stage 5, second attempt, first half: the summer look for the depth network alone. It
+# Stage 5, second attempt: the summer look for the depth network alone. It
 # continues the stage-4 model (extracted from git 5c0c860 into runs/stage4_model) on the
 # summer look's seeds 61-68, with half of every batch replayed from stage 4's worlds (seeds
 # 11-14, town, and 41-44, suburb) and those frames' depth pinned to stage 4's (distillation);

@@ -68,7 +68,7 @@ struct TrainOptimOptions {
   /// and leave them unchanged (their scale and shift still learn).
   bool freeze_batch_norm = false;
   /// false: the pose encoder and decoder keep the initial model's weights and statistics
-  /// (fine-tuning depth alone against a fixed motion, hence a fixed scale); needs init_model.
+  /// (fine-tuning depth alone against the initial model's motion); needs init_model.
   bool train_pose = true;
 };
 

@@ -332,13 +332,13 @@ TrainSummary Train(const TrainConfig& config, const fs::path& out, bool resume,
   std::vector<std::string> log_lines;
   // The weights trained: all, or (optim.train_pose false) all but the pose network's, which
   // then need no gradient at all.
+  if (!config.optim.train_pose) {
+    for (auto& p : model->pose_encoder->parameters()) p.set_requires_grad(false);
+    for (auto& p : model->pose_decoder->parameters()) p.set_requires_grad(false);
+  }
   std::vector<torch::Tensor> trained;
-  for (const auto& p : model->named_parameters()) {
-    if (!config.optim.train_pose && p.key().rfind("pose_", 0) == 0) {
-      p.value().set_requires_grad(false);
-    } else {
-      trained.push_back(p.value());
-    }
+  for (const auto& p : model->parameters()) {
+    if (p.requires_grad()) trained.push_back(p);
   }
   torch::optim::Adam optimizer(trained, torch::optim::AdamOptions(config.optim.lr));
   if (st.latest || !st.optimizer_bytes.empty()) {  // resuming (rank 0 read it, or got it)
