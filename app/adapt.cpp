@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "app/depth_items.h"
+#include "app/source_tree.h"
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
 #include "core/common/log.h"
@@ -175,8 +176,7 @@ json ForgettingRecord(const TrainConfig& config, const train::TrainSummary& s, s
 }  // namespace
 
 TrainConfig AdaptDefaults() {
-  ConfigReader reader =
-      ConfigReader::FromFile(fs::path(DEVO_SOURCE_DIR) / "configs" / "adapt.yaml");
+  ConfigReader reader = ConfigReader::FromFile(SourceTree() / "configs" / "adapt.yaml");
   return ReadTrainConfig(reader);
 }
 

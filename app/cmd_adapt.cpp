@@ -7,6 +7,7 @@
 
 #include "app/adapt.h"
 #include "app/commands.h"
+#include "app/source_tree.h"
 #include "app/stop_signal.h"
 #include "core/common/error.h"
 
@@ -49,7 +50,7 @@ void RegisterAdapt(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--resume", a->resume, "Continue a stopped adaptation from its newest checkpoint");
   cmd->callback([a] {
-    if (a->model.empty()) a->model = fs::path(DEVO_SOURCE_DIR) / "models" / "devnet_r18_k24_96x320";
+    if (a->model.empty()) a->model = BundledModel();
     if (a->minutes > 0) a->steps = 1000000;  // the clock decides
     InstallStopHandlers();
     a->stop_requested = [] { return StopSignal() != 0; };

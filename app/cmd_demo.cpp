@@ -9,6 +9,7 @@
 
 #include "app/commands.h"
 #include "app/run_pipeline.h"
+#include "app/source_tree.h"
 #include "core/common/error.h"
 #include "core/common/log.h"
 #include "core/config/config_reader.h"
@@ -19,7 +20,7 @@ namespace fs = std::filesystem;
 
 void RegisterDemo(CLI::App& app) {
   struct Args {
-    fs::path root = fs::path(DEVO_SOURCE_DIR);
+    fs::path root = SourceTree();
     fs::path sequences;
     fs::path out = "runs/demo";
     fs::path model;

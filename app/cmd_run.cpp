@@ -8,6 +8,7 @@
 #include "app/commands.h"
 #include "app/eval_command.h"
 #include "app/run_pipeline.h"
+#include "app/source_tree.h"
 #include "core/common/error.h"
 #include "core/io/trajectory_io.h"
 
@@ -123,7 +124,7 @@ void RegisterRun(CLI::App& app) {
                 "Continue a stopped run from its last saved state (SIGINT/SIGTERM save it after "
                 "the current frame, with the trajectory so far, and exit 130/143)");
   cmd->callback([a, kitti_root, seqs] {
-    if (a->model.empty()) a->model = fs::path(DEVO_SOURCE_DIR) / "models" / "devnet_r18_k24_96x320";
+    if (a->model.empty()) a->model = BundledModel();
     if (!kitti_root->empty()) {
       if (seqs->empty()) throw ConfigError("--seqs", 0, "--kitti-root needs --seqs (e.g. 09,10)");
       if (!a->gt.empty())

@@ -7,7 +7,7 @@ A source passes when clang-tidy (-p BUILD_DIR --quiet) exits 0 on it. A pass is 
 under a key: the hash of the source's preprocessed translation unit (its compile command from
 BUILD_DIR/compile_commands.json with -E, so every header it includes counts), its path in the
 project, the compile flags, .clang-tidy and clang-tidy's version. The checkout's folder and the
-shared test data's (DEVO_SHARED_DATA, compiled into the tests) are replaced by placeholders
+shared test data's (DEVO_SHARED_DATA, compiled into tests/support/build_paths.cpp) are replaced by placeholders
 first, so a clean clone elsewhere (CI) finds the passes of this machine. Only passes are kept: a source with findings is checked again every time. The cache
 lives in $DEVO_TIDY_CACHE (default ~/.cache/devo/clang-tidy), like ccache's.
 Runs nproc clang-tidy processes at once; prints their output; exits 1 when any source failed.
@@ -59,7 +59,7 @@ def main():
         if out.returncode != 0:
             return None
         # Folders that differ from checkout to checkout: the checkout's own and the shared
-        # test data's (tests get its path compiled in, and it lies outside the checkout).
+        # test data's (build_paths.cpp gets its path compiled in; it lies outside the checkout).
         places = [(root, "@ROOT@")]
         for a in pre:
             if a.startswith("-DDEVO_SHARED_DATA="):

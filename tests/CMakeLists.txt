@@ -4,15 +4,22 @@ include(GoogleTest)
 # Real KITTI fixtures live beside the project (../shared/data); tests skip when absent.
 get_filename_component(DEVO_SHARED_DATA "${CMAKE_SOURCE_DIR}/../shared/data" ABSOLUTE)
 
+# The build's paths go into one small library (tests/support/build_paths.h): every test object
+# is then the same whichever folder the checkout is in, and ccache serves a clone in another
+# folder (CI's) from this one's objects.
+add_library(devo_test_paths STATIC support/build_paths.cpp)
+target_include_directories(devo_test_paths PUBLIC ${DEVO_ROOT_INCLUDE})
+target_compile_definitions(devo_test_paths PRIVATE
+  DEVO_SHARED_DATA="${DEVO_SHARED_DATA}"
+  DEVO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  DEVO_BINARY="$<TARGET_FILE:devo>")
+
 function(devo_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_include_directories(${name} PRIVATE ${DEVO_ROOT_INCLUDE})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
-  target_compile_definitions(${name} PRIVATE
-    DEVO_SHARED_DATA="${DEVO_SHARED_DATA}"
-    DEVO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    DEVO_BINARY="$<TARGET_FILE:devo>")
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} devo_test_paths GTest::gtest GTest::gtest_main
+    GTest::gmock)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 

@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "tests/support/build_paths.h"
 #include "tests/support/devo_cli.h"
 #include "tests/support/shared_data.h"
 #include "tests/support/temp_dir.h"
@@ -319,7 +320,7 @@ TEST(Cli, NetworkScaleMultipliesTheTranslations) {
     std::ofstream(config) << "work_width: 320\nnetwork_scale: " << scales[i]
                           << "\nrefine:\n  enabled: false\nmap:\n  enabled: false\n";
     const std::filesystem::path out = dir / ("run" + std::to_string(i));
-    const Result r = Devo("run --sequence " + seq + " --model " + DEVO_SOURCE_DIR +
+    const Result r = Devo("run --sequence " + seq + " --model " + testing::SourceDir() +
                           "/models/devnet_r18_k24_96x320 --config " + config.string() + " --out " +
                           out.string());
     ASSERT_EQ(r.code, 0) << r.output;
@@ -393,8 +394,8 @@ TEST(Cli, CalibrateWritesTheScaleThatMakesDepthMetric) {
                 .code,
             0);
   const std::filesystem::path model = dir / "model";
-  std::filesystem::copy(std::filesystem::path(DEVO_SOURCE_DIR) / "models" / "devnet_r18_k24_96x320",
-                        model);
+  std::filesystem::copy(
+      std::filesystem::path(testing::SourceDir()) / "models" / "devnet_r18_k24_96x320", model);
   // Forget the bundled scale: the folder is in network units, as an uncalibrated model.
   auto meta = nlohmann::json::parse(std::ifstream(model / "meta.json"));
   meta.erase("metres_per_unit");

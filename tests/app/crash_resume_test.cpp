@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "tests/support/build_paths.h"
 #include "tests/support/devo_process.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/train_log.h"
@@ -28,7 +29,7 @@ int Devo(const std::string& args) {
   const fs::path log =
       fs::temp_directory_path() / ("devo_test_" + std::to_string(getpid()) + ".log");
   const std::string cmd =
-      std::string("'") + DEVO_BINARY + "' " + args + " >'" + log.string() + "' 2>&1";
+      std::string("'") + testing::DevoBinary() + "' " + args + " >'" + log.string() + "' 2>&1";
   const int status = std::system(cmd.c_str());
   last_output = fs::exists(log) ? testing::Slurp(log) : "";
   if (last_output.size() > 2000) last_output = last_output.substr(last_output.size() - 2000);

@@ -1,10 +1,12 @@
-// Runs the devo binary of the build (DEVO_BINARY) as a user would, with its output.
+// Runs the devo binary of the build (DevoBinary()) as a user would, with its output.
 #pragma once
 
 #include <sys/wait.h>
 
 #include <cstdio>
 #include <string>
+
+#include "tests/support/build_paths.h"
 
 namespace devo::testing {
 
@@ -14,7 +16,7 @@ struct DevoResult {
 };
 
 inline DevoResult RunDevo(const std::string& args) {
-  const std::string cmd = std::string("'") + DEVO_BINARY + "' " + args + " 2>&1";
+  const std::string cmd = std::string("'") + DevoBinary() + "' " + args + " 2>&1";
   DevoResult r;
   FILE* pipe = popen(cmd.c_str(), "r");
   char buf[4096];

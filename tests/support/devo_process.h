@@ -1,4 +1,4 @@
-// Runs the devo binary of the build (DEVO_BINARY) as a background process, its stdout and
+// Runs the devo binary of the build (DevoBinary()) as a background process, its stdout and
 // stderr into a file: for tests that run several devo processes at once.
 #pragma once
 
@@ -13,6 +13,8 @@
 #include <thread>
 #include <vector>
 
+#include "tests/support/build_paths.h"
+
 extern char** environ;
 
 namespace devo::testing {
@@ -20,7 +22,7 @@ namespace devo::testing {
 class DevoProcess {
  public:
   DevoProcess(const std::vector<std::string>& args, const std::filesystem::path& log) {
-    std::vector<std::string> argv_s{DEVO_BINARY};
+    std::vector<std::string> argv_s{DevoBinary()};
     argv_s.insert(argv_s.end(), args.begin(), args.end());
     std::vector<char*> argv;
     argv.reserve(argv_s.size() + 1);
@@ -30,7 +32,7 @@ class DevoProcess {
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_adddup2(&actions, 1, 2);
-    if (posix_spawn(&pid_, DEVO_BINARY, &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    if (posix_spawn(&pid_, DevoBinary(), &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&actions);
   }
   ~DevoProcess() {

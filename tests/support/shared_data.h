@@ -7,10 +7,12 @@
 #include <filesystem>
 #include <string>
 
+#include "tests/support/build_paths.h"
+
 namespace devo::testing {
 
 inline std::filesystem::path SharedData(const std::string& relative) {
-  return std::filesystem::path(DEVO_SHARED_DATA) / relative;
+  return std::filesystem::path(SharedDataDir()) / relative;
 }
 
 }  // namespace devo::testing

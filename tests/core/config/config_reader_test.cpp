@@ -6,6 +6,7 @@
 
 #include "core/config/run_config.h"
 #include "core/config/train_config.h"
+#include "tests/support/build_paths.h"
 #include "tests/support/error_matchers.h"
 
 namespace devo {
@@ -183,7 +184,7 @@ namespace devo {
 namespace {
 
 TEST(ShippedConfigs, EveryConfigUnderConfigsLoads) {
-  const std::filesystem::path dir = std::filesystem::path(DEVO_SOURCE_DIR) / "configs";
+  const std::filesystem::path dir = std::filesystem::path(testing::SourceDir()) / "configs";
   int n = 0;
   for (const auto& e : std::filesystem::directory_iterator(dir)) {
     if (e.path().extension() != ".yaml") continue;
@@ -224,7 +225,7 @@ std::vector<std::string> DottedKeys(const std::string& yaml) {
 }
 
 TEST(ShippedConfigs, DefaultYamlListsEveryKeyWithTheCompiledDefault) {
-  const auto path = std::filesystem::path(DEVO_SOURCE_DIR) / "configs" / "default.yaml";
+  const auto path = std::filesystem::path(testing::SourceDir()) / "configs" / "default.yaml";
   ConfigReader file = ConfigReader::FromFile(path);
   const RunConfig from_file = ReadRunConfig(file);  // unknown keys would throw here
   ConfigWriter a, b;

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/build_paths.h"
 #include "tests/support/temp_dir.h"
 
 namespace devo {
@@ -31,7 +32,8 @@ bool HavePython(const char* modules) {
 }
 
 std::string RunTool(const std::string& args, int* status) {
-  const std::string cmd = std::string("/usr/bin/python3 ") + DEVO_SOURCE_DIR + "/tools/" + args;
+  const std::string cmd =
+      std::string("/usr/bin/python3 ") + testing::SourceDir() + "/tools/" + args;
   FILE* f = popen(cmd.c_str(), "r");
   std::string out;
   char buf[4096];

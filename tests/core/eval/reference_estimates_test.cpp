@@ -8,6 +8,7 @@
 
 #include "core/eval/evaluate.h"
 #include "core/io/trajectory_io.h"
+#include "tests/support/build_paths.h"
 #include "tests/support/shared_data.h"
 
 namespace devo {
@@ -18,7 +19,7 @@ constexpr const char* kGt00 = "kitti_gt_poses/poses/00.txt";
 std::optional<nlohmann::json> RunNumpy(const std::string& gt, const std::string& est,
                                        const std::string& align, const std::string& precision) {
   if (std::system("/usr/bin/python3 -c 'import numpy' >/dev/null 2>&1") != 0) return std::nullopt;
-  const std::string cmd = std::string("/usr/bin/python3 ") + DEVO_SOURCE_DIR +
+  const std::string cmd = std::string("/usr/bin/python3 ") + testing::SourceDir() +
                           "/tools/traj_eval_numpy.py '" + gt + "' '" + est + "' --align " + align +
                           " --precision " + precision;
   std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);

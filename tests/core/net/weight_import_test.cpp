@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/common/error.h"
+#include "tests/support/build_paths.h"
 #include "tests/support/error_matchers.h"
 #include "tests/support/temp_dir.h"
 
@@ -30,7 +31,7 @@ TEST(WeightImport, Monodepth2FolderThroughTheConverter) {
     GTEST_SKIP() << "/usr/bin/python3 with torch and torchvision is absent (python3-torch, "
                     "python3-torchvision)";
   testing::TempDir dir;
-  const std::string tools = std::string(DEVO_SOURCE_DIR) + "/tools/";
+  const std::string tools = std::string(testing::SourceDir()) + "/tools/";
   ASSERT_EQ(
       std::system(
           ("/usr/bin/python3 " + tools + "make_md2_fixture.py " + (dir / "md2").string()).c_str()),
@@ -105,7 +106,7 @@ TEST(WeightImport, DevNetReleasedCheckpointGivesThePyTorchForward) {
                     "python3-torchvision)";
   testing::TempDir dir;
   // A real KITTI frame where ../shared/data has it; else a frame of smooth noise.
-  std::filesystem::path frame = std::filesystem::path(DEVO_SHARED_DATA) /
+  std::filesystem::path frame = std::filesystem::path(testing::SharedDataDir()) /
                                 "kitti_odometry_06_excerpt/colour_frames/image_2/000012.png";
   if (!std::filesystem::exists(frame)) {
     cv::Mat noise(96, 320, CV_8UC3);
@@ -114,7 +115,7 @@ TEST(WeightImport, DevNetReleasedCheckpointGivesThePyTorchForward) {
     frame = dir / "frame.png";
     cv::imwrite(frame.string(), noise);
   }
-  const std::string tools = std::string(DEVO_SOURCE_DIR) + "/tools/";
+  const std::string tools = std::string(testing::SourceDir()) + "/tools/";
   ASSERT_EQ(std::system(("/usr/bin/python3 " + tools + "make_released_fixture.py " +
                          (dir / "released").string() + " " + frame.string() + " >/dev/null")
                             .c_str()),
