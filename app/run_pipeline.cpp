@@ -217,8 +217,8 @@ RunResult RunPipeline(const RunArgs& args) {
                     MakeCeresTracker(config.tracking));
   std::unique_ptr<train::OnlineAdapter> adapter;
   if (adapt_online) {
-    adapter =
-        std::make_unique<train::OnlineAdapter>(args.model, config.adapt, seq.camera(), &model);
+    adapter = std::make_unique<train::OnlineAdapter>(args.model, config.adapt, seq.camera(), &model,
+                                                     total);
   }
   std::unique_ptr<MapBuilder> map;
   const fs::path keyframe_dir = out / "keyframes";

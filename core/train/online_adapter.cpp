@@ -161,6 +161,7 @@ double Median(std::vector<double> v) {
 
 struct OnlineAdapter::Impl {
   OnlineAdaptOptions options;
+  size_t total_frames = 0;                                     ///< the run's; 0: unbounded
   DepthPoseModel* model = nullptr;                             ///< the tracker's
   PinholeCamera net_camera;                                    ///< at the network resolution
   net::DevNet train{nullptr};                                  ///< the training copy
@@ -323,11 +324,13 @@ struct OnlineAdapter::Impl {
 };
 
 OnlineAdapter::OnlineAdapter(const fs::path& model_dir, const OnlineAdaptOptions& options,
-                             const PinholeCamera& camera, DepthPoseModel* model)
+                             const PinholeCamera& camera, DepthPoseModel* model,
+                             size_t total_frames)
     : impl_(std::make_unique<Impl>()) {
   DEVO_CHECK(model != nullptr, "online adaptation needs the run's model");
   Impl& m = *impl_;
   m.options = options;
+  m.total_frames = total_frames;
   m.model = model;
   m.loss.scales = options.scales;
   // "photometric": no source depth is rendered (L_d and M_o need it): half the cost.
@@ -379,12 +382,14 @@ void OnlineAdapter::AddFrame(size_t index, const cv::Mat& bgr) {
 }
 
 void OnlineAdapter::AfterFrame(size_t frames_done) {
-  if (frames_done == 0 || frames_done % static_cast<size_t>(impl_->options.every_frames) != 0) {
-    return;
-  }
+  const auto every = static_cast<size_t>(impl_->options.every_frames);
+  if (frames_done == 0 || frames_done % every != 0) return;
   impl_->Swap();
-  impl_->Start(
-      static_cast<int64_t>(frames_done / static_cast<size_t>(impl_->options.every_frames)));
+  // The next swap frame would come at or after the end: no frame would use the update's
+  // weights, so it is not started (it would only take cores from the last frames and make
+  // the run wait for it at the end).
+  if (impl_->total_frames > 0 && frames_done + every >= impl_->total_frames) return;
+  impl_->Start(static_cast<int64_t>(frames_done / every));
 }
 
 void OnlineAdapter::Wait() { impl_->Collect(); }

@@ -10,6 +10,7 @@
 // ones', so the trajectory's scale does not jump at a swap. Torch-free interface.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -43,9 +44,11 @@ class OnlineAdapter {
  public:
   /// `model_dir`: the model the run loaded (the training copy starts from it); `model` the
   /// run's inference model, whose networks and metres_per_unit the swaps replace; `camera` the
-  /// sequence's intrinsics at its image size. Throws IoError/ConfigError as model loading does.
+  /// sequence's intrinsics at its image size; `total_frames` the run's length: an update whose
+  /// swap frame would come at or after it is not started (no frame would use its weights), 0
+  /// for no end. Throws IoError/ConfigError as model loading does.
   OnlineAdapter(const std::filesystem::path& model_dir, const OnlineAdaptOptions& options,
-                const PinholeCamera& camera, DepthPoseModel* model);
+                const PinholeCamera& camera, DepthPoseModel* model, size_t total_frames = 0);
   ~OnlineAdapter();  ///< waits for an update in flight
   OnlineAdapter(const OnlineAdapter&) = delete;
   OnlineAdapter& operator=(const OnlineAdapter&) = delete;
@@ -54,7 +57,8 @@ class OnlineAdapter {
   /// follow each other make no triplet across the gap.
   void AddFrame(size_t index, const cv::Mat& bgr);
   /// After `frames_done` frames: at a swap frame (a multiple of every_frames) waits for the
-  /// update in flight, swaps its weights into the model, and starts the next on the buffer.
+  /// update in flight, swaps its weights into the model, and starts the next on the buffer
+  /// (unless its swap frame would be the end or after it).
   void AfterFrame(size_t frames_done);
   /// Waits for the update in flight (its weights stay pending until the next swap frame).
   void Wait();

@@ -102,6 +102,39 @@ TEST_F(OnlineAdapterTest, WeightsChangeOnlyAtSwapFramesAndKeepTheNewestFramesMet
   EXPECT_NEAR(model.metres_per_unit() / scale0, s.scale_change, 1e-12);
 }
 
+TEST_F(OnlineAdapterTest, AnUpdateNoFrameWouldUseIsNotStarted) {
+  // A 10-frame run, an update every 4 frames: the one started at frame 4 is swapped in at 8
+  // and used by frames 8-9; one started at 8 would be swapped in at 12, after the end, so it
+  // does not start. Without the end (0) it does, and the weights the frames use are the same.
+  DepthPoseModel bounded = Load();
+  OnlineAdapter a(dir_ / "model", options_, camera_, &bounded, 10);
+  Feed(a, 0, 10);
+  a.Wait();
+  EXPECT_EQ(a.stats().updates, 1);
+  EXPECT_EQ(a.stats().swaps, 1);
+  DepthPoseModel unbounded = Load();
+  OnlineAdapter b(dir_ / "model", options_, camera_, &unbounded);
+  Feed(b, 0, 10);
+  b.Wait();
+  EXPECT_EQ(b.stats().updates, 2);
+  EXPECT_EQ(b.stats().swaps, 1);
+  const cv::Mat probe = frames_[9];
+  EXPECT_EQ(
+      cv::norm(Depth(bounded, probe, camera_), Depth(unbounded, probe, camera_), cv::NORM_INF),
+      0.0);
+  EXPECT_EQ(bounded.metres_per_unit(), unbounded.metres_per_unit());
+  // A swap frame at the very end is no use either: in 8 frames the update from frame 4 would
+  // be swapped in after the last one, so none starts and the model keeps its weights.
+  DepthPoseModel eight = Load();
+  const cv::Mat d0 = Depth(eight, probe, camera_);
+  OnlineAdapter c(dir_ / "model", options_, camera_, &eight, 8);
+  Feed(c, 0, 8);
+  c.Wait();
+  EXPECT_EQ(c.stats().updates, 0);
+  EXPECT_EQ(c.stats().swaps, 0);
+  EXPECT_EQ(cv::norm(Depth(eight, probe, camera_), d0, cv::NORM_INF), 0.0);
+}
+
 TEST_F(OnlineAdapterTest, TheSameFramesGiveTheSameWeightsAndASavedStateContinuesExactly) {
   // Uninterrupted: all 18 frames (swaps at 8, 12 and 16: the last took an update made with
   // Adam's moments from before the stop).
