@@ -585,8 +585,9 @@ RunResult RunPipeline(const RunArgs& args) {
         {"steps", st.steps},
         {"worker_seconds", st.worker_seconds},
         {"wait_seconds", st.wait_seconds},
-        {"loss_first_update", st.losses.empty() ? 0.0 : st.losses.front()},
-        {"loss_last_update", st.losses.empty() ? 0.0 : st.losses.back()},
+        // null when no update ran (a run shorter than two swap intervals)
+        {"loss_first_update", st.losses.empty() ? json() : json(st.losses.front())},
+        {"loss_last_update", st.losses.empty() ? json() : json(st.losses.back())},
         {"scale_change", st.scale_change},
         {"protocol",
          "online adaptation: the networks learned this sequence's frames while running (no "
