@@ -236,7 +236,10 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
   const std::string whole = Slurp(dir / "whole" / "trajectory.txt");
   EXPECT_NE(whole, Slurp(dir / "fixed" / "trajectory.txt")) << "the swaps changed nothing";
   const auto summary = nlohmann::json::parse(Slurp(dir / "whole" / "summary.json"));
-  EXPECT_EQ(summary.at("adapt").at("swaps").get<int>(), 9);  // at frames 8, 12, ..., 40
+  // Swaps at frames 8, 12, ..., 36; none at 40: the update that would start at 36 is not
+  // started, since its swap would come after the last frame.
+  EXPECT_EQ(summary.at("adapt").at("swaps").get<int>(), 8);
+  EXPECT_EQ(summary.at("adapt").at("updates").get<int>(), 8);
   EXPECT_FALSE(summary.contains("adapt") &&
                nlohmann::json::parse(Slurp(dir / "fixed" / "summary.json")).contains("adapt"));
   ASSERT_EQ(Devo("run " + common + " --adapt online --out " + (dir / "again").string()), 0);
@@ -270,7 +273,7 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
   EXPECT_EQ(Slurp(dir / "termed" / "trajectory.txt"), whole);
   const auto resumed = nlohmann::json::parse(Slurp(dir / "termed" / "summary.json"));
   EXPECT_GT(resumed.at("resumed_from").get<size_t>(), 0u);
-  EXPECT_EQ(resumed.at("adapt").at("swaps").get<int>(), 9);
+  EXPECT_EQ(resumed.at("adapt").at("swaps").get<int>(), 8);
 
   // A stop whose last frame is not a keyframe (where a signal lands by chance): frame 8 is
   // corrupt, so the state is saved after frame 7, which follows keyframe 6. The resume reloads
