@@ -585,7 +585,7 @@ RunResult RunPipeline(const RunArgs& args) {
         {"steps", st.steps},
         {"worker_seconds", st.worker_seconds},
         {"wait_seconds", st.wait_seconds},
-        // null when no update ran (a run shorter than two swap intervals)
+        // null when no update ran (no swap frame before the end would have taken one)
         {"loss_first_update", st.losses.empty() ? json() : json(st.losses.front())},
         {"loss_last_update", st.losses.empty() ? json() : json(st.losses.back())},
         {"scale_change", st.scale_change},
