@@ -20,7 +20,6 @@ namespace fs = std::filesystem;
 
 void RegisterDemo(CLI::App& app) {
   struct Args {
-    fs::path root = SourceTree();
     fs::path sequences;
     fs::path out = "runs/demo";
     fs::path model;
@@ -43,9 +42,8 @@ void RegisterDemo(CLI::App& app) {
                   "Seed of the demo sequence (101: never used for training the demo model)")
       ->capture_default_str();
   cmd->callback([a] {
-    const fs::path model =
-        a->model.empty() ? a->root / "models" / "devnet_r18_k24_96x320" : a->model;
-    const fs::path seq_root = a->sequences.empty() ? a->root / "sequences" : a->sequences;
+    const fs::path model = a->model.empty() ? BundledModel() : a->model;
+    const fs::path seq_root = a->sequences.empty() ? SourceTree() / "sequences" : a->sequences;
     const fs::path data = seq_root / fmt::format("synthetic_s{}_{}", a->seed, a->frames);
     const fs::path seq_dir = data / "sequences" / "00";
     if (!fs::exists(data / "poses" / "00.txt")) {

@@ -13,6 +13,7 @@
 #include "core/common/error.h"
 #include "tests/support/build_paths.h"
 #include "tests/support/error_matchers.h"
+#include "tests/support/shared_data.h"
 #include "tests/support/temp_dir.h"
 
 namespace devo::net {
@@ -106,8 +107,8 @@ TEST(WeightImport, DevNetReleasedCheckpointGivesThePyTorchForward) {
                     "python3-torchvision)";
   testing::TempDir dir;
   // A real KITTI frame where ../shared/data has it; else a frame of smooth noise.
-  std::filesystem::path frame = std::filesystem::path(testing::SharedDataDir()) /
-                                "kitti_odometry_06_excerpt/colour_frames/image_2/000012.png";
+  std::filesystem::path frame =
+      testing::SharedData("kitti_odometry_06_excerpt/colour_frames/image_2/000012.png");
   if (!std::filesystem::exists(frame)) {
     cv::Mat noise(96, 320, CV_8UC3);
     cv::randu(noise, 0, 255);
