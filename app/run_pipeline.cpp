@@ -218,7 +218,7 @@ RunResult RunPipeline(const RunArgs& args) {
   std::unique_ptr<train::OnlineAdapter> adapter;
   if (adapt_online) {
     adapter = std::make_unique<train::OnlineAdapter>(args.model, config.adapt, seq.camera(), &model,
-                                                     total);
+                                                     total, adapt_dir);
   }
   std::unique_ptr<MapBuilder> map;
   const fs::path keyframe_dir = out / "keyframes";
@@ -267,8 +267,7 @@ RunResult RunPipeline(const RunArgs& args) {
     odometry.RestoreState(j.at("odometry").dump(), load);
     saved_window.clear();
     if (adapter) {
-      adapter->RestoreState(j.at("adapt").dump(), adapt_dir,
-                            [&](size_t i) { return seq.LoadImage(i); });
+      adapter->RestoreState(j.at("adapt").dump(), [&](size_t i) { return seq.LoadImage(i); });
     }
     first = odometry.frames();
     if (map) {
@@ -303,7 +302,7 @@ RunResult RunPipeline(const RunArgs& args) {
     j["total_frames"] = total;
     std::vector<std::string> keep;  // the window's depth files
     if (adapter) {
-      j["adapt"] = json::parse(adapter->SaveState(adapt_dir));
+      j["adapt"] = json::parse(adapter->SaveState());
       // The window's depth, exactly (a keyframe's never changes once made): what a resume
       // cannot predict again with weights that have moved on.
       for (const auto& k : odometry.WindowDepths()) {

@@ -157,11 +157,34 @@ double Median(std::vector<double> v) {
   return v[m];
 }
 
+// The files an update's worker writes into the state folder when it ends: the trained tensors
+// after update `ordinal` (1, 2, ...) and Adam's state after it. A saved state names the ones it
+// needs; none is written on the tracker's thread.
+fs::path WeightsFile(const fs::path& dir, int64_t ordinal) {
+  return dir / fmt::format("update_{}.pt", ordinal);
+}
+fs::path OptimizerFile(const fs::path& dir, int64_t ordinal) {
+  return dir / fmt::format("optimizer_{}.pt", ordinal);
+}
+// The ordinal in a name WeightsFile or OptimizerFile made, or -1.
+int64_t OrdinalOf(const std::string& name) {
+  for (const char* prefix : {"update_", "optimizer_"}) {
+    const std::string p(prefix);
+    if (name.rfind(p, 0) != 0 || name.size() <= p.size() + 3) continue;
+    if (name.substr(name.size() - 3) != ".pt") continue;
+    const std::string digits = name.substr(p.size(), name.size() - p.size() - 3);
+    if (digits.find_first_not_of("0123456789") != std::string::npos) continue;
+    return std::stoll(digits);
+  }
+  return -1;
+}
+
 }  // namespace
 
 struct OnlineAdapter::Impl {
   OnlineAdaptOptions options;
   size_t total_frames = 0;                                     ///< the run's; 0: unbounded
+  fs::path state_dir;                                          ///< empty: no state is kept
   DepthPoseModel* model = nullptr;                             ///< the tracker's
   PinholeCamera net_camera;                                    ///< at the network resolution
   net::DevNet train{nullptr};                                  ///< the training copy
@@ -171,8 +194,21 @@ struct OnlineAdapter::Impl {
   TrainAugmentOptions augment;
   std::deque<BufferedFrame> buffer;
 
-  /// The weights the tracker uses (the trained tensors' values), for the state.
-  std::vector<torch::Tensor> live;
+  // Between updates the training copy holds the weights the tracker uses (a swap takes the
+  // copy's weights; a dropped update puts them back), so an update always starts from `live`
+  // and Adam's state after the update before it: a saved state needs no file of its own.
+  std::vector<torch::Tensor> live;  ///< the weights the tracker uses (the trained tensors')
+  int64_t live_ordinal = 0;         ///< the update they come from; 0: the model's own
+  int64_t applied = 0;              ///< updates swapped in or dropped: Adam's state is after it
+  /// The update in flight or finished and not yet swapped in: what starts it again.
+  struct Launch {
+    int64_t ordinal = 0;  ///< 1, 2, ... in the order updates start (names its files)
+    int64_t key = 0;      ///< its sampling's key (the swap frame / every_frames)
+    std::vector<size_t> frames;  ///< the buffer's frames it trains on
+  };
+  Launch launch;
+  std::vector<int64_t> saved_ordinals;  ///< the files the state saved last needs
+
   struct Result {
     std::unique_ptr<net::InferenceNetwork> network;
     std::vector<torch::Tensor> values;  ///< the trained tensors after the update
@@ -185,10 +221,25 @@ struct OnlineAdapter::Impl {
   std::unique_ptr<net::InferenceNetwork> spare;
   std::future<Result> in_flight;
   bool pending = false;  ///< an update was started whose weights are not swapped in yet
-  Result done;           ///< the finished pending update (after Wait; its network set)
-  OnlineAdaptStats stats;
+  bool collected = false;  ///< the pending update is done and in `done`
+  Result done;             ///< the finished pending update (after Collect; its network set)
+  OnlineAdaptStats stats;  ///< of the updates swapped in or dropped (and the waits)
 
   std::vector<BufferedFrame> Snapshot() const { return {buffer.begin(), buffer.end()}; }
+
+  BufferedFrame MakeFrame(size_t index, const cv::Mat& bgr) const {
+    DEVO_CHECK(bgr.type() == CV_8UC3, "online adaptation needs CV_8UC3 frames");
+    const int w = model->spec().width, h = model->spec().height;
+    BufferedFrame f;
+    f.index = index;
+    if (bgr.cols == w && bgr.rows == h) {
+      f.bgr = bgr.clone();
+    } else {
+      cv::resize(bgr, f.bgr, cv::Size(w, h), 0, 0,
+                 bgr.cols > w ? cv::INTER_AREA : cv::INTER_LINEAR);
+    }
+    return f;
+  }
 
   // Median, over the newest frames, of the per-pixel median depth ratio (`before` / `after`).
   static double ScaleRatio(const std::vector<torch::Tensor>& before,
@@ -219,7 +270,7 @@ struct OnlineAdapter::Impl {
     return out;
   }
 
-  Result RunUpdate(int64_t update, const std::shared_ptr<BufferTriplets>& data) {
+  Result RunUpdate(const Launch& job, const std::shared_ptr<BufferTriplets>& data) {
     const auto t0 = std::chrono::steady_clock::now();
 #ifdef __linux__
     // The tracker first: the worker thread runs at a lower priority (its own nice value), on
@@ -240,7 +291,7 @@ struct OnlineAdapter::Impl {
       train->depth_encoder->eval();  // BatchNorm statistics stay the original's
       train->pose_encoder->eval();
     }
-    std::mt19937_64 rng(Mix(options.seed, static_cast<uint64_t>(update)));
+    std::mt19937_64 rng(Mix(options.seed, static_cast<uint64_t>(job.key)));
     const size_t n = data->size();
     const int64_t h = train->config().height, w = train->config().width;
     for (int s = 0; s < options.steps; ++s) {
@@ -250,7 +301,7 @@ struct OnlineAdapter::Impl {
       while (indices.size() < static_cast<size_t>(options.batch_size)) {
         indices.push_back(std::uniform_int_distribution<size_t>(0, n - 1)(rng));
       }
-      const int64_t tag = update * options.steps + s;
+      const int64_t tag = job.key * options.steps + s;
       const Batch batch = MakeBatch(*data, indices, static_cast<int>(h), static_cast<int>(w),
                                     augment, Mix(options.seed ^ 0x5EEDULL, 0), tag);
       auto gen = at::detail::createCPUGenerator(Mix(options.seed ^ 0xA5A5ULL, tag));
@@ -278,6 +329,14 @@ struct OnlineAdapter::Impl {
     } else {
       r.network = net::MakeInferenceNetwork(train, model->options().channels_last);
     }
+    if (!state_dir.empty()) {
+      // What a saved state names once this update is swapped in (or dropped): written here,
+      // off the tracker's thread, before the tracker can take the result.
+      WriteTensors(WeightsFile(state_dir, job.ordinal), trained, r.values);
+      std::ostringstream bytes;
+      torch::save(*optimizer, bytes);
+      WriteFileAtomically(OptimizerFile(state_dir, job.ordinal), bytes.str());
+    }
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
   }
@@ -286,20 +345,26 @@ struct OnlineAdapter::Impl {
     if (!in_flight.valid()) return;
     const auto t0 = std::chrono::steady_clock::now();
     done = in_flight.get();
+    collected = true;
     stats.wait_seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats.worker_seconds += done.seconds;
-    stats.steps += done.steps;
-    stats.losses.push_back(done.loss);
+  }
+
+  static void Count(const Result& r, OnlineAdaptStats* s) {
+    s->worker_seconds += r.seconds;
+    s->steps += r.steps;
+    s->losses.push_back(r.loss);
   }
 
   void Swap() {
     Collect();
-    if (!pending || done.network == nullptr) return;
+    if (!pending || !collected) return;
+    Count(done, &stats);
     if (std::isfinite(done.scale_ratio) && done.scale_ratio > 0) {
       spare = model->ReplaceNetwork(std::move(done.network));
       model->OverrideMetresPerUnit(model->metres_per_unit() * done.scale_ratio);
       live = std::move(done.values);
+      live_ordinal = launch.ordinal;
       stats.scale_change *= done.scale_ratio;
       ++stats.swaps;
     } else {
@@ -309,28 +374,56 @@ struct OnlineAdapter::Impl {
       Assign(trained, live);
       spare = std::move(done.network);
     }
+    applied = launch.ordinal;
     pending = false;
+    collected = false;
     done = Result{};
   }
 
-  void Start(int64_t update) {
-    auto data = std::make_shared<BufferTriplets>(Snapshot(), net_camera);
-    if (data->size() == 0) return;  // too few consecutive frames yet
-    ++stats.updates;
+  void Begin(Launch job, std::vector<BufferedFrame> frames) {
+    auto data = std::make_shared<BufferTriplets>(std::move(frames), net_camera);
     pending = true;
-    in_flight =
-        std::async(std::launch::async, [this, update, data] { return RunUpdate(update, data); });
+    collected = false;
+    launch = std::move(job);
+    in_flight = std::async(std::launch::async,
+                           [this, job = launch, data] { return RunUpdate(job, data); });
+  }
+
+  void Start(int64_t key) {
+    std::vector<BufferedFrame> frames = Snapshot();
+    if (BufferTriplets(frames, net_camera).size() == 0) return;  // too few consecutive frames
+    ++stats.updates;
+    Launch job;
+    job.ordinal = stats.updates;
+    job.key = key;
+    for (const auto& f : frames) job.frames.push_back(f.index);
+    Begin(std::move(job), std::move(frames));
+  }
+
+  // Removes this adapter's files that neither the state being saved nor the one before it
+  // names, leaving those an update in flight may be writing.
+  void Prune(const std::vector<int64_t>& keep) {
+    std::vector<int64_t> needed = keep;
+    needed.insert(needed.end(), saved_ordinals.begin(), saved_ordinals.end());
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(state_dir, ec)) {
+      const int64_t k = OrdinalOf(e.path().filename().string());
+      if (k < 0 || (pending && k >= launch.ordinal)) continue;
+      if (std::find(needed.begin(), needed.end(), k) == needed.end()) fs::remove(e.path(), ec);
+    }
+    saved_ordinals = keep;
   }
 };
 
 OnlineAdapter::OnlineAdapter(const fs::path& model_dir, const OnlineAdaptOptions& options,
                              const PinholeCamera& camera, DepthPoseModel* model,
-                             size_t total_frames)
+                             size_t total_frames, const fs::path& state_dir)
     : impl_(std::make_unique<Impl>()) {
   DEVO_CHECK(model != nullptr, "online adaptation needs the run's model");
   Impl& m = *impl_;
   m.options = options;
   m.total_frames = total_frames;
+  m.state_dir = state_dir;
   m.model = model;
   m.loss.scales = options.scales;
   // "photometric": no source depth is rendered (L_d and M_o need it): half the cost.
@@ -367,17 +460,8 @@ OnlineAdapter::~OnlineAdapter() {
 }
 
 void OnlineAdapter::AddFrame(size_t index, const cv::Mat& bgr) {
-  DEVO_CHECK(bgr.type() == CV_8UC3, "online adaptation needs CV_8UC3 frames");
   Impl& m = *impl_;
-  const int w = m.model->spec().width, h = m.model->spec().height;
-  BufferedFrame f;
-  f.index = index;
-  if (bgr.cols == w && bgr.rows == h) {
-    f.bgr = bgr.clone();
-  } else {
-    cv::resize(bgr, f.bgr, cv::Size(w, h), 0, 0, bgr.cols > w ? cv::INTER_AREA : cv::INTER_LINEAR);
-  }
-  m.buffer.push_back(std::move(f));
+  m.buffer.push_back(m.MakeFrame(index, bgr));
   while (m.buffer.size() > static_cast<size_t>(m.options.buffer_frames)) m.buffer.pop_front();
 }
 
@@ -394,23 +478,19 @@ void OnlineAdapter::AfterFrame(size_t frames_done) {
 
 void OnlineAdapter::Wait() { impl_->Collect(); }
 
-std::string OnlineAdapter::SaveState(const fs::path& dir) {
+std::string OnlineAdapter::SaveState() {
   Impl& m = *impl_;
-  m.Collect();
-  fs::create_directories(dir);
-  WriteTensors(dir / "live.pt", m.trained, m.live);
-  WriteTensors(dir / "train.pt", m.trained, CloneTensors(m.trained));
-  {
-    std::ostringstream bytes;
-    torch::save(*m.optimizer, bytes);
-    WriteFileAtomically(dir / "optimizer.pt", bytes.str());
-  }
+  DEVO_CHECK(!m.state_dir.empty(), "online adaptation was made without a state folder");
+  // Nothing is waited for and nothing large is written: an update in flight is saved as what
+  // starts it again (its frames; the weights and Adam's state it started from are the files
+  // of the update before it, which that update's worker wrote).
   json frames = json::array();
   for (const auto& f : m.buffer) frames.push_back(f.index);
   const OnlineAdaptStats& s = m.stats;
-  json j{{"metres_per_unit", m.model->metres_per_unit()},
-         {"pending", m.pending},
-         {"pending_scale_ratio", m.pending ? m.done.scale_ratio : 1.0},
+  json j{{"format", 2},
+         {"metres_per_unit", m.model->metres_per_unit()},
+         {"live_update", m.live_ordinal},
+         {"applied_updates", m.applied},
          {"buffer", frames},
          {"stats",
           {{"updates", s.updates},
@@ -420,35 +500,50 @@ std::string OnlineAdapter::SaveState(const fs::path& dir) {
            {"wait_seconds", s.wait_seconds},
            {"losses", s.losses},
            {"scale_change", s.scale_change}}}};
+  if (m.pending) {
+    j["pending"] = {{"ordinal", m.launch.ordinal},
+                    {"key", m.launch.key},
+                    {"frames", m.launch.frames}};
+  } else {
+    j["pending"] = nullptr;
+  }
+  m.Prune({m.live_ordinal, m.applied});
   return j.dump();
 }
 
-void OnlineAdapter::RestoreState(const std::string& text, const fs::path& dir,
+void OnlineAdapter::RestoreState(const std::string& text,
                                  const std::function<cv::Mat(size_t)>& load) {
   Impl& m = *impl_;
+  DEVO_CHECK(!m.state_dir.empty(), "online adaptation was made without a state folder");
   const json j = json::parse(text);
-  // The tracker's weights: the original model with the live tensors put in.
-  Assign(m.trained, ReadTensors(dir / "live.pt", m.trained));
-  m.live = CloneTensors(m.trained);
-  m.spare =
-      m.model->ReplaceNetwork(net::MakeInferenceNetwork(m.train, m.model->options().channels_last));
-  m.model->OverrideMetresPerUnit(j.at("metres_per_unit").get<double>());
-  // The training copy and Adam as they were after the update in flight.
-  Assign(m.trained, ReadTensors(dir / "train.pt", m.trained));
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from((dir / "optimizer.pt").string());
-    m.optimizer->load(archive);
-  } catch (const c10::Error& e) {
-    throw IoError(dir / "optimizer.pt", 0,
-                  fmt::format("cannot read the optimiser state: {}", e.what_without_backtrace()));
+  if (j.value("format", 0) != 2) {
+    throw IoError(m.state_dir, 0,
+                  "this online adaptation state was written by an earlier devo (format 1: "
+                  "live.pt, train.pt): it cannot be resumed by this one; run the sequence again "
+                  "without --resume");
   }
-  m.pending = j.at("pending").get<bool>();
-  if (m.pending) {
-    m.done = Impl::Result{};
-    m.done.scale_ratio = j.at("pending_scale_ratio").get<double>();
-    m.done.values = CloneTensors(m.trained);
-    m.done.network = net::MakeInferenceNetwork(m.train, m.model->options().channels_last);
+  m.live_ordinal = j.at("live_update").get<int64_t>();
+  m.applied = j.at("applied_updates").get<int64_t>();
+  if (m.live_ordinal > 0) {
+    // The tracker's weights: the original model with an update's tensors put in; the training
+    // copy holds them too (an update starts from them).
+    Assign(m.trained, ReadTensors(WeightsFile(m.state_dir, m.live_ordinal), m.trained));
+    m.live = CloneTensors(m.trained);
+    m.spare = m.model->ReplaceNetwork(
+        net::MakeInferenceNetwork(m.train, m.model->options().channels_last));
+  }
+  m.model->OverrideMetresPerUnit(j.at("metres_per_unit").get<double>());
+  if (m.applied > 0) {
+    const fs::path file = OptimizerFile(m.state_dir, m.applied);
+    if (!fs::exists(file)) throw IoError(file, 0, "online adaptation optimiser state not found");
+    try {
+      torch::serialize::InputArchive archive;
+      archive.load_from(file.string());
+      m.optimizer->load(archive);
+    } catch (const c10::Error& e) {
+      throw IoError(file, 0,
+                    fmt::format("cannot read the optimiser state: {}", e.what_without_backtrace()));
+    }
   }
   m.buffer.clear();
   for (const auto& i : j.at("buffer")) AddFrame(i.get<size_t>(), load(i.get<size_t>()));
@@ -460,8 +555,29 @@ void OnlineAdapter::RestoreState(const std::string& text, const fs::path& dir,
   m.stats.wait_seconds = s.at("wait_seconds").get<double>();
   m.stats.losses = s.at("losses").get<std::vector<double>>();
   m.stats.scale_change = s.at("scale_change").get<double>();
+  m.saved_ordinals = {m.live_ordinal, m.applied};
+  const json& p = j.at("pending");
+  if (p.is_null()) return;
+  // The update that was in flight starts again, as it started then.
+  Impl::Launch job;
+  job.ordinal = p.at("ordinal").get<int64_t>();
+  job.key = p.at("key").get<int64_t>();
+  job.frames = p.at("frames").get<std::vector<size_t>>();
+  std::vector<BufferedFrame> frames;
+  for (const size_t i : job.frames) {
+    const auto in = std::find_if(m.buffer.begin(), m.buffer.end(),
+                                 [i](const BufferedFrame& f) { return f.index == i; });
+    // A frame older than the buffer's frames now is read again (and resized as then).
+    frames.push_back(in != m.buffer.end() ? *in : m.MakeFrame(i, load(i)));
+  }
+  m.Begin(std::move(job), std::move(frames));
 }
 
-OnlineAdaptStats OnlineAdapter::stats() const { return impl_->stats; }
+OnlineAdaptStats OnlineAdapter::stats() const {
+  OnlineAdaptStats s = impl_->stats;
+  // A finished update not yet swapped in (after Wait) counts for what it did.
+  if (impl_->pending && impl_->collected) Impl::Count(impl_->done, &s);
+  return s;
+}
 
 }  // namespace devo::train

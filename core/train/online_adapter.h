@@ -3,7 +3,8 @@
 // the tracker goes on with the weights it has; at fixed frames the tracker takes the finished
 // update's weights and the next update starts. Fixed swap frames make a run deterministic (the
 // tracker waits at a swap frame for an update that is not done), and the state (the weights in
-// use, the training copy, Adam's moments, the buffer's frames) lets --resume continue exactly.
+// use, Adam's moments, the buffer's frames, the update in flight) lets --resume continue
+// exactly.
 //
 // Each update's weights keep the metric scale of those they replace: metres_per_unit is
 // multiplied by the median ratio, over the newest frames, of the old weights' depth to the new
@@ -46,9 +47,12 @@ class OnlineAdapter {
   /// run's inference model, whose networks and metres_per_unit the swaps replace; `camera` the
   /// sequence's intrinsics at its image size; `total_frames` the run's length: an update whose
   /// swap frame would come at or after it is not started (no frame would use its weights), 0
-  /// for no end. Throws IoError/ConfigError as model loading does.
+  /// for no end; `state_dir` where each update's worker writes its weights and Adam's state
+  /// for SaveState (empty: none, and no state can be saved). Throws IoError/ConfigError as
+  /// model loading does.
   OnlineAdapter(const std::filesystem::path& model_dir, const OnlineAdaptOptions& options,
-                const PinholeCamera& camera, DepthPoseModel* model, size_t total_frames = 0);
+                const PinholeCamera& camera, DepthPoseModel* model, size_t total_frames = 0,
+                const std::filesystem::path& state_dir = {});
   ~OnlineAdapter();  ///< waits for an update in flight
   OnlineAdapter(const OnlineAdapter&) = delete;
   OnlineAdapter& operator=(const OnlineAdapter&) = delete;
@@ -63,13 +67,15 @@ class OnlineAdapter {
   /// Waits for the update in flight (its weights stay pending until the next swap frame).
   void Wait();
 
-  /// Writes the weights in use, the training copy and Adam's state into `dir` (through
-  /// temporary files and renames) after waiting for the worker; returns the rest as JSON.
-  std::string SaveState(const std::filesystem::path& dir);
-  /// Restores what SaveState wrote (`json` and the files in `dir`) into this adapter and the
-  /// model; `load` gives the buffer's frames again. Throws IoError naming a bad file.
-  void RestoreState(const std::string& json, const std::filesystem::path& dir,
-                    const std::function<cv::Mat(size_t)>& load);
+  /// The state as JSON, without waiting for the worker: the weights in use and Adam's state
+  /// are named files of the state folder (written by the updates' workers), and an update in
+  /// flight is saved as what starts it again. Keeps the files this state and the one saved
+  /// before it name, removes older ones.
+  std::string SaveState();
+  /// Restores what SaveState wrote into this adapter and the model (made with the same state
+  /// folder) and starts the update that was in flight again; `load` gives frames again.
+  /// Throws IoError naming a bad or missing file, or a state of an earlier format.
+  void RestoreState(const std::string& json, const std::function<cv::Mat(size_t)>& load);
 
   OnlineAdaptStats stats() const;
 

@@ -261,7 +261,19 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
       << "the run ended before it could be stopped";
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 143);
-  EXPECT_TRUE(fs::exists(dir / "termed" / "adapt" / "live.pt"));
+  {
+    // The files the saved state names are there (the updates' workers wrote them).
+    const auto adapt = nlohmann::json::parse(Slurp(dir / "termed" / "state.json")).at("adapt");
+    const auto live = adapt.at("live_update").get<int>();
+    const auto applied = adapt.at("applied_updates").get<int>();
+    if (live > 0) {
+      EXPECT_TRUE(fs::exists(dir / "termed" / "adapt" / ("update_" + std::to_string(live) + ".pt")));
+    }
+    if (applied > 0) {
+      EXPECT_TRUE(
+          fs::exists(dir / "termed" / "adapt" / ("optimizer_" + std::to_string(applied) + ".pt")));
+    }
+  }
   ExpectNoHalfFiles(dir / "termed");
   // The state is an adaptive run's: resuming without --adapt online is refused.
   const std::string config = Slurp(dir / "termed" / "config.yaml");

@@ -150,13 +150,13 @@ TEST_F(OnlineAdapterTest, TheSameFramesGiveTheSameWeightsAndASavedStateContinues
   DepthPoseModel again = Load();
   std::string state;
   {
-    OnlineAdapter a(dir_ / "model", options_, camera_, &again);
+    OnlineAdapter a(dir_ / "model", options_, camera_, &again, 0, dir_ / "state");
     Feed(a, 0, 10);
-    state = a.SaveState(dir_ / "state");
+    state = a.SaveState();  // the update started at frame 8 is in flight: not waited for
   }
   DepthPoseModel resumed = Load();
-  OnlineAdapter b(dir_ / "model", options_, camera_, &resumed);
-  b.RestoreState(state, dir_ / "state", [&](size_t i) { return frames_.at(i); });
+  OnlineAdapter b(dir_ / "model", options_, camera_, &resumed, 0, dir_ / "state");
+  b.RestoreState(state, [&](size_t i) { return frames_.at(i); });
   EXPECT_EQ(b.stats().swaps, 1);
   Feed(b, 10, 18);
   b.Wait();
@@ -178,20 +178,74 @@ TEST_F(OnlineAdapterTest, FramesWithGapsMakeNoTripletAndACorruptStateIsOneClearE
   for (size_t i = 0; i < 8; i += 2) adapter.AddFrame(i, frames_[i]);
   adapter.AfterFrame(8);
   EXPECT_EQ(adapter.stats().updates, 0);
-  // A corrupt state file is one clear error naming it.
+  // A corrupt or missing state file is one clear error naming it: after frame 9 the weights
+  // in use are update 1's (swapped in at frame 8), Adam's state is after it.
   DepthPoseModel other = Load();
-  OnlineAdapter b(dir_ / "model", options_, camera_, &other);
-  Feed(b, 0, 5);
-  const std::string state = b.SaveState(dir_ / "s");
-  { std::ofstream(dir_ / "s" / "live.pt", std::ios::trunc) << "not an archive"; }
-  DepthPoseModel third = Load();
-  OnlineAdapter c(dir_ / "model", options_, camera_, &third);
+  const fs::path dir = dir_ / "s";
+  OnlineAdapter b(dir_ / "model", options_, camera_, &other, 0, dir);
+  Feed(b, 0, 9);
+  const std::string state = b.SaveState();
+  b.Wait();
+  const auto restore = [&](const std::string& text) {
+    DepthPoseModel third = Load();
+    OnlineAdapter c(dir_ / "model", options_, camera_, &third, 0, dir);
+    c.RestoreState(text, [&](size_t i) { return frames_.at(i); });
+  };
+  const std::string weights = (dir / "update_1.pt").string();
+  const std::string adam = (dir / "optimizer_1.pt").string();
+  ASSERT_TRUE(fs::exists(weights) && fs::exists(adam));
+  fs::copy_file(weights, weights + ".good");
+  { std::ofstream(weights, std::ios::trunc) << "not an archive"; }
   try {
-    c.RestoreState(state, dir_ / "s", [&](size_t i) { return frames_.at(i); });
-    FAIL() << "a corrupt live.pt was accepted";
+    restore(state);
+    FAIL() << "a corrupt update_1.pt was accepted";
   } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find("live.pt"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(weights), std::string::npos) << e.what();
   }
+  fs::rename(weights + ".good", weights);
+  fs::remove(adam);
+  try {
+    restore(state);
+    FAIL() << "a missing optimizer_1.pt was accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find(adam), std::string::npos) << e.what();
+  }
+  // A state of the earlier format (live.pt, train.pt) is refused, saying so.
+  try {
+    restore(R"({"metres_per_unit": 1.0, "pending": false, "buffer": []})");
+    FAIL() << "a state of format 1 was accepted";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("earlier devo"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(OnlineAdapterTest, SavingKeepsTheFilesOfThisStateAndTheOneBeforeAndNoOthers) {
+  // Updates start at frames 4, 8, 12 and 16 (ordinals 1-4); each writes update_K.pt and
+  // optimizer_K.pt when it ends. A state names the weights in use and Adam's state: after
+  // frame 9 update 1's, after 13 update 2's, after 17 update 3's.
+  DepthPoseModel model = Load();
+  const fs::path dir = dir_ / "prune";
+  OnlineAdapter a(dir_ / "model", options_, camera_, &model, 0, dir);
+  const auto files = [&] {
+    std::vector<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename());
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  Feed(a, 0, 9);
+  a.SaveState();
+  Feed(a, 9, 13);
+  a.Wait();
+  a.SaveState();  // the state before still needs update 1's files
+  EXPECT_EQ(files(), (std::vector<std::string>{"optimizer_1.pt", "optimizer_2.pt",
+                                               "optimizer_3.pt", "update_1.pt", "update_2.pt",
+                                               "update_3.pt"}));
+  Feed(a, 13, 17);
+  a.Wait();
+  a.SaveState();  // update 1's are no state's now; update 4's are the worker's
+  EXPECT_EQ(files(), (std::vector<std::string>{"optimizer_2.pt", "optimizer_3.pt",
+                                               "optimizer_4.pt", "update_2.pt", "update_3.pt",
+                                               "update_4.pt"}));
 }
 
 }  // namespace
