@@ -101,7 +101,7 @@ adapt:                   # devo run --adapt online: the networks learn the seque
   mode: off              # off or online (devo run --adapt sets it)
   every_frames: 40       # an update starts every 40 frames on the frames so far; its weights
                          # are swapped in when the next starts (fixed frames: deterministic);
-                         # 40 kept 86 % of the frame rate on 2 cores over 300 frames
+                         # 40 kept 83-86 % of the frame rate on 2 cores over 300 frames
                          # (docs/results.md, "Online adaptation's checkpoints")
   steps: 1               # optimiser steps an update (the training objective, no ground truth)
   batch_size: 2          # triplets a step: the newest and random ones of the buffer

@@ -57,7 +57,7 @@ struct OnlineAdaptOptions {
   std::string mode = "off";  ///< off or online
   /// An update starts after every this many frames, on the frames seen so far; its weights are
   /// swapped in when the next one starts (the tracker waits there if it is not done). 40 keeps
-  /// 86 % of the frame rate on 2 cores (docs/results.md).
+  /// 83-86 % of the frame rate on 2 cores (docs/results.md).
   int every_frames = 40;
   int steps = 1;       ///< optimiser steps an update
   int batch_size = 2;  ///< triplets a step (the newest and random ones of the buffer)
