@@ -202,8 +202,8 @@ struct OnlineAdapter::Impl {
   int64_t applied = 0;              ///< updates swapped in or dropped: Adam's state is after it
   /// The update in flight or finished and not yet swapped in: what starts it again.
   struct Launch {
-    int64_t ordinal = 0;  ///< 1, 2, ... in the order updates start (names its files)
-    int64_t key = 0;      ///< its sampling's key (the swap frame / every_frames)
+    int64_t ordinal = 0;         ///< 1, 2, ... in the order updates start (names its files)
+    int64_t key = 0;             ///< its sampling's key (the swap frame / every_frames)
     std::vector<size_t> frames;  ///< the buffer's frames it trains on
   };
   Launch launch;
@@ -220,7 +220,7 @@ struct OnlineAdapter::Impl {
   /// The network the last swap retired (the worker reuses it; only touched between updates).
   std::unique_ptr<net::InferenceNetwork> spare;
   std::future<Result> in_flight;
-  bool pending = false;  ///< an update was started whose weights are not swapped in yet
+  bool pending = false;    ///< an update was started whose weights are not swapped in yet
   bool collected = false;  ///< the pending update is done and in `done`
   Result done;             ///< the finished pending update (after Collect; its network set)
   OnlineAdaptStats stats;  ///< of the updates swapped in or dropped (and the waits)
@@ -385,8 +385,8 @@ struct OnlineAdapter::Impl {
     pending = true;
     collected = false;
     launch = std::move(job);
-    in_flight = std::async(std::launch::async,
-                           [this, job = launch, data] { return RunUpdate(job, data); });
+    in_flight =
+        std::async(std::launch::async, [this, job = launch, data] { return RunUpdate(job, data); });
   }
 
   void Start(int64_t key) {
@@ -501,9 +501,8 @@ std::string OnlineAdapter::SaveState() {
            {"losses", s.losses},
            {"scale_change", s.scale_change}}}};
   if (m.pending) {
-    j["pending"] = {{"ordinal", m.launch.ordinal},
-                    {"key", m.launch.key},
-                    {"frames", m.launch.frames}};
+    j["pending"] = {
+        {"ordinal", m.launch.ordinal}, {"key", m.launch.key}, {"frames", m.launch.frames}};
   } else {
     j["pending"] = nullptr;
   }

@@ -267,7 +267,8 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
     const auto live = adapt.at("live_update").get<int>();
     const auto applied = adapt.at("applied_updates").get<int>();
     if (live > 0) {
-      EXPECT_TRUE(fs::exists(dir / "termed" / "adapt" / ("update_" + std::to_string(live) + ".pt")));
+      EXPECT_TRUE(
+          fs::exists(dir / "termed" / "adapt" / ("update_" + std::to_string(live) + ".pt")));
     }
     if (applied > 0) {
       EXPECT_TRUE(

@@ -237,15 +237,13 @@ TEST_F(OnlineAdapterTest, SavingKeepsTheFilesOfThisStateAndTheOneBeforeAndNoOthe
   Feed(a, 9, 13);
   a.Wait();
   a.SaveState();  // the state before still needs update 1's files
-  EXPECT_EQ(files(), (std::vector<std::string>{"optimizer_1.pt", "optimizer_2.pt",
-                                               "optimizer_3.pt", "update_1.pt", "update_2.pt",
-                                               "update_3.pt"}));
+  EXPECT_EQ(files(), (std::vector<std::string>{"optimizer_1.pt", "optimizer_2.pt", "optimizer_3.pt",
+                                               "update_1.pt", "update_2.pt", "update_3.pt"}));
   Feed(a, 13, 17);
   a.Wait();
   a.SaveState();  // update 1's are no state's now; update 4's are the worker's
-  EXPECT_EQ(files(), (std::vector<std::string>{"optimizer_2.pt", "optimizer_3.pt",
-                                               "optimizer_4.pt", "update_2.pt", "update_3.pt",
-                                               "update_4.pt"}));
+  EXPECT_EQ(files(), (std::vector<std::string>{"optimizer_2.pt", "optimizer_3.pt", "optimizer_4.pt",
+                                               "update_2.pt", "update_3.pt", "update_4.pt"}));
 }
 
 }  // namespace
