@@ -4,7 +4,10 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <string>
+#include <system_error>
 
 #include "core/common/atomic_file.h"
 #include "core/common/error.h"
@@ -170,6 +173,21 @@ Trajectory ReadTrajectory(const fs::path& path, TrajectoryFormat format) {
   return ReadTrajectoryFile(path, {format}).trajectory;
 }
 
+namespace {
+
+// A TUM timestamp: nine decimals (nanoseconds, as TUM and KITTI tools print them) where those
+// read back as the same number, else the shortest text that does. Timestamps closer than a
+// nanosecond stay apart, so whatever the reader took reads back (a fuzzed file found it).
+std::string TimestampText(double t) {
+  std::string text = fmt::format("{:.9f}", t);
+  double back = 0;
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), back);
+  if (r.ec != std::errc() || back != t) text = fmt::format("{}", t);
+  return text;
+}
+
+}  // namespace
+
 std::string FormatTrajectory(const Trajectory& trajectory, TrajectoryFormat format) {
   DEVO_CHECK(format != TrajectoryFormat::kAuto, "a concrete format is needed for writing");
   if (format == TrajectoryFormat::kTum && trajectory.timestamps_s.size() != trajectory.size()) {
@@ -183,9 +201,10 @@ std::string FormatTrajectory(const Trajectory& trajectory, TrajectoryFormat form
     const Pose& p = trajectory.world_from_cam[i];
     if (format == TrajectoryFormat::kTum) {
       Eigen::Quaterniond q(NearestRotation(p.topLeftCorner<3, 3>()));
-      fmt::format_to(
-          std::back_inserter(buf), "{:.9f} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e}\n",
-          trajectory.timestamps_s[i], p(0, 3), p(1, 3), p(2, 3), q.x(), q.y(), q.z(), q.w());
+      fmt::format_to(std::back_inserter(buf),
+                     "{} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e} {:.9e}\n",
+                     TimestampText(trajectory.timestamps_s[i]), p(0, 3), p(1, 3), p(2, 3), q.x(),
+                     q.y(), q.z(), q.w());
       continue;
     }
     if (format == TrajectoryFormat::kKittiIndexed) {

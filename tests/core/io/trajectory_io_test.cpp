@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Geometry>
+#include <cstdio>
 #include <random>
+#include <utility>
+
+#include <Eigen/Geometry>
 
 #include "tests/support/error_matchers.h"
 #include "tests/support/temp_dir.h"
@@ -64,6 +67,30 @@ TEST(TrajectoryIo, TumRoundTripKeepsPoseAndTime) {
     EXPECT_NEAR(back.trajectory.timestamps_s[i], t.timestamps_s[i], 1e-6);
     EXPECT_TRUE(back.trajectory.world_from_cam[i].isApprox(t.world_from_cam[i], 1e-8));
   }
+}
+
+TEST(TrajectoryIo, TumTimestampsReadBackExactlyHoweverClose) {
+  // A file the fuzzer found: timestamps 6e-17 s apart read, but nine decimals wrote both as
+  // 0.000000000 and the copy did not read back. Now every timestamp the reader takes is
+  // written as the same number: nine decimals where they do, the shortest exact text else.
+  for (const auto& [start, step] : {std::pair{0.0, 6e-17}, std::pair{0.1, 1e-9},
+                                    std::pair{4.5e6, 1e-9}, std::pair{1.3e9, 1e-6}}) {
+    std::string text;
+    for (int i = 0; i < 5; ++i) {
+      char line[64];
+      std::snprintf(line, sizeof line, "%.17g 0 0 0 0 0 0 1\n", start + i * step);
+      text += line;
+    }
+    const TrajectoryFile first = ParseTrajectoryText(text, "close.txt");
+    const std::string written = FormatTrajectory(first.trajectory, TrajectoryFormat::kTum);
+    const TrajectoryFile back = ParseTrajectoryText(written, "back.txt", {TrajectoryFormat::kTum});
+    EXPECT_EQ(back.trajectory.timestamps_s, first.trajectory.timestamps_s) << start;
+  }
+  // What nine decimals hold is still written with nine.
+  Trajectory t;
+  t.world_from_cam = {Pose::Identity()};
+  t.timestamps_s = {0.1036};
+  EXPECT_EQ(FormatTrajectory(t, TrajectoryFormat::kTum).substr(0, 12), "0.103600000 ");
 }
 
 TEST(TrajectoryIo, TumReaderSkipsCommentsAndNormalisesQuaternions) {
