@@ -380,8 +380,7 @@ struct OnlineAdapter::Impl {
     done = Result{};
   }
 
-  void Begin(Launch job, std::vector<BufferedFrame> frames) {
-    auto data = std::make_shared<BufferTriplets>(std::move(frames), net_camera);
+  void Begin(Launch job, std::shared_ptr<BufferTriplets> data) {
     pending = true;
     collected = false;
     launch = std::move(job);
@@ -390,14 +389,14 @@ struct OnlineAdapter::Impl {
   }
 
   void Start(int64_t key) {
-    std::vector<BufferedFrame> frames = Snapshot();
-    if (BufferTriplets(frames, net_camera).size() == 0) return;  // too few consecutive frames
+    auto data = std::make_shared<BufferTriplets>(Snapshot(), net_camera);
+    if (data->size() == 0) return;  // too few consecutive frames yet
     ++stats.updates;
     Launch job;
     job.ordinal = stats.updates;
     job.key = key;
-    for (const auto& f : frames) job.frames.push_back(f.index);
-    Begin(std::move(job), std::move(frames));
+    for (const auto& f : data->frames()) job.frames.push_back(f.index);
+    Begin(std::move(job), std::move(data));
   }
 
   // Removes this adapter's files that neither the state being saved nor the one before it
@@ -569,7 +568,7 @@ void OnlineAdapter::RestoreState(const std::string& text,
     // A frame older than the buffer's frames now is read again (and resized as then).
     frames.push_back(in != m.buffer.end() ? *in : m.MakeFrame(i, load(i)));
   }
-  m.Begin(std::move(job), std::move(frames));
+  m.Begin(std::move(job), std::make_shared<BufferTriplets>(std::move(frames), m.net_camera));
 }
 
 OnlineAdaptStats OnlineAdapter::stats() const {
