@@ -380,7 +380,7 @@ struct OnlineAdapter::Impl {
     done = Result{};
   }
 
-  void Begin(Launch job, std::shared_ptr<BufferTriplets> data) {
+  void Begin(Launch job, const std::shared_ptr<BufferTriplets>& data) {
     pending = true;
     collected = false;
     launch = std::move(job);
@@ -396,7 +396,7 @@ struct OnlineAdapter::Impl {
     job.ordinal = stats.updates;
     job.key = key;
     for (const auto& f : data->frames()) job.frames.push_back(f.index);
-    Begin(std::move(job), std::move(data));
+    Begin(std::move(job), data);
   }
 
   // Removes this adapter's files that neither the state being saved nor the one before it
