@@ -94,6 +94,7 @@ std::string KeyframeName(size_t frame) { return fmt::format("{:06d}", frame); }
 json HeightJson(const HeightEstimate& h) {
   json j{{"frame", h.frame}, {"found", h.found}, {"applied", h.applied}};
   if (h.found) {
+    j["source"] = h.source;
     j["fitted_height_m"] = h.fitted_height_m;
     j["ratio"] = h.ratio;
     j["inliers"] = h.inliers;
@@ -551,16 +552,19 @@ RunResult RunPipeline(const RunArgs& args) {
                {"map", map_json}};
   if (config.camera_height.height_m > 0) {
     json per = json::array();
-    int found = 0;
+    int found = 0, aligned = 0;
     for (const auto& h : odometry.height_estimates()) {
       per.push_back(HeightJson(h));
       found += h.found ? 1 : 0;
+      aligned += h.found && h.source == "alignment" ? 1 : 0;
     }
     const auto& est = odometry.height_estimates();
     summary["camera_height"] = {{"height_m", config.camera_height.height_m},
                                 {"window", config.camera_height.window},
                                 {"keyframes", est.size()},
                                 {"keyframes_with_plane", found},
+                                {"keyframes_aligned", aligned},
+                                {"road_alignment", config.camera_height.road_alignment},
                                 {"final_scale", est.empty() ? 1.0 : est.back().applied},
                                 {"keyframes_detail", per}};
     if (found == 0) {

@@ -28,6 +28,10 @@ camera_height:           # metric scale from the camera's known height above the
                          # far; the trajectory (written at the end) as below
   window: 0              # 0: one scale for the whole trajectory (the median of every keyframe's);
                          # N: a running median of N keyframes centred on each (follows drift)
+  road_alignment: false  # true: each keyframe's plane by aligning its road pixels with the next
+                         # keyframe's (plane-induced homography, refined motion; the points' plane
+                         # where it fails). Off: measured worse on the real KITTI excerpt
+                         # (docs/results.md "The road plane by direct alignment")
 keyframe:                # a keyframe when the newest keyframe's points, moved by the frame's
                          # predicted motion, flow far enough (DSO): the shares below add to >= 1
   max_gap: 8             # ... or at least every this many frames

@@ -63,6 +63,7 @@ devo_test(refine_test
           core/refine/delta_frame_test.cpp
           core/refine/marginalization_test.cpp core/refine/frame_tracker_test.cpp
           core/refine/tracking_reference_test.cpp core/refine/epipolar_search_test.cpp
+          core/refine/road_alignment_test.cpp
   LIBS devo_refine devo_synth opencv_imgproc Ceres::ceres)
 devo_test(config_test
   SOURCES core/config/config_reader_test.cpp

@@ -65,6 +65,7 @@ RunConfig ReadRunConfig(ConfigReader& r) {
     r.Fail("camera_height.height_m", "must be a finite number >= 0 (0: off)");
   }
   r.Read("camera_height.window", &c.camera_height.window);
+  r.Read("camera_height.road_alignment", &c.camera_height.road_alignment);
   if (c.camera_height.window < 0) r.Fail("camera_height.window", "must be >= 0 (0: all)");
   r.Read("checkpoint_every", &c.checkpoint_every);
   MapOptions& m = c.map;
@@ -195,6 +196,7 @@ void WriteRunConfig(const RunConfig& c, ConfigWriter* w) {
   w->Add("network_scale", c.network_scale);
   w->Add("camera_height.height_m", c.camera_height.height_m);
   w->Add("camera_height.window", c.camera_height.window);
+  w->Add("camera_height.road_alignment", c.camera_height.road_alignment);
   w->Add("checkpoint_every", c.checkpoint_every);
   const MapOptions& m = c.map;
   w->Add("map.enabled", m.enabled);

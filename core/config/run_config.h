@@ -48,6 +48,11 @@ struct CameraHeightOptions {
   /// The trajectory's scale: 0, the median ratio of all keyframes (one scale, the backend's
   /// shape kept); N, a running median of N keyframes centred on each.
   int window = 0;
+  /// Each keyframe's road plane by direct alignment of its road pixels with the next
+  /// keyframe's (core/refine/road_alignment.h), in the units of the refined motion between
+  /// them; where that fails (and for the last keyframe), the plane of its refined points.
+  /// false: the refined points' plane always.
+  bool road_alignment = false;
 };
 
 /// `devo run --adapt online` (core/train/online_adapter.h): a worker fine-tunes a copy of the

@@ -74,6 +74,14 @@ bool Refit(const std::vector<Eigen::Vector3d>& pts, const std::vector<double>& w
 
 }  // namespace
 
+RoadRegion RoadRegion::Of(const PinholeCamera& cam) {
+  RoadRegion r;
+  r.row0 = std::ceil(cam.cy + 0.3 * (cam.height - cam.cy));
+  r.col0 = 0.2 * cam.width;
+  r.col1 = 0.8 * cam.width;
+  return r;
+}
+
 GroundPlane FitGroundPlane(const std::vector<Eigen::Vector3d>& points,
                            const std::vector<double>& weights, const GroundPlaneOptions& options) {
   GroundPlane out;

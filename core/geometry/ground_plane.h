@@ -11,7 +11,19 @@
 
 #include <Eigen/Core>
 
+#include "core/geometry/pinhole_camera.h"
+
 namespace devo {
+
+/// Where the road is looked for in an image: rows from `row0` to the bottom, columns
+/// [col0, col1).
+struct RoadRegion {
+  double row0 = 0, col0 = 0, col1 = 0;
+  /// Rows from the principal point plus 30 % of the rest to the bottom, the central 60 % of
+  /// the columns: below the horizon of a level camera, clear of most kerbs and parked cars.
+  static RoadRegion Of(const PinholeCamera& camera);
+  bool Contains(double u, double v) const { return v >= row0 && u >= col0 && u < col1; }
+};
 
 struct GroundPlaneOptions {
   double max_tilt_deg = 5.0;  ///< the normal within this of the camera's down axis (0, 1, 0)

@@ -7,17 +7,6 @@ namespace devo {
 
 namespace {
 
-// The road region: rows from the principal point plus 30 % of the rest to the bottom, the
-// central 60 % of the columns.
-struct RoadRegion {
-  double row0, col0, col1;
-  explicit RoadRegion(const PinholeCamera& cam)
-      : row0(std::ceil(cam.cy + 0.3 * (cam.height - cam.cy))),
-        col0(0.2 * cam.width),
-        col1(0.8 * cam.width) {}
-  bool Contains(double u, double v) const { return v >= row0 && u >= col0 && u < col1; }
-};
-
 // FitGroundPlane with the weights made relative to their mean, so that the score does not
 // depend on the depth's units.
 GroundPlane FitWithRelativeWeights(const std::vector<Eigen::Vector3d>& points,
@@ -38,7 +27,7 @@ GroundPlane FitGroundPlaneToDepth(const cv::Mat& depth_m, const cv::Mat& sigma_m
   const PinholeCamera cam = depth_m.cols == camera.width && depth_m.rows == camera.height
                                 ? camera
                                 : camera.Resized(depth_m.cols, depth_m.rows);
-  const RoadRegion region(cam);
+  const RoadRegion region = RoadRegion::Of(cam);
   constexpr int kStep = 4;
   const int row0 = std::clamp(static_cast<int>(region.row0), 0, depth_m.rows);
   const int col0 = static_cast<int>(region.col0);
@@ -68,7 +57,7 @@ GroundPlane FitGroundPlaneToDepth(const cv::Mat& depth_m, const cv::Mat& sigma_m
 }
 
 GroundPlane FitGroundPlaneToPoints(const KeyframeData& keyframe, const PinholeCamera& camera) {
-  const RoadRegion region(camera);
+  const RoadRegion region = RoadRegion::Of(camera);
   std::vector<Eigen::Vector3d> points;
   std::vector<double> weights;
   for (const DirectPoint& p : keyframe.points) {
@@ -93,9 +82,10 @@ double Median(std::vector<double> v) {
 
 }  // namespace
 
-double CameraHeightScale::Add(size_t frame, const GroundPlane& plane) {
+double CameraHeightScale::Add(size_t frame, const GroundPlane& plane, const std::string& source) {
   HeightEstimate e;
   e.frame = frame;
+  e.source = source;
   e.found = plane.found;
   e.fitted_height_m = plane.height;
   e.tilt_deg = plane.tilt_deg;

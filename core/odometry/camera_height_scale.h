@@ -40,6 +40,9 @@ struct HeightEstimate {
   double ratio = 0;    ///< known / fitted height (found only)
   double applied = 1;  ///< the causal scale when it was added (its depth in the map)
   std::string reason;  ///< why no plane was found
+  /// What the plane came from: "alignment" (the road's pixels aligned with the next keyframe)
+  /// or "points" (the keyframe's refined points).
+  std::string source = "points";
 };
 
 class CameraHeightScale {
@@ -49,7 +52,7 @@ class CameraHeightScale {
   /// Adds the plane of keyframe `frame` (fitted in the backend's units) and returns the
   /// causal scale: the median ratio of every keyframe with a plane so far (1 until the first).
   /// The map, which is fused as the run goes, takes it.
-  double Add(size_t frame, const GroundPlane& plane);
+  double Add(size_t frame, const GroundPlane& plane, const std::string& source = "points");
   double current() const { return current_; }
   /// The scale of each estimate for the trajectory, written at the end: `window` 0, one scale
   /// for all (the median of every ratio: the backend's shape is kept); N, the median of the N

@@ -13,6 +13,7 @@
 #include "core/common/thread_clock.h"
 #include "core/odometry/keyframe_policy.h"
 #include "core/refine/epipolar_search.h"
+#include "core/refine/road_alignment.h"
 #include "core/refine/tracking_reference.h"
 
 namespace devo {
@@ -353,9 +354,12 @@ void Odometry::StartRefine() {
     done.cpu_ms = ThreadCpuMs() - c0;
     // The leaving keyframe is final now: hand it on here, beside the next frame's network.
     if (pending_problem_.marginalize_front) {
-      const Pose& pose = done.summary.usable ? pending_problem_.frames.front().world_from_cam
-                                             : window_.front().data.world_from_cam;
-      done.map_ms = EmitFinal(window_.front(), pose);
+      const bool usable = done.summary.usable;
+      const RefineFrame& host = usable ? pending_problem_.frames[0] : window_.front().data;
+      const RefineFrame* next = pending_problem_.frames.size() < 2 ? nullptr
+                                : usable                           ? &pending_problem_.frames[1]
+                                                                   : &window_[1].data;
+      done.map_ms = EmitFinal(window_.front(), host.world_from_cam, host.a, host.b, next);
       done.finalised = true;
     }
     return done;
@@ -407,7 +411,8 @@ void Odometry::JoinRefine() {
   }
 }
 
-double Odometry::EmitFinal(const WindowEntry& e, const Pose& world_from_cam) {
+double Odometry::EmitFinal(const WindowEntry& e, const Pose& world_from_cam, double a, double b,
+                           const RefineFrame* next) {
   const auto t0 = std::chrono::steady_clock::now();
   FinalKeyframe f;
   f.frame = e.frame;
@@ -420,7 +425,27 @@ double Odometry::EmitFinal(const WindowEntry& e, const Pose& world_from_cam) {
     // The road plane of its refined points gives this keyframe's scale; the step from the
     // previous final keyframe is scaled by it (so are the frames between: RefinedPoses).
     const bool first = height_.estimates().empty();  // one estimate per final keyframe
-    const double scale = height_.Add(e.frame, FitGroundPlaneToPoints(*e.data.data, work_camera_));
+    GroundPlane plane = FitGroundPlaneToPoints(*e.data.data, work_camera_);
+    std::string source = "points";
+    if (config_.camera_height.road_alignment && next != nullptr && next->data) {
+      // Started from the points' plane, or a level road at the height the scale so far says.
+      GroundPlane start = plane;
+      if (!start.found) {
+        start.normal = Eigen::Vector3d::UnitY();
+        start.height = config_.camera_height.height_m / height_.current();
+      }
+      const GroundPlane aligned = AlignRoadPlane(
+          *e.data.data, a, b, *next->data, next->a, next->b,
+          InverseRigid(next->world_from_cam) * world_from_cam, start, RoadRegion::Of(work_camera_),
+          RoadAlignmentOptions());
+      if (aligned.found) {
+        plane = aligned;
+        source = "alignment";
+      } else if (!plane.found) {
+        plane.reason += "; road alignment: " + aligned.reason;
+      }
+    }
+    const double scale = height_.Add(e.frame, plane, source);
     const Pose scaled =
         first ? world_from_cam
               : last_final_scaled_ * ScaledStep(InverseRigid(last_final_) * world_from_cam, scale);
@@ -436,7 +461,17 @@ double Odometry::EmitFinal(const WindowEntry& e, const Pose& world_from_cam) {
 
 void Odometry::FinaliseFront() {
   WindowEntry& e = window_.front();
-  times_.map_ms += EmitFinal(e, keyframes_.at(e.frame).world_from_cam);
+  const KeyframeState& state = keyframes_.at(e.frame);
+  RefineFrame next;
+  if (window_.size() >= 2) {
+    next = window_[1].data;  // shallow: the pyramid is shared
+    const KeyframeState& s = keyframes_.at(window_[1].frame);
+    next.world_from_cam = s.world_from_cam;
+    next.a = s.a;
+    next.b = s.b;
+  }
+  times_.map_ms += EmitFinal(e, state.world_from_cam, state.a, state.b,
+                             window_.size() >= 2 ? &next : nullptr);
   ++times_.map_calls;
   window_.erase(window_.begin());
 }
@@ -656,7 +691,8 @@ std::string Odometry::SaveState() {
                        {"points", h.points},
                        {"ratio", h.ratio},
                        {"applied", h.applied},
-                       {"reason", h.reason}});
+                       {"reason", h.reason},
+                       {"source", h.source}});
   }
   j["camera_height"] = heights;
   j["last_final"] = PoseJson(last_final_);
@@ -703,6 +739,7 @@ void Odometry::RestoreState(const std::string& text,
     e.ratio = h.at("ratio").get<double>();
     e.applied = h.at("applied").get<double>();
     e.reason = h.at("reason").get<std::string>();
+    e.source = h.value("source", "points");  // absent in states from before the alignment
     heights.push_back(e);
   }
   height_.Restore(std::move(heights));

@@ -173,8 +173,11 @@ class Odometry {
   /// Waits for the refinement in flight, if any, and takes its result.
   void JoinRefine();
   void FinaliseFront();
-  /// on_final_keyframe for window entry `e` at `world_from_cam`; its time in ms.
-  double EmitFinal(const WindowEntry& e, const Pose& world_from_cam);
+  /// on_final_keyframe for window entry `e` at `world_from_cam` with exposure (a, b); `next`,
+  /// the keyframe after it at its state (null for the last), serves the road alignment of the
+  /// camera height. Its time in ms.
+  double EmitFinal(const WindowEntry& e, const Pose& world_from_cam, double a, double b,
+                   const RefineFrame* next);
   /// Tracks the frame against the newest keyframe (its pyramid given, or built when null);
   /// true when it succeeded.
   /// Whether `bgr` repeats the last frame given to the networks (static_frame_difference).

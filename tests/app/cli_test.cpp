@@ -379,6 +379,20 @@ TEST(Cli, CameraHeightGivesTheTrajectoryItsMetricScale) {
   const auto truth = ReadRows(dir / "data" / "poses" / "00.txt");
   EXPECT_NEAR(PathLength(rows[0]) / PathLength(truth), 1.0, 0.03);
   EXPECT_NEAR(PathLength(rows[1]) / PathLength(rows[0]), 2.0, 1e-6);
+  // The road's pixels aligned with the next keyframe instead (camera_height.road_alignment):
+  // every keyframe but the last takes that plane, and the path is as long to 5 % (at 320x96 the
+  // synthetic road's faint texture gives a few per cent a keyframe; RoadAlignment's tests).
+  const std::filesystem::path aligned = dir / "c_aligned.yaml";
+  std::ofstream(aligned) << "work_width: 320\noracle_depth: true\nmap:\n  enabled: false\n"
+                         << "camera_height:\n  road_alignment: true\n";
+  const Result ra = Devo("run --sequence " + seq + " --config " + aligned.string() +
+                         " --camera-height auto --out " + (dir / "aligned").string());
+  ASSERT_EQ(ra.code, 0) << ra.output;
+  const auto ch = nlohmann::json::parse(std::ifstream(dir / "aligned" / "summary.json"))
+                      .at("camera_height");
+  EXPECT_GE(ch.at("keyframes_aligned").get<int>(), ch.at("keyframes").get<int>() - 2) << ch.dump();
+  EXPECT_NEAR(PathLength(ReadRows(dir / "aligned" / "trajectory.txt")) / PathLength(truth), 1.0,
+              0.05);
   // A height that is not a number is refused before anything is written.
   const Result bad = Devo("run --sequence " + seq + " --config " + config.string() +
                           " --camera-height tall --out " + (dir / "bad").string());
