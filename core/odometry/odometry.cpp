@@ -434,10 +434,10 @@ double Odometry::EmitFinal(const WindowEntry& e, const Pose& world_from_cam, dou
         start.normal = Eigen::Vector3d::UnitY();
         start.height = config_.camera_height.height_m / height_.current();
       }
-      const GroundPlane aligned = AlignRoadPlane(
-          *e.data.data, a, b, *next->data, next->a, next->b,
-          InverseRigid(next->world_from_cam) * world_from_cam, start, RoadRegion::Of(work_camera_),
-          RoadAlignmentOptions());
+      const GroundPlane aligned =
+          AlignRoadPlane(*e.data.data, a, b, *next->data, next->a, next->b,
+                         InverseRigid(next->world_from_cam) * world_from_cam, start,
+                         RoadRegion::Of(work_camera_), RoadAlignmentOptions());
       if (aligned.found) {
         plane = aligned;
         source = "alignment";
@@ -470,8 +470,8 @@ void Odometry::FinaliseFront() {
     next.a = s.a;
     next.b = s.b;
   }
-  times_.map_ms += EmitFinal(e, state.world_from_cam, state.a, state.b,
-                             window_.size() >= 2 ? &next : nullptr);
+  times_.map_ms +=
+      EmitFinal(e, state.world_from_cam, state.a, state.b, window_.size() >= 2 ? &next : nullptr);
   ++times_.map_calls;
   window_.erase(window_.begin());
 }

@@ -33,7 +33,7 @@ struct RoadAlignmentOptions {
   /// start plane's height of it: kerbs, parked cars and walls in the road region otherwise
   /// pull the plane up. 0: no gate.
   double depth_gate = 0.1;
-  int min_pixels = 200;     ///< fewer seen at the finest level: no plane
+  int min_pixels = 200;           ///< fewer seen at the finest level: no plane
   double min_inlier_share = 0.5;  ///< of the pixels seen under huber at the finest level
   double max_tilt_deg = 5;        ///< the normal within this of the camera's down axis
   /// The motion's translation at least this share of the plane's distance: shorter baselines

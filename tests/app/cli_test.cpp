@@ -388,8 +388,8 @@ TEST(Cli, CameraHeightGivesTheTrajectoryItsMetricScale) {
   const Result ra = Devo("run --sequence " + seq + " --config " + aligned.string() +
                          " --camera-height auto --out " + (dir / "aligned").string());
   ASSERT_EQ(ra.code, 0) << ra.output;
-  const auto ch = nlohmann::json::parse(std::ifstream(dir / "aligned" / "summary.json"))
-                      .at("camera_height");
+  const auto ch =
+      nlohmann::json::parse(std::ifstream(dir / "aligned" / "summary.json")).at("camera_height");
   EXPECT_GE(ch.at("keyframes_aligned").get<int>(), ch.at("keyframes").get<int>() - 2) << ch.dump();
   EXPECT_NEAR(PathLength(ReadRows(dir / "aligned" / "trajectory.txt")) / PathLength(truth), 1.0,
               0.05);

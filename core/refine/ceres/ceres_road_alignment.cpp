@@ -23,12 +23,12 @@ std::vector<RoadPixel> RoadPixels(const PyramidLevel& level, int level_index,
                                   const cv::Mat& depth, const PinholeCamera& camera0,
                                   const Eigen::Vector3d& normal, double height) {
   const cv::Mat& igg = level.igg;
-  const int row0 = std::clamp(static_cast<int>(std::ceil(AtLevel(region.row0, level_index))), 1,
-                              igg.rows - 1);
-  const int col0 = std::clamp(static_cast<int>(std::ceil(AtLevel(region.col0, level_index))), 1,
-                              igg.cols - 1);
-  const int col1 = std::clamp(static_cast<int>(std::floor(AtLevel(region.col1, level_index))), 1,
-                              igg.cols - 1);
+  const int row0 =
+      std::clamp(static_cast<int>(std::ceil(AtLevel(region.row0, level_index))), 1, igg.rows - 1);
+  const int col0 =
+      std::clamp(static_cast<int>(std::ceil(AtLevel(region.col0, level_index))), 1, igg.cols - 1);
+  const int col1 =
+      std::clamp(static_cast<int>(std::floor(AtLevel(region.col1, level_index))), 1, igg.cols - 1);
   const double g2 = o.min_gradient * o.min_gradient;
   std::vector<cv::Point> textured;
   for (int v = row0; v < igg.rows - 1; ++v) {
@@ -38,7 +38,8 @@ std::vector<RoadPixel> RoadPixels(const PyramidLevel& level, int level_index,
       if (gx * gx + gy * gy < g2) continue;
       if (o.depth_gate > 0 && !depth.empty()) {
         // The keyframe's own depth at the pixel (level 0) within the gate of the start's plane.
-        const double u0 = (u + 0.5) * (1 << level_index) - 0.5, v0 = (v + 0.5) * (1 << level_index) - 0.5;
+        const double u0 = (u + 0.5) * (1 << level_index) - 0.5,
+                     v0 = (v + 0.5) * (1 << level_index) - 0.5;
         const int iu = std::clamp(static_cast<int>(std::lround(u0)), 0, depth.cols - 1);
         const int iv = std::clamp(static_cast<int>(std::lround(v0)), 0, depth.rows - 1);
         const double d = depth.at<float>(iv, iu);
@@ -49,8 +50,9 @@ std::vector<RoadPixel> RoadPixels(const PyramidLevel& level, int level_index,
       textured.emplace_back(u, v);
     }
   }
-  const size_t stride = std::max<size_t>(
-      1, (textured.size() + static_cast<size_t>(o.max_pixels) - 1) / static_cast<size_t>(o.max_pixels));
+  const size_t stride =
+      std::max<size_t>(1, (textured.size() + static_cast<size_t>(o.max_pixels) - 1) /
+                              static_cast<size_t>(o.max_pixels));
   const PinholeCamera& c = level.camera;
   std::vector<RoadPixel> out;
   out.reserve(textured.size() / stride + 1);
@@ -64,7 +66,7 @@ std::vector<RoadPixel> RoadPixels(const PyramidLevel& level, int level_index,
 
 // The pixels that land in the target at plane m at least `margin` pixels inside its border
 // (those near it would leave the image at a plane a little off, and take their cost along).
-std::vector<RoadPixel> InView(std::vector<RoadPixel> pixels, const PyramidLevel& target,
+std::vector<RoadPixel> InView(const std::vector<RoadPixel>& pixels, const PyramidLevel& target,
                               const RoadWarp& warp, const Eigen::Vector3d& m, double margin) {
   const PinholeCamera& c = target.camera;
   std::vector<RoadPixel> out;
@@ -111,8 +113,8 @@ GroundPlane AlignRoadPlane(const KeyframeData& host, double host_a, double host_
                            const Pose& target_from_host, const GroundPlane& start,
                            const RoadRegion& region, const RoadAlignmentOptions& o) {
   GroundPlane out;
-  const int levels = std::min({o.levels, static_cast<int>(host.pyramid.size()),
-                               static_cast<int>(target.pyramid.size())});
+  const int levels = std::min(
+      {o.levels, static_cast<int>(host.pyramid.size()), static_cast<int>(target.pyramid.size())});
   if (levels < 1) {
     out.reason = "no pyramid";
     return out;
@@ -121,7 +123,8 @@ GroundPlane AlignRoadPlane(const KeyframeData& host, double host_a, double host_
     out.reason = "no starting height";
     return out;
   }
-  const RoadWarp warp(target_from_host.topLeftCorner<3, 3>(), target_from_host.topRightCorner<3, 1>());
+  const RoadWarp warp(target_from_host.topLeftCorner<3, 3>(),
+                      target_from_host.topRightCorner<3, 1>());
   if (warp.t.norm() < o.min_baseline_share * start.height) {
     out.reason = "the baseline to the next keyframe is too short";
     return out;
@@ -172,7 +175,9 @@ GroundPlane AlignRoadPlane(const KeyframeData& host, double host_a, double host_
   // the basin of the pyramid alone), the cheapest starting the solve.
   {
     const int coarsest = levels - 1;
-    const std::vector<RoadPixel> pixels = RoadPixels(host.pyramid[coarsest], coarsest, region, o, host.depth_m, host.pyramid[0].camera, gate_normal, gate_height);
+    const std::vector<RoadPixel> pixels =
+        RoadPixels(host.pyramid[coarsest], coarsest, region, o, host.depth_m,
+                   host.pyramid[0].camera, gate_normal, gate_height);
     if (pixels.size() < 8 || !solve(pixels, coarsest, true)) {
       out.reason = "too few textured road pixels at level " + std::to_string(coarsest);
       return out;
@@ -198,10 +203,10 @@ GroundPlane AlignRoadPlane(const KeyframeData& host, double host_a, double host_
   };
   std::vector<RoadPixel> finest;
   for (int level = levels - 1; level >= 0; --level) {
-    std::vector<RoadPixel> pixels =
-        InView(RoadPixels(host.pyramid[level], level, region, o, host.depth_m, host.pyramid[0].camera,
-                          gate_normal, gate_height), target.pyramid[level], warp,
-               warp.basis * p, o.margin_px / static_cast<double>(1 << level));
+    std::vector<RoadPixel> pixels = InView(
+        RoadPixels(host.pyramid[level], level, region, o, host.depth_m, host.pyramid[0].camera,
+                   gate_normal, gate_height),
+        target.pyramid[level], warp, warp.basis * p, o.margin_px / static_cast<double>(1 << level));
     if (pixels.size() < 8) {
       out.reason = "too few textured road pixels at level " + std::to_string(level);
       return out;

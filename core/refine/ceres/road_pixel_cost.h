@@ -32,7 +32,8 @@ struct RoadWarp {
       : r(rotation), t(translation) {
     const Eigen::Vector3d c = (-rotation.transpose() * translation).normalized();
     // The camera's x axis (right) made orthogonal to c (its y axis for a sideways motion).
-    const Eigen::Vector3d e = std::abs(c.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+    const Eigen::Vector3d e =
+        std::abs(c.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
     basis.col(0) = (e - e.dot(c) * c).normalized();
     basis.col(1) = c.cross(basis.col(0)).normalized();
   }

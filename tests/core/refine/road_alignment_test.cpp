@@ -6,8 +6,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <memory>
+#include <vector>
 
 #include "core/refine/ceres/road_pixel_cost.h"
 #include "core/refine/road_alignment.h"
@@ -106,7 +106,8 @@ TEST(RoadPixelCost, JacobiansMatchCentralDifferencesOfTheClosedForm) {
         double ep[2] = {e[0], e[1]}, em[2] = {e[0], e[1]};
         ep[k] += h;
         em[k] -= h;
-        EXPECT_NEAR(je[k], (reference(m, ep) - reference(m, em)) / (2 * h), 1e-5) << "exposure " << k;
+        EXPECT_NEAR(je[k], (reference(m, ep) - reference(m, em)) / (2 * h), 1e-5)
+            << "exposure " << k;
       }
       ++checked;
     }
@@ -122,9 +123,9 @@ TEST(RoadAlignment, RecoversTheRoadsHeightOnEightStreets) {
     std::vector<double> heights;
     for (uint64_t seed = 41; seed <= 48; ++seed) {
       const Pair p = MakePair(seed, 2);
-      const GroundPlane g =
-          AlignRoadPlane(*p.host, 1, 0, *p.target, 1, 0, p.target_from_host,
-                         Start(start * p.height, 0), RoadRegion::Of(p.camera), RoadAlignmentOptions());
+      const GroundPlane g = AlignRoadPlane(*p.host, 1, 0, *p.target, 1, 0, p.target_from_host,
+                                           Start(start * p.height, 0), RoadRegion::Of(p.camera),
+                                           RoadAlignmentOptions());
       ASSERT_TRUE(g.found) << "seed " << seed << ": " << g.reason;
       EXPECT_NEAR(g.height, p.height, 0.05 * p.height) << "seed " << seed << ", start " << start;
       EXPECT_LT(g.tilt_deg, 1.0);  // pitch from the motion, roll held
@@ -174,9 +175,9 @@ TEST(RoadAlignment, AnExposureChangeBetweenTheKeyframesIsAbsorbed) {
     brighter.forEach<cv::Vec3f>([](cv::Vec3f& px, const int*) { px[0] += 12.0F; });
     l.igg = brighter;
   }
-  const GroundPlane g = AlignRoadPlane(*p.host, 1, 0, *p.target, 1, 0, p.target_from_host,
-                                       Start(1.05 * p.height, 0), RoadRegion::Of(p.camera),
-                                       RoadAlignmentOptions());
+  const GroundPlane g =
+      AlignRoadPlane(*p.host, 1, 0, *p.target, 1, 0, p.target_from_host, Start(1.05 * p.height, 0),
+                     RoadRegion::Of(p.camera), RoadAlignmentOptions());
   ASSERT_TRUE(g.found) << g.reason;
   EXPECT_NEAR(g.height, p.height, 0.02 * p.height);
 }
@@ -184,9 +185,9 @@ TEST(RoadAlignment, AnExposureChangeBetweenTheKeyframesIsAbsorbed) {
 TEST(RoadAlignment, RefusesWithoutAMotionToSeeTheRoadBy) {
   Pair p = MakePair(45, 1);
   p.target_from_host.topRightCorner<3, 1>() *= 0.01;  // 1 cm: no parallax to speak of
-  const GroundPlane g = AlignRoadPlane(*p.host, 1, 0, *p.target, 1, 0, p.target_from_host,
-                                       Start(p.height, 0), RoadRegion::Of(p.camera),
-                                       RoadAlignmentOptions());
+  const GroundPlane g =
+      AlignRoadPlane(*p.host, 1, 0, *p.target, 1, 0, p.target_from_host, Start(p.height, 0),
+                     RoadRegion::Of(p.camera), RoadAlignmentOptions());
   EXPECT_FALSE(g.found);
   EXPECT_NE(g.reason.find("baseline"), std::string::npos) << g.reason;
 }
