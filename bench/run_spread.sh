@@ -8,7 +8,14 @@
 #   bench/run_spread.sh SEQUENCE_DIR GT_POSES [N=6] [MODEL]
 # e.g. bench/run_spread.sh ../shared/data/kitti_odometry_06_excerpt/sequences/06 \
 #        ../shared/data/kitti_odometry_06_excerpt/poses/06.txt
-# Runs go to runs/spread/ (mapping off: it does not touch the trajectory).
+# Environment:
+#   CAMERA_HEIGHT=H  every run with --camera-height H (1.65 for KITTI, auto for devo synth),
+#                    scored by `devo eval --align se3` (no scale from the ground truth) and
+#                    `--align sim3`: per run the two ATEs, their ratio, the sim3 scale - 1 and
+#                    the spread of the keyframes' height ratios (IQR over the median)
+#   EXTRA=LINES      more config lines for every run, e.g. $'camera_height:\n  window: 11'
+#   OUT=DIR          where the runs go (runs/spread)
+# Mapping is off: it does not touch the trajectory.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seq=${1:?sequence folder}
@@ -17,23 +24,49 @@ n=${3:-6}
 model=${4:-models/devnet_r18_k24_96x320}
 devo=${DEVO:-build/app/devo}
 [ -x "$devo" ] || bash scripts/build.sh >/dev/null
-out=runs/spread
+out=${OUT:-runs/spread}
+height=${CAMERA_HEIGHT:-}
 mkdir -p "$out"
-ates=()
 for ((k = 0; k <= n; ++k)); do
   # k = 0: the default 9; odd k: 9 (1 + ceil(k / 2) 1e-5), even k: 9 (1 - k / 2 1e-5).
   huber=$(awk -v k=$k 'BEGIN{printf "%.8f", 9 * (1 + (k % 2 ? 1 : -1) * int((k + 1) / 2) * 1e-5)}')
-  printf 'refine:\n  huber: %s\nmap:\n  enabled: false\n' "$huber" > "$out/run_$k.yaml"
+  printf 'refine:\n  huber: %s\nmap:\n  enabled: false\n%s\n' "$huber" "${EXTRA:-}" > "$out/run_$k.yaml"
   rm -rf "$out/run_$k"
   "$devo" run --sequence "$seq" --gt "$gt" --model "$model" --config "$out/run_$k.yaml" \
-    --out "$out/run_$k" > "$out/run_$k.log" 2>&1 || { cat "$out/run_$k.log"; exit 1; }
-  ate=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['ate']['rmse_m'])" \
-    "$out/run_$k/eval.json")
-  printf 'refine.huber %s: ATE sim3 %.3f m\n' "$huber" "$ate"
-  ates+=("$ate")
+    ${height:+--camera-height "$height"} --out "$out/run_$k" > "$out/run_$k.log" 2>&1 ||
+    { cat "$out/run_$k.log"; exit 1; }
+  if [ -n "$height" ]; then
+    for a in se3 sim3; do
+      "$devo" eval --gt "$gt" --est "$out/run_$k/trajectory.txt" --align $a \
+        --json "$out/run_${k}_$a.json" -q > /dev/null
+    done
+  fi
 done
-/usr/bin/python3 - "${ates[@]}" <<'EOF'
-import statistics, sys
-v = [float(a) for a in sys.argv[1:]]
-print(f"{len(v)} runs: median {statistics.median(v):.3f} m, min {min(v):.3f}, max {max(v):.3f}")
+/usr/bin/python3 - "$out" "$n" "$height" <<'EOF'
+import json, statistics, sys
+out, n, height = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+if not height:
+    v = []
+    for k in range(n + 1):
+        v.append(json.load(open(f"{out}/run_{k}/eval.json"))["ate"]["rmse_m"])
+        print(f"run {k}: ATE sim3 {v[-1]:.3f} m")
+    print(f"{len(v)} runs: median {statistics.median(v):.3f} m, min {min(v):.3f}, max {max(v):.3f}")
+    sys.exit(0)
+rows = []
+for k in range(n + 1):
+    se3 = json.load(open(f"{out}/run_{k}_se3.json"))["ate"]["rmse_m"]
+    s3 = json.load(open(f"{out}/run_{k}_sim3.json"))
+    sim3, scale = s3["ate"]["rmse_m"], s3["alignment"]["scale"] - 1
+    ch = json.load(open(f"{out}/run_{k}/summary.json"))["camera_height"]
+    r = sorted(h["ratio"] for h in ch["keyframes_detail"] if h["found"])
+    q = statistics.quantiles(r, n=4) if len(r) >= 2 else [0, r[0] if r else 0, 0]
+    iqr = (q[2] - q[0]) / q[1] if q[1] else 0
+    rows.append((se3, sim3, se3 / sim3, scale, iqr))
+    print(f"run {k}: se3 {se3:.3f} m, sim3 {sim3:.3f} m, se3/sim3 {se3 / sim3:.2f}, "
+          f"scale {100 * scale:+.1f} %, keyframe ratios IQR {100 * iqr:.1f} % of the median, "
+          f"{ch['keyframes_aligned']}/{ch['keyframes']} aligned")
+med = lambda i: statistics.median(r[i] for r in rows)
+print(f"{n + 1} runs: median se3 {med(0):.3f} m, sim3 {med(1):.3f} m, se3/sim3 {med(2):.2f} "
+      f"({min(r[2] for r in rows):.2f}..{max(r[2] for r in rows):.2f}), "
+      f"|scale - 1| max {100 * max(abs(r[3]) for r in rows):.1f} %, IQR median {100 * med(4):.1f} %")
 EOF
