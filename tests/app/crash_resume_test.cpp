@@ -220,6 +220,48 @@ TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
   EXPECT_EQ(Slurp(dir / "bad" / "trajectory.txt"), whole);
 }
 
+// `--camera-height` with the road alignment (exact depth, so that the points' plane starts it
+// and the alignment finds the road): a run stopped by SIGTERM resumes to the same bytes of
+// trajectory and the same per-keyframe planes, their sources included.
+TEST(CrashResume, CameraHeightRunWithRoadAlignmentResumesExactly) {
+  devo::testing::TempDir dir;
+  ASSERT_NO_FATAL_FAILURE(MakeRunInputs(
+      dir.path(), 40, 7,
+      "checkpoint_every: 3\noracle_depth: true\ncamera_height:\n  road_alignment: true\n"));
+  const std::string common = "--sequence " + (dir / "data" / "sequences" / "00").string() +
+                             " --model " + (dir / "model").string() + " --config " +
+                             (dir / "run.yaml").string() + " --camera-height auto";
+  ASSERT_EQ(Devo("run " + common + " --out " + (dir / "whole").string()), 0);
+  const std::string whole = Slurp(dir / "whole" / "trajectory.txt");
+  const auto planes = [](const fs::path& run) {
+    return nlohmann::json::parse(Slurp(run / "summary.json")).at("camera_height");
+  };
+  const auto ch = planes(dir / "whole");
+  EXPECT_GE(ch.at("keyframes_aligned").get<int>(), ch.at("keyframes").get<int>() / 2) << ch.dump();
+  std::vector<std::string> args{"run",
+                                "--sequence",
+                                (dir / "data" / "sequences" / "00").string(),
+                                "--model",
+                                (dir / "model").string(),
+                                "--config",
+                                (dir / "run.yaml").string(),
+                                "--camera-height",
+                                "auto",
+                                "--out",
+                                (dir / "termed").string()};
+  int status = 0;
+  ASSERT_TRUE(SignalWhen(args, dir / "termed" / "state.json", 0.1, SIGTERM, &status))
+      << "the run ended before it could be stopped";
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 143);
+  ASSERT_EQ(Devo("run " + common + " --out " + (dir / "termed").string() + " --resume"), 0);
+  EXPECT_EQ(Slurp(dir / "termed" / "trajectory.txt"), whole);
+  EXPECT_EQ(planes(dir / "termed").at("keyframes_detail"), ch.at("keyframes_detail"));
+  EXPECT_GT(
+      nlohmann::json::parse(Slurp(dir / "termed" / "summary.json")).at("resumed_from").get<int>(),
+      0);
+}
+
 // `devo run --adapt online`: the weights change during the run (the trajectory differs from
 // a run without adaptation), the same input gives the same bytes, and a run stopped by SIGTERM
 // (an update in flight, keyframes made by weights since replaced) resumes to the same bytes.
