@@ -131,6 +131,27 @@ void MakeRunInputs(const fs::path& dir, int frames, int seed, const std::string&
                                      "map:\n  pixel_step: 8\n";
 }
 
+// `devo run` on MakeRunInputs' files in `dir` with `extra` arguments, into dir/out, stopped by
+// SIGTERM once it has saved a state: it must finish the frame in hand and exit 143.
+void RunStoppedBySigterm(const fs::path& dir, const std::vector<std::string>& extra,
+                         const std::string& out) {
+  std::vector<std::string> args{"run",
+                                "--sequence",
+                                (dir / "data" / "sequences" / "00").string(),
+                                "--model",
+                                (dir / "model").string(),
+                                "--config",
+                                (dir / "run.yaml").string()};
+  args.insert(args.end(), extra.begin(), extra.end());
+  args.push_back("--out");
+  args.push_back((dir / out).string());
+  int status = 0;
+  ASSERT_TRUE(SignalWhen(args, dir / out / "state.json", 0.1, SIGTERM, &status))
+      << "the run ended before it could be stopped";
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 143);
+}
+
 TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
   devo::testing::TempDir dir;
   ASSERT_NO_FATAL_FAILURE(MakeRunInputs(dir.path(), 80, 3, "checkpoint_every: 3\n"));
@@ -238,22 +259,7 @@ TEST(CrashResume, CameraHeightRunWithRoadAlignmentResumesExactly) {
   };
   const auto ch = planes(dir / "whole");
   EXPECT_GE(ch.at("keyframes_aligned").get<int>(), ch.at("keyframes").get<int>() / 2) << ch.dump();
-  std::vector<std::string> args{"run",
-                                "--sequence",
-                                (dir / "data" / "sequences" / "00").string(),
-                                "--model",
-                                (dir / "model").string(),
-                                "--config",
-                                (dir / "run.yaml").string(),
-                                "--camera-height",
-                                "auto",
-                                "--out",
-                                (dir / "termed").string()};
-  int status = 0;
-  ASSERT_TRUE(SignalWhen(args, dir / "termed" / "state.json", 0.1, SIGTERM, &status))
-      << "the run ended before it could be stopped";
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 143);
+  ASSERT_NO_FATAL_FAILURE(RunStoppedBySigterm(dir.path(), {"--camera-height", "auto"}, "termed"));
   ASSERT_EQ(Devo("run " + common + " --out " + (dir / "termed").string() + " --resume"), 0);
   EXPECT_EQ(Slurp(dir / "termed" / "trajectory.txt"), whole);
   EXPECT_EQ(planes(dir / "termed").at("keyframes_detail"), ch.at("keyframes_detail"));
@@ -287,22 +293,7 @@ TEST(CrashResume, OnlineAdaptiveRunIsDeterministicAndResumesExactly) {
   ASSERT_EQ(Devo("run " + common + " --adapt online --out " + (dir / "again").string()), 0);
   EXPECT_EQ(Slurp(dir / "again" / "trajectory.txt"), whole);
 
-  std::vector<std::string> args{"run",
-                                "--sequence",
-                                (dir / "data" / "sequences" / "00").string(),
-                                "--model",
-                                (dir / "model").string(),
-                                "--config",
-                                (dir / "run.yaml").string(),
-                                "--adapt",
-                                "online",
-                                "--out",
-                                (dir / "termed").string()};
-  int status = 0;
-  ASSERT_TRUE(SignalWhen(args, dir / "termed" / "state.json", 0.1, SIGTERM, &status))
-      << "the run ended before it could be stopped";
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 143);
+  ASSERT_NO_FATAL_FAILURE(RunStoppedBySigterm(dir.path(), {"--adapt", "online"}, "termed"));
   {
     // The files the saved state names are there (the updates' workers wrote them).
     const auto adapt = nlohmann::json::parse(Slurp(dir / "termed" / "state.json")).at("adapt");
