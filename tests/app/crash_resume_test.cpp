@@ -131,10 +131,10 @@ void MakeRunInputs(const fs::path& dir, int frames, int seed, const std::string&
                                      "map:\n  pixel_step: 8\n";
 }
 
-// `devo run` on MakeRunInputs' files in `dir` with `extra` arguments, into dir/out, stopped by
-// SIGTERM once it has saved a state: it must finish the frame in hand and exit 143.
-void RunStoppedBySigterm(const fs::path& dir, const std::vector<std::string>& extra,
-                         const std::string& out) {
+// The arguments of `devo run` on MakeRunInputs' files in `dir`, with `extra` ones, into
+// dir/out (the last argument).
+std::vector<std::string> RunArgs(const fs::path& dir, const std::vector<std::string>& extra,
+                                 const std::string& out) {
   std::vector<std::string> args{"run",
                                 "--sequence",
                                 (dir / "data" / "sequences" / "00").string(),
@@ -145,6 +145,14 @@ void RunStoppedBySigterm(const fs::path& dir, const std::vector<std::string>& ex
   args.insert(args.end(), extra.begin(), extra.end());
   args.push_back("--out");
   args.push_back((dir / out).string());
+  return args;
+}
+
+// That run stopped by SIGTERM once it has saved a state: it must finish the frame in hand and
+// exit 143.
+void RunStoppedBySigterm(const fs::path& dir, const std::vector<std::string>& extra,
+                         const std::string& out) {
+  const std::vector<std::string> args = RunArgs(dir, extra, out);
   int status = 0;
   ASSERT_TRUE(SignalWhen(args, dir / out / "state.json", 0.1, SIGTERM, &status))
       << "the run ended before it could be stopped";
@@ -173,15 +181,7 @@ TEST(CrashResume, RunKilledThenResumedEqualsUninterrupted) {
             0);
   EXPECT_EQ(Slurp(dir / "sequential" / "trajectory.txt"), whole);
 
-  std::vector<std::string> args{"run",
-                                "--sequence",
-                                (dir / "data" / "sequences" / "00").string(),
-                                "--model",
-                                (dir / "model").string(),
-                                "--config",
-                                (dir / "run.yaml").string(),
-                                "--out",
-                                (dir / "killed").string()};
+  std::vector<std::string> args = RunArgs(dir.path(), {}, "killed");
   ASSERT_TRUE(KillWhen(args, dir / "killed" / "state.json", 0.1))
       << "the run ended before it could be killed";
   EXPECT_FALSE(fs::exists(dir / "killed" / "trajectory.txt"));  // only written at the end
