@@ -35,12 +35,9 @@ for ((k = 0; k <= n; ++k)); do
   "$devo" run --sequence "$seq" --gt "$gt" --model "$model" --config "$out/run_$k.yaml" \
     ${height:+--camera-height "$height"} --out "$out/run_$k" > "$out/run_$k.log" 2>&1 ||
     { cat "$out/run_$k.log"; exit 1; }
-  if [ -n "$height" ]; then
-    for a in se3 sim3; do
-      "$devo" eval --gt "$gt" --est "$out/run_$k/trajectory.txt" --align $a \
-        --json "$out/run_${k}_$a.json" -q > /dev/null
-    done
-  fi
+  # The run's own eval.json is the sim3 one; the se3 one is scored here.
+  [ -z "$height" ] || "$devo" eval --gt "$gt" --est "$out/run_$k/trajectory.txt" --align se3 \
+    --json "$out/run_${k}_se3.json" -q > /dev/null
 done
 /usr/bin/python3 - "$out" "$n" "$height" <<'EOF'
 import json, statistics, sys
@@ -55,7 +52,7 @@ if not height:
 rows = []
 for k in range(n + 1):
     se3 = json.load(open(f"{out}/run_{k}_se3.json"))["ate"]["rmse_m"]
-    s3 = json.load(open(f"{out}/run_{k}_sim3.json"))
+    s3 = json.load(open(f"{out}/run_{k}/eval.json"))
     sim3, scale = s3["ate"]["rmse_m"], s3["alignment"]["scale"] - 1
     ch = json.load(open(f"{out}/run_{k}/summary.json"))["camera_height"]
     r = sorted(h["ratio"] for h in ch["keyframes_detail"] if h["found"])

@@ -28,7 +28,6 @@ struct RoadAlignmentOptions {
   /// A level's pixels are those that land this far inside the next keyframe at the level's
   /// start (level-0 pixels; halved a level).
   double margin_px = 8;
-  bool free_roll = false;
   /// Only pixels whose own depth (the keyframe's, level 0) puts them within this share of the
   /// start plane's height of it: kerbs, parked cars and walls in the road region otherwise
   /// pull the plane up. 0: no gate.

@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "core/refine/ceres/road_pixel_cost.h"
@@ -83,27 +82,19 @@ std::vector<RoadPixel> InView(const std::vector<RoadPixel>& pixels, const Pyrami
 }
 
 // Mean Huber cost per pixel at plane m and exposure e (a pixel not seen costs as a residual of
-// 2 huber), and the number seen.
-std::pair<double, int> Cost(const std::vector<RoadPixel>& pixels, const PyramidLevel& target,
-                            const RoadWarp& warp, double b_h, const Eigen::Vector3d& m,
-                            const double e[2], double huber) {
+// 2 huber).
+double Cost(const std::vector<RoadPixel>& pixels, const PyramidLevel& target, const RoadWarp& warp,
+            double b_h, const Eigen::Vector3d& m, const double e[2], double huber) {
   const ceres::HuberLoss loss(huber);
   double sum = 0;
-  int seen = 0;
   for (const RoadPixel& p : pixels) {
-    const RoadPixelCost cost(&target, &warp, &p, b_h);
-    Eigen::Vector3d q;
-    float s[3];
     double r = 2 * huber;
-    if (cost.Project(m, &q, s)) {
-      r = s[0] - std::exp(e[0]) * (p.value - b_h) - e[1];
-      ++seen;
-    }
+    RoadPixelCost(&target, &warp, &p, b_h).Residual(m, e, &r);
     double rho[3];
     loss.Evaluate(r * r, rho);
     sum += rho[0];
   }
-  return {pixels.empty() ? HUGE_VAL : sum / static_cast<double>(pixels.size()), seen};
+  return pixels.empty() ? HUGE_VAL : sum / static_cast<double>(pixels.size());
 }
 
 }  // namespace
@@ -129,14 +120,14 @@ GroundPlane AlignRoadPlane(const KeyframeData& host, double host_a, double host_
     out.reason = "the baseline to the next keyframe is too short";
     return out;
   }
-  // The start's plane with its normal made orthogonal to the motion (road_pixel_cost.h).
-  Eigen::Vector2d p = warp.basis.transpose() * (start.normal.normalized() / start.height);
-  if (!(p.norm() > 0)) {
+  // The start's distance on the basis' second axis (the normal orthogonal to the motion, no
+  // roll: road_pixel_cost.h), turned towards the start's normal; p[0] stays 0.
+  const Eigen::Vector2d side = warp.basis.transpose() * start.normal;
+  if (!(side.norm() > 0)) {
     out.reason = "the camera moved along the start's normal";
     return out;
   }
-  p *= 1.0 / (start.height * p.norm());
-  if (!o.free_roll) p = Eigen::Vector2d(0, (p[1] >= 0 ? 1.0 : -1.0) / start.height);
+  Eigen::Vector2d p(0, (side[1] >= 0 ? 1.0 : -1.0) / start.height);
   // The gate's plane: the start's, in the depth's units.
   const Eigen::Vector3d gate_normal = start.normal.normalized();
   const double gate_height = start.height;
@@ -162,8 +153,8 @@ GroundPlane AlignRoadPlane(const KeyframeData& host, double host_a, double host_
     }
     if (exposure_only) {
       problem.SetParameterBlockConstant(p.data());
-    } else if (!o.free_roll) {
-      problem.SetManifold(p.data(), new ceres::SubsetManifold(2, {0}));
+    } else {
+      problem.SetManifold(p.data(), new ceres::SubsetManifold(2, {0}));  // no roll
     }
     ceres::Solver::Summary summary;
     ceres::Solve(options, &problem, &summary);
@@ -173,45 +164,42 @@ GroundPlane AlignRoadPlane(const KeyframeData& host, double host_a, double host_
   // On the coarsest level: the pair's exposure at the start's plane, then height hypotheses
   // (the plane's parallax moves the near road by many pixels: a start 20 % off lies outside
   // the basin of the pyramid alone), the cheapest starting the solve.
-  {
-    const int coarsest = levels - 1;
-    const std::vector<RoadPixel> pixels =
-        RoadPixels(host.pyramid[coarsest], coarsest, region, o, host.depth_m,
-                   host.pyramid[0].camera, gate_normal, gate_height);
-    if (pixels.size() < 8 || !solve(pixels, coarsest, true)) {
-      out.reason = "too few textured road pixels at level " + std::to_string(coarsest);
-      return out;
-    }
+  const auto textured = [&](int level) {
+    return RoadPixels(host.pyramid[level], level, region, o, host.depth_m, host.pyramid[0].camera,
+                      gate_normal, gate_height);
+  };
+  const int coarsest = levels - 1;
+  const std::vector<RoadPixel> coarse = textured(coarsest);
+  if (coarse.size() < 8 || !solve(coarse, coarsest, true)) {
+    out.reason = "too few textured road pixels at level " + std::to_string(coarsest);
+    return out;
   }
   // Height hypotheses about the current plane on a level (costed, the cheapest kept).
   const auto scan = [&](const std::vector<RoadPixel>& pixels, int level, int count, double step) {
     const Eigen::Vector2d p0 = p;
-    const auto [c0, seen0] =
+    double best =
         Cost(pixels, target.pyramid[level], warp, host_b, warp.basis * p0, exposure, o.huber);
-    double best = c0;
     for (int k = -count; k <= count; ++k) {
       if (k == 0) continue;
       const Eigen::Vector2d pk = p0 * std::exp(-k * step);
-      const auto [c, seen] =
+      const double c =
           Cost(pixels, target.pyramid[level], warp, host_b, warp.basis * pk, exposure, o.huber);
       if (c < best) {
         best = c;
         p = pk;
       }
     }
-    (void)seen0;
   };
   std::vector<RoadPixel> finest;
-  for (int level = levels - 1; level >= 0; --level) {
-    std::vector<RoadPixel> pixels = InView(
-        RoadPixels(host.pyramid[level], level, region, o, host.depth_m, host.pyramid[0].camera,
-                   gate_normal, gate_height),
-        target.pyramid[level], warp, warp.basis * p, o.margin_px / static_cast<double>(1 << level));
+  for (int level = coarsest; level >= 0; --level) {
+    std::vector<RoadPixel> pixels =
+        InView(level == coarsest ? coarse : textured(level), target.pyramid[level], warp,
+               warp.basis * p, o.margin_px / static_cast<double>(1 << level));
     if (pixels.size() < 8) {
       out.reason = "too few textured road pixels at level " + std::to_string(level);
       return out;
     }
-    const int finer = levels - 1 - level;  // 0 on the coarsest level
+    const int finer = coarsest - level;
     if (finer == 0) {
       scan(pixels, level, o.height_hypotheses, o.hypothesis_step);
     } else {
@@ -227,12 +215,9 @@ GroundPlane AlignRoadPlane(const KeyframeData& host, double host_a, double host_
   const Eigen::Vector3d m = warp.basis * p;
   int seen = 0, inliers = 0;
   for (const RoadPixel& px : finest) {
-    const RoadPixelCost cost(&target.pyramid[0], &warp, &px, host_b);
-    Eigen::Vector3d q;
-    float s[3];
-    if (!cost.Project(m, &q, s)) continue;
+    double r = 0;
+    if (!RoadPixelCost(&target.pyramid[0], &warp, &px, host_b).Residual(m, exposure, &r)) continue;
     ++seen;
-    const double r = s[0] - std::exp(exposure[0]) * (px.value - host_b) - exposure[1];
     inliers += std::abs(r) < o.huber ? 1 : 0;
   }
   out.points = seen;

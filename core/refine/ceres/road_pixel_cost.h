@@ -83,6 +83,16 @@ class RoadPixelCost final : public ceres::SizedCostFunction<1, 2, 2> {
     return true;
   }
 
+  /// The residual at plane m and exposure e = (la, b_t), no Jacobian; false where the pixel
+  /// is not seen.
+  bool Residual(const Eigen::Vector3d& m, const double e[2], double* r) const {
+    Eigen::Vector3d p;
+    float s[3];
+    if (!Project(m, &p, s)) return false;
+    *r = s[0] - std::exp(e[0]) * (pixel_->value - b_h_) - e[1];
+    return true;
+  }
+
   // The target sample (grey, d/du, d/dv) where the pixel lands; false where it is not seen.
   bool Project(const Eigen::Vector3d& m, Eigen::Vector3d* p, float s[3]) const {
     const double along = m.dot(pixel_->ray);
