@@ -76,7 +76,9 @@ refine:
   depth_prior_weight: 1  # weight of the inverse-depth prior
   prior_rotation_deg: 0.5    # sigma of the prior towards the pose network's relative rotation
   prior_translation_m: 0.1   # sigma of the prior towards its relative translation
-  occlusion_threshold: 0.15  # a point/keyframe pair whose depths disagree more is skipped
+  occlusion_threshold: 0.15  # a point/keyframe pair whose depths disagree more is skipped (in
+                             # the window, and in the tracking reference: an older keyframe's
+                             # point hidden in the newest keyframe is not tracked)
   max_depth_m: 80        # farther points are not used
   marginalize: true      # the keyframe leaving the window and its points become a Gaussian prior
                          # on the keyframes that stay (Schur complement); false: dropped

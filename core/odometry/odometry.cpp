@@ -130,7 +130,8 @@ bool Odometry::TrackFrame(const FrameInput& in, const std::vector<PyramidLevel>*
         window.push_back({w.data.data.get(), keyframes_.at(w.frame).world_from_cam});
       }
       reference_ = BuildTrackingReference(window, work_camera_,
-                                          std::max(config_.refine_options.cell_px / 2, 4));
+                                          std::max(config_.refine_options.cell_px / 2, 4),
+                                          config_.refine_options.occlusion_threshold);
     }
     reference = reference_.get();
   }

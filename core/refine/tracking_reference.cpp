@@ -7,13 +7,18 @@
 namespace devo {
 
 std::shared_ptr<KeyframeData> BuildTrackingReference(const std::vector<ReferenceKeyframe>& window,
-                                                     const PinholeCamera& camera, int cell_px) {
+                                                     const PinholeCamera& camera, int cell_px,
+                                                     double occlusion_threshold) {
   DEVO_CHECK(!window.empty() && window.back().data != nullptr, "the window has no keyframe");
   const KeyframeData& newest = *window.back().data;
   auto out = std::make_shared<KeyframeData>();
   out->pyramid = newest.pyramid;  // shallow: the images are shared
   out->depth_m = newest.depth_m;
   const cv::Mat& igg = newest.pyramid.at(0).igg;
+  const cv::Mat& depth = newest.depth_m;
+  const bool occlusion = occlusion_threshold > 0 && !depth.empty();
+  DEVO_CHECK(!occlusion || (depth.cols == camera.width && depth.rows == camera.height),
+             "the newest keyframe's depth must have the camera's size");
   const int cell = std::max(cell_px, 1);
   const int cols = (camera.width + cell - 1) / cell, rows = (camera.height + cell - 1) / cell;
   // Per cell the index of the point kept (-1: none).
@@ -33,6 +38,11 @@ std::shared_ptr<KeyframeData> BuildTrackingReference(const std::vector<Reference
       if (!(u >= kMargin && v >= kMargin && u <= camera.width - 1 - kMargin &&
             v <= camera.height - 1 - kMargin)) {
         continue;
+      }
+      if (occlusion && w + 1 < window.size()) {
+        const double d =
+            depth.at<float>(static_cast<int>(std::lround(v)), static_cast<int>(std::lround(u)));
+        if (!(d > 0) || std::abs(x.z() - d) / (x.z() + d) > occlusion_threshold) continue;
       }
       const int cell_index = static_cast<int>(v) / cell * cols + static_cast<int>(u) / cell;
       const auto c = static_cast<size_t>(cell_index);

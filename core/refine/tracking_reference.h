@@ -23,7 +23,12 @@ struct ReferenceKeyframe {
 /// keyframe of the window projected into it: inside the image with the pattern's margin, in
 /// front, one point per `cell_px` x `cell_px` block (the nearest: a z-buffer), its pattern's grey
 /// levels read from the newest image. The pyramid is shared with the newest keyframe.
+/// With `occlusion_threshold` > 0, an older keyframe's point is left out where the newest
+/// keyframe's depth map has no depth or disagrees with the point's depth z by more than that
+/// (|z - d| / (z + d), the window's test): hidden there (a car passing in front), its pattern
+/// would be read off whatever hides it.
 std::shared_ptr<KeyframeData> BuildTrackingReference(const std::vector<ReferenceKeyframe>& window,
-                                                     const PinholeCamera& camera, int cell_px);
+                                                     const PinholeCamera& camera, int cell_px,
+                                                     double occlusion_threshold = 0);
 
 }  // namespace devo

@@ -1,6 +1,7 @@
 // The tracking reference (the window's points moved into the newest keyframe) against exact
 // geometry: its points sit at the newest frame's true depth, it holds more points than the
-// newest keyframe alone, and a frame tracked against it finds its true pose.
+// newest keyframe alone, a frame tracked against it finds its true pose, and points hidden in
+// the newest keyframe are left out.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -107,6 +108,38 @@ TEST(TrackingReference, TheNearestPointTakesABlock) {
   for (size_t i = 0; i < ref->points.size(); ++i) {
     EXPECT_NEAR(ref->points[i].rho, near.points[i].rho, 1e-9 * near.points[i].rho);
   }
+}
+
+TEST(TrackingReference, PointsHiddenInTheNewestKeyframeAreLeftOut) {
+  // Two keyframes at the same pose, the newest one's depth map made nearer by a third in its
+  // left half (something in front there): with the occlusion test the older keyframe's points
+  // stay only where the depths agree; without it, everywhere.
+  const Scene s = MakeScene(44, 1);
+  KeyframeData newest = *s.keyframes[0];
+  newest.points.clear();  // only the older keyframe's points reach the reference
+  newest.depth_m = s.keyframes[0]->depth_m.clone();
+  const int half = newest.depth_m.cols / 2;
+  newest.depth_m.colRange(0, half) *= 2.0 / 3.0;  // (1 - 2/3) / (1 + 2/3) = 0.2 > 0.15
+  const std::vector<ReferenceKeyframe> w{{s.keyframes[0].get(), s.frames[0].world_from_cam},
+                                         {&newest, s.frames[0].world_from_cam}};
+  const auto all = BuildTrackingReference(w, s.camera, 4);
+  const auto visible = BuildTrackingReference(w, s.camera, 4, 0.15);
+  ASSERT_EQ(all->points.size(), s.keyframes[0]->points.size());
+  size_t right = 0;
+  for (const auto& p : s.keyframes[0]->points) {
+    // Pixels whose rounding reads the right half, with depth there (the test reads depth > 0).
+    const int u = static_cast<int>(std::lround(p.u)), v = static_cast<int>(std::lround(p.v));
+    if (u >= half && s.keyframes[0]->depth_m.at<float>(v, u) > 0) ++right;
+  }
+  ASSERT_GT(right, 20u);
+  ASSERT_LT(right, all->points.size() - 20) << "points on both sides";
+  EXPECT_EQ(visible->points.size(), right);
+  for (const auto& p : visible->points) EXPECT_GE(std::lround(p.u), half);
+  // The newest keyframe's own points are never tested (their depth is the one refined).
+  KeyframeData own = newest;
+  own.points = s.keyframes[0]->points;
+  const auto self = BuildTrackingReference({{&own, s.frames[0].world_from_cam}}, s.camera, 4, 0.15);
+  EXPECT_EQ(self->points.size(), own.points.size());
 }
 
 }  // namespace
