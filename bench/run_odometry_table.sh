@@ -11,7 +11,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 extra=${1:-}
-devo=build/app/devo
+devo=${DEVO:-build/app/devo}  # DEVO=path runs another build (side by side with a baseline)
 [ -x "$devo" ] || bash scripts/build.sh >/dev/null
 model=${MODEL:-models/devnet_r18_k24_96x320}   # MODEL=DIR: another model folder
 mkdir -p runs/seqs runs/odometry_table
