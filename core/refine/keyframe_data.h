@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -66,6 +67,16 @@ struct KeyframeData {
   cv::Mat depth_m;  ///< the network's (or exact) depth at level 0, CV_32FC1 (0: none)
   std::vector<DirectPoint> points;
 };
+
+/// Whether a point at depth z seen at level-0 pixel (u, v) is hidden in a keyframe with depth
+/// map `depth_m` (CV_32FC1, (u, v) inside it): the map has no depth at the rounded pixel, or its
+/// depth d disagrees by more than `threshold` (|z - d| / (z + d)). The window's and the tracking
+/// reference's occlusion test.
+inline bool HiddenIn(const cv::Mat& depth_m, double u, double v, double z, double threshold) {
+  const double d =
+      depth_m.at<float>(static_cast<int>(std::lround(v)), static_cast<int>(std::lround(u)));
+  return !(d > 0) || std::abs(z - d) / (z + d) > threshold;
+}
 
 /// Selects points (per cell the highest gradient above the threshold, with a valid depth) and
 /// builds the pyramid. `uncertainty_m` may be empty.

@@ -39,10 +39,8 @@ std::shared_ptr<KeyframeData> BuildTrackingReference(const std::vector<Reference
             v <= camera.height - 1 - kMargin)) {
         continue;
       }
-      if (occlusion && w + 1 < window.size()) {
-        const double d =
-            depth.at<float>(static_cast<int>(std::lround(v)), static_cast<int>(std::lround(u)));
-        if (!(d > 0) || std::abs(x.z() - d) / (x.z() + d) > occlusion_threshold) continue;
+      if (occlusion && w + 1 < window.size() && HiddenIn(depth, u, v, x.z(), occlusion_threshold)) {
+        continue;
       }
       const int cell_index = static_cast<int>(v) / cell * cols + static_cast<int>(u) / cell;
       const auto c = static_cast<size_t>(cell_index);

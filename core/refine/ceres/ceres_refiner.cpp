@@ -312,14 +312,8 @@ class CeresRefiner final : public WindowRefiner {
     if (pu < margin || pv < margin || pu > cam.width - 1 - margin || pv > cam.height - 1 - margin) {
       return false;
     }
-    const cv::Mat& depth = problem.frames[t].data->depth_m;
-    const double d =
-        depth.at<float>(static_cast<int>(std::lround(pv)), static_cast<int>(std::lround(pu)));
-    if (o_.occlusion_threshold > 0 &&
-        (d <= 0 || std::abs(x.z() - d) / (x.z() + d) > o_.occlusion_threshold)) {
-      return false;
-    }
-    return true;
+    return !(o_.occlusion_threshold > 0 &&
+             HiddenIn(problem.frames[t].data->depth_m, pu, pv, x.z(), o_.occlusion_threshold));
   }
 
   // The residuals of one point of host h (photometric and depth to every other keyframe that
