@@ -14,6 +14,8 @@
 #                    `--align sim3`: per run the two ATEs, their ratio, the sim3 scale - 1 and
 #                    the spread of the keyframes' height ratios (IQR over the median)
 #   EXTRA=LINES      more config lines for every run, e.g. $'camera_height:\n  window: 11'
+#   REFINE=LINES     more keys of the refine: block (which the perturbation already opens, so
+#                    EXTRA cannot hold one), indented, e.g. $'  cell_px: 16\n  marginalize: false'
 #   OUT=DIR          where the runs go (runs/spread)
 # Mapping is off: it does not touch the trajectory.
 set -euo pipefail
@@ -30,7 +32,8 @@ mkdir -p "$out"
 for ((k = 0; k <= n; ++k)); do
   # k = 0: the default 9; odd k: 9 (1 + ceil(k / 2) 1e-5), even k: 9 (1 - k / 2 1e-5).
   huber=$(awk -v k=$k 'BEGIN{printf "%.8f", 9 * (1 + (k % 2 ? 1 : -1) * int((k + 1) / 2) * 1e-5)}')
-  printf 'refine:\n  huber: %s\nmap:\n  enabled: false\n%s\n' "$huber" "${EXTRA:-}" > "$out/run_$k.yaml"
+  printf 'refine:\n  huber: %s\n%s\nmap:\n  enabled: false\n%s\n' "$huber" "${REFINE:-}" "${EXTRA:-}" \
+    > "$out/run_$k.yaml"
   rm -rf "$out/run_$k"
   "$devo" run --sequence "$seq" --gt "$gt" --model "$model" --config "$out/run_$k.yaml" \
     ${height:+--camera-height "$height"} --out "$out/run_$k" > "$out/run_$k.log" 2>&1 ||
