@@ -36,6 +36,7 @@ struct TrackResult {
   Pose keyframe_from_frame = Pose::Identity();
   double a = 1, b = 0;  ///< the frame's exposure (I = a R + b), on the keyframe's scale
   double rmse = 0;      ///< grey levels, residuals clamped at huber, finest level
+  double cost = 0;      ///< mean Huber cost per residual at the finest level (what ranks starts)
   double inlier_share = 0;
   int points = 0;                                   ///< points seen at the finest level
   double search_yaw_deg = 0, search_pitch_deg = 0;  ///< the hypothesis taken ((0,0): the guess)
@@ -50,7 +51,9 @@ class FrameTracker {
   /// exposure (kf_a, kf_b), from the guess `keyframe_from_frame` and exposure (a, b).
   /// `alternatives` are more starting poses (constant velocity across skipped frames, say):
   /// each is costed on the coarsest level beside the guess and the cheapest starts the solve
-  /// (one seeing at least half the points the guess sees).
+  /// (one seeing at least half the points the guess sees). Where the rotation search
+  /// (options.search_deg) moves that start, the unmoved start is solved too and the lower
+  /// final `cost` is returned: never costlier than the same tracker without the search.
   virtual TrackResult Track(const KeyframeData& kf, double kf_a, double kf_b,
                             const std::vector<PyramidLevel>& frame, const Pose& keyframe_from_frame,
                             double a, double b, const std::vector<Pose>& alternatives) const = 0;

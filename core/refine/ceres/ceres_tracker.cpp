@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <string>
 #include <utility>
 
 #include "core/common/error.h"
@@ -53,6 +55,7 @@ class CeresTracker final : public FrameTracker {
       }
     }
     FrameBlock pose = at(start);
+    std::optional<FrameBlock> moved_from;  // the start before the search moved it
     const auto finest = LevelPoints(kf, 0);
     const double guess_cost = Cost(finest, frame[0], host, pose).first;
     if (o_.search_deg > 0) {
@@ -84,17 +87,33 @@ class CeresTracker final : public FrameTracker {
         }
       }
       if (best < 0.98 * c0) {
+        moved_from = pose;
         pose = best_pose;
       } else {
         out.search_yaw_deg = out.search_pitch_deg = 0;
       }
     }
-    for (int level = coarsest; level >= 0; --level) {
-      const auto pts = LevelPoints(kf, level);
-      if (!Solve(pts, frame[level], host, &pose)) {
-        out.message = "the solve failed at level " + std::to_string(level);
-        return out;
+    std::string failed;
+    const bool solved = SolvePyramid(kf, frame, host, coarsest, &pose, &failed);
+    if (moved_from) {
+      // The hypotheses were ranked by their cost before any solve, on the coarsest level: a
+      // start that looks cheaper there can still end in a worse minimum (on the KITTI excerpt,
+      // a 1-degree yaw that ended with half the inliers and kept the trajectory 1.4 degrees
+      // off). The guess is solved too, and the lower final cost at full resolution decides
+      // (DSO tracks each hypothesis through the pyramid and keeps the best).
+      FrameBlock from_guess = *moved_from;
+      std::string guess_failed;
+      if (SolvePyramid(kf, frame, host, coarsest, &from_guess, &guess_failed) &&
+          (!solved || Cost(finest, frame[0], host, from_guess).first <
+                          Cost(finest, frame[0], host, pose).first)) {
+        pose = from_guess;
+        out.search_yaw_deg = out.search_pitch_deg = 0;
+        failed.clear();
       }
+    }
+    if (!failed.empty()) {
+      out.message = failed;
+      return out;
     }
     // Quality at the finest level.
     int seen = 0, inliers = 0, residuals = 0;
@@ -122,6 +141,7 @@ class CeresTracker final : public FrameTracker {
     // A solve that ends costlier than its start at full resolution went astray (the mean
     // Huber cost per residual, over the points each sees).
     const double final_cost = Cost(finest, frame[0], host, pose).first;
+    out.cost = final_cost;
     out.ok = seen >= o_.min_points && out.inlier_share >= o_.min_inlier_share &&
              exposure_jump <= o_.max_exposure_log && final_cost <= guess_cost;
     if (!out.ok) {
@@ -134,6 +154,19 @@ class CeresTracker final : public FrameTracker {
   }
 
  private:
+  // Coarse to fine from `pose`; false with the reason in `failed` where a level's solve fails.
+  bool SolvePyramid(const KeyframeData& kf, const std::vector<PyramidLevel>& frame,
+                    const FrameBlock& host, int coarsest, FrameBlock* pose,
+                    std::string* failed) const {
+    for (int level = coarsest; level >= 0; --level) {
+      if (!Solve(LevelPoints(kf, level), frame[level], host, pose)) {
+        *failed = "the solve failed at level " + std::to_string(level);
+        return false;
+      }
+    }
+    return true;
+  }
+
   static std::vector<LevelPoint> LevelPoints(const KeyframeData& kf, int level) {
     std::vector<LevelPoint> out;
     for (const auto& p : kf.points) {

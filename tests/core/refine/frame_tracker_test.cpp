@@ -93,6 +93,38 @@ TEST(FrameTracker, RotationHypothesesReachAMissedTurn) {
   ExpectNear(b.keyframe_from_frame, p.truth, 0.01, 0.03);
 }
 
+TEST(FrameTracker, TheSearchNeverEndsCostlierThanTheGuessSolvedAlone) {
+  // A sideways error of the guess looks like a yaw to the far points: on the coarsest level
+  // a 1-2 degree hypothesis is cheaper than the guess, and its solve can end in a shallower
+  // minimum than the guess's own (on real frames: a trajectory kept 1.4 degrees off). The
+  // guess is solved too where the search moved the start, so the search's result is never
+  // costlier at full resolution than the solve from the guess alone.
+  int search_won = 0, cases = 0;
+  for (uint64_t seed = 31; seed <= 35; ++seed) {
+    const Pair p = MakePair(seed);
+    for (double lateral : {0.3, 0.5}) {
+      for (double yaw : {0.0, 1.0}) {
+        const Pose guess = Turned(p.truth, yaw, Eigen::Vector3d(lateral, 0, 0));
+        TrackOptions with, without;
+        with.search_deg = 4;
+        without.search_deg = 0;
+        const TrackResult a =
+            MakeCeresTracker(without)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
+        const TrackResult b = MakeCeresTracker(with)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
+        // A solve may end in a wrong minimum and fail its gates (`ok`); its cost still counts.
+        ASSERT_GT(a.points, 0) << a.message;
+        ASSERT_GT(b.points, 0) << b.message;
+        EXPECT_LE(b.cost, a.cost) << "seed " << seed << ", " << lateral << " m, " << yaw << " deg";
+        search_won += b.search_yaw_deg != 0 ? 1 : 0;
+        ++cases;
+      }
+    }
+  }
+  // The search is exercised: some of its starts win (the others lost to the guess's solve).
+  EXPECT_GT(search_won, 0);
+  EXPECT_LT(search_won, cases);
+}
+
 TEST(FrameTracker, ATexturelessFrameFails) {
   const Pair p = MakePair(33);
   const cv::Mat flat(192, 640, CV_32F, cv::Scalar(128));
