@@ -52,8 +52,8 @@ class FrameTracker {
   /// `alternatives` are more starting poses (constant velocity across skipped frames, say):
   /// each is costed on the coarsest level beside the guess and the cheapest starts the solve
   /// (one seeing at least half the points the guess sees). Where the rotation search
-  /// (options.search_deg) moves that start, the unmoved start is solved too and the lower
-  /// final `cost` is returned: never costlier than the same tracker without the search.
+  /// (options.search_deg) moves that start, the unmoved start is solved too, and its end is
+  /// returned where its final `cost` is clearly (2 %) lower than the hypothesis' end.
   virtual TrackResult Track(const KeyframeData& kf, double kf_a, double kf_b,
                             const std::vector<PyramidLevel>& frame, const Pose& keyframe_from_frame,
                             double a, double b, const std::vector<Pose>& alternatives) const = 0;

@@ -19,6 +19,10 @@
 namespace devo {
 namespace {
 
+// A start (a rotation hypothesis, or the guess against the hypothesis' solve) replaces
+// another only where its cost is below this share of the other's.
+constexpr double kClearlyCheaper = 0.98;
+
 struct LevelPoint {
   double u, v;
   std::array<double, 8> host;
@@ -86,7 +90,7 @@ class CeresTracker final : public FrameTracker {
           }
         }
       }
-      if (best < 0.98 * c0) {
+      if (best < kClearlyCheaper * c0) {
         moved_from = pose;
         pose = best_pose;
       } else {
@@ -100,12 +104,13 @@ class CeresTracker final : public FrameTracker {
       // start that looks cheaper there can still end in a worse minimum (on the KITTI excerpt,
       // a 1-degree yaw that ended with half the inliers and kept the trajectory 1.4 degrees
       // off). The guess is solved too, and the lower final cost at full resolution decides
-      // (DSO tracks each hypothesis through the pyramid and keeps the best).
+      // (DSO tracks each hypothesis through the pyramid and keeps the best), by the margin the
+      // search itself asks for: near-ties stay with the search.
       FrameBlock from_guess = *moved_from;
       std::string guess_failed;
       if (SolvePyramid(kf, frame, host, coarsest, &from_guess, &guess_failed) &&
           (!solved || Cost(finest, frame[0], host, from_guess).first <
-                          Cost(finest, frame[0], host, pose).first)) {
+                          kClearlyCheaper * Cost(finest, frame[0], host, pose).first)) {
         pose = from_guess;
         out.search_yaw_deg = out.search_pitch_deg = 0;
         failed.clear();

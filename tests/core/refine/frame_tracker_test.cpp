@@ -93,36 +93,34 @@ TEST(FrameTracker, RotationHypothesesReachAMissedTurn) {
   ExpectNear(b.keyframe_from_frame, p.truth, 0.01, 0.03);
 }
 
-TEST(FrameTracker, TheSearchNeverEndsCostlierThanTheGuessSolvedAlone) {
-  // A sideways error of the guess looks like a yaw to the far points: on the coarsest level
-  // a 1-2 degree hypothesis is cheaper than the guess, and its solve can end in a shallower
-  // minimum than the guess's own (on real frames: a trajectory kept 1.4 degrees off). The
-  // guess is solved too where the search moved the start, so the search's result is never
-  // costlier at full resolution than the solve from the guess alone.
-  int search_won = 0, cases = 0;
-  for (uint64_t seed = 31; seed <= 35; ++seed) {
+TEST(FrameTracker, TheGuessWinsWhereTheSearchsStartEndsInAWrongMinimum) {
+  // Half a metre sideways and 1.5 deg of yaw off: to the far points the sideways error looks
+  // like a yaw, so on the coarsest level the +1 deg hypothesis is cheaper than the guess, and
+  // its solve ends in a wrong minimum (the trap a real KITTI frame set: a run kept 1.4 deg
+  // off), while the guess's own solve reaches the truth. The guess is solved too where the
+  // search moved the start, and the clearly cheaper end is kept.
+  for (uint64_t seed : {31u, 40u}) {
     const Pair p = MakePair(seed);
-    for (double lateral : {0.3, 0.5}) {
-      for (double yaw : {0.0, 1.0}) {
-        const Pose guess = Turned(p.truth, yaw, Eigen::Vector3d(lateral, 0, 0));
-        TrackOptions with, without;
-        with.search_deg = 4;
-        without.search_deg = 0;
-        const TrackResult a =
-            MakeCeresTracker(without)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
-        const TrackResult b = MakeCeresTracker(with)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
-        // A solve may end in a wrong minimum and fail its gates (`ok`); its cost still counts.
-        ASSERT_GT(a.points, 0) << a.message;
-        ASSERT_GT(b.points, 0) << b.message;
-        EXPECT_LE(b.cost, a.cost) << "seed " << seed << ", " << lateral << " m, " << yaw << " deg";
-        search_won += b.search_yaw_deg != 0 ? 1 : 0;
-        ++cases;
-      }
-    }
+    const Pose guess = Turned(p.truth, -1.5, Eigen::Vector3d(0.5, 0, 0));
+    TrackOptions without;
+    without.search_deg = 0;
+    const auto plain = MakeCeresTracker(without);
+    const TrackResult from_guess = plain->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
+    ExpectNear(from_guess.keyframe_from_frame, p.truth, 0.01, 0.03);
+    const TrackResult from_hypothesis =
+        plain->Track(*p.keyframe, 1, 0, p.frame, Turned(guess, 1.0, Eigen::Vector3d::Zero()), 1, 0);
+    const Pose trapped = InverseRigid(p.truth) * from_hypothesis.keyframe_from_frame;
+    const double trapped_m = trapped.topRightCorner<3, 1>().norm();
+    ASSERT_GT(trapped_m, 0.3) << "no trap: not a test (seed " << seed << ")";
+    ASSERT_GT(from_hypothesis.cost, 2 * from_guess.cost);
+    TrackOptions with;
+    with.search_deg = 4;
+    const TrackResult r = MakeCeresTracker(with)->Track(*p.keyframe, 1, 0, p.frame, guess, 1, 0);
+    ASSERT_TRUE(r.ok) << r.message;
+    EXPECT_EQ(r.search_yaw_deg, 0.0);  // the guess's end was kept
+    EXPECT_NEAR(r.cost, from_guess.cost, 1e-9);
+    ExpectNear(r.keyframe_from_frame, p.truth, 0.01, 0.03);
   }
-  // The search is exercised: some of its starts win (the others lost to the guess's solve).
-  EXPECT_GT(search_won, 0);
-  EXPECT_LT(search_won, cases);
 }
 
 TEST(FrameTracker, ATexturelessFrameFails) {
