@@ -51,7 +51,8 @@ tracking:
   huber: 9               # Huber threshold of its photometric residuals (grey levels)
   search_deg: 4          # before the solve, try the network's rotation at yaw offsets of every
                          # degree up to this (and pitch +-1 deg) on the coarsest level and start
-                         # from the cheapest (DSO-style hypotheses); 0: off
+                         # from the cheapest (DSO-style hypotheses); where one moves the start,
+                         # the guess is solved too and kept if it ends 2 % cheaper; 0: off
   min_inlier_share: 0.2  # fewer pattern pixels under huber: tracking failed, the network's
                          # motion is kept (summary.json tracking.failed)
   min_points: 20         # fewer points seen: failed likewise
